@@ -1,0 +1,265 @@
+"""Roll-over shape (ROS): COP in a shank-based frame, and a Pratt circle fit.
+
+Conventions (SI units throughout):
+
+* Lab frame: x forward (direction of walking), y up, metres. The ground is
+  any horizontal line; nothing here assumes y = 0 on the ground.
+* Pylon angle ``theta`` [rad]: rotation of the pylon (shank) axis away from the
+  vertical, counter-clockwise positive when viewed with x to the right and y up.
+  A positive angle puts the knee behind the ankle, i.e. the foot ahead of the
+  body (heel strike); a negative angle puts the foot behind (toe-off).
+* Shank frame: origin at the ankle, y_s along the pylon axis pointing up
+  (towards the knee), x_s perpendicular to it pointing forward. With
+  ``theta = 0`` the shank frame is the lab frame translated to the ankle.
+
+The roll-over shape is the path of the centre of pressure expressed in the
+shank frame (Hansen et al.); a circle fitted to it gives the ROS radius.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+_MIN_CIRCLE_POINTS = 3
+# Relative size of the smallest to the largest principal spread of the data
+# below which the points are treated as lying on a straight line.
+_COLLINEAR_TOLERANCE = 1e-10
+# Spread of the data, relative to the coordinate magnitude, below which all
+# points are treated as one point.
+_COINCIDENT_TOLERANCE = 1e-12
+_NEWTON_MAX_ITERATIONS = 50
+_NEWTON_RELATIVE_TOLERANCE = 1e-14
+
+
+@dataclass(frozen=True)
+class CircleFit:
+    """Result of a circle fit; all lengths in metres.
+
+    ``rms_residual_m`` is the root-mean-square of the geometric residuals
+    (distance of each point to the centre, minus the radius).
+    """
+
+    center_x_m: float
+    center_y_m: float
+    radius_m: float
+    rms_residual_m: float
+
+    def to_dict(self) -> dict:
+        """Plain-JSON form: ``{"radius_m", "center_m": [x, y], "rms_residual_m"}``."""
+        return {
+            "radius_m": float(self.radius_m),
+            "center_m": [float(self.center_x_m), float(self.center_y_m)],
+            "rms_residual_m": float(self.rms_residual_m),
+        }
+
+
+def _as_finite_1d(name: str, values) -> np.ndarray:
+    """Convert ``values`` to a float array of at most one dimension, all finite."""
+    try:
+        array = np.asarray(values, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be numeric (got {values!r})") from exc
+    if array.ndim > 1:
+        raise ValueError(f"{name} must be a scalar or a 1-D array, got shape {array.shape}")
+    bad = np.flatnonzero(~np.isfinite(np.atleast_1d(array)))
+    if bad.size:
+        index = int(bad[0])
+        raise ValueError(
+            f"{name} must be finite; index {index} is {float(np.atleast_1d(array)[index])!r}"
+        )
+    return array
+
+
+def _broadcast_samples(named_values: dict[str, object]) -> list[np.ndarray]:
+    """Validate each input and broadcast scalars to the common sample count."""
+    arrays = {name: _as_finite_1d(name, value) for name, value in named_values.items()}
+    lengths = {name: a.size for name, a in arrays.items() if a.ndim == 1}
+    distinct = set(lengths.values())
+    if len(distinct) > 1:
+        listing = ", ".join(f"{name}={n}" for name, n in lengths.items())
+        raise ValueError(
+            f"inputs must have the same length (scalars are allowed for any of them); got {listing}"
+        )
+    n = distinct.pop() if distinct else 1
+    return [np.broadcast_to(a, (n,)).astype(float) for a in arrays.values()]
+
+
+def hansen_transform(cop_x_m, cop_y_m, ankle_x_m, ankle_y_m, pylon_angle_rad):
+    """Express the centre of pressure in the shank-based frame (Hansen et al.).
+
+    Arguments are samples over stance (1-D arrays of equal length; any of them may
+    be a scalar, e.g. a fixed ankle). Lab frame x forward, y up [m]; pylon angle
+    counter-clockwise positive from vertical, positive = foot ahead [rad].
+
+    Returns ``(ros_x_m, ros_y_m)``: the COP relative to the ankle, rotated by
+    ``-theta`` so the pylon axis becomes the y axis::
+
+        ros_x =  cos(theta)*(COPx - ANKLEx) + sin(theta)*(COPy - ANKLEy)
+        ros_y = -sin(theta)*(COPx - ANKLEx) + cos(theta)*(COPy - ANKLEy)
+
+    ros_x is positive in front of the pylon axis; ros_y is negative below the
+    ankle. The points keep their distance to the ankle, so the shape of the
+    path (e.g. a circle radius) is unchanged.
+
+    Relation to the published formula: ``d = |COP - ANKLE|``,
+    ``beta = pi/2 - theta_H - alpha_H``, ``ROSx = d cos(beta)``,
+    ``ROSy = -d sin(beta)`` gives exactly this result when written with Hansen's
+    own definitions: ``alpha_H = atan2(COPx - ANKLEx, ANKLEy - COPy)`` (angle of
+    ANKLE->COP from the downward vertical, positive forward) and
+    ``theta_H = -theta`` (Hansen's shank angle is positive when the knee is
+    ahead of the ankle, the opposite of the convention here). Taking the
+    formula literally with ``alpha = atan((COPx - ANKLEx)/(COPy - ANKLEy))``
+    (denominator negative, so ``alpha = -alpha_H``) and ``theta`` in the
+    convention here yields ``beta' = pi - beta``, i.e. the mirror image
+    ``(-ros_x, ros_y)``: same radius, but with heel points at positive x.
+    The rotation form used here also has no division, so it stays valid
+    when the COP is level with the ankle.
+    """
+    cop_x, cop_y, ankle_x, ankle_y, theta = _broadcast_samples(
+        {
+            "cop_x_m": cop_x_m,
+            "cop_y_m": cop_y_m,
+            "ankle_x_m": ankle_x_m,
+            "ankle_y_m": ankle_y_m,
+            "pylon_angle_rad": pylon_angle_rad,
+        }
+    )
+    dx = cop_x - ankle_x
+    dy = cop_y - ankle_y
+    cos_t, sin_t = np.cos(theta), np.sin(theta)
+    ros_x = cos_t * dx + sin_t * dy
+    ros_y = -sin_t * dx + cos_t * dy
+    return ros_x, ros_y
+
+
+def _check_circle_points(x, y) -> tuple[np.ndarray, np.ndarray]:
+    """Validate fit input: equal-length 1-D finite arrays, >= 3 points, not collinear."""
+    xs = _as_finite_1d("x", x)
+    ys = _as_finite_1d("y", y)
+    if xs.ndim != 1 or ys.ndim != 1:
+        raise ValueError("x and y must be 1-D arrays of point coordinates")
+    if xs.size != ys.size:
+        raise ValueError(f"x and y must have the same length, got {xs.size} and {ys.size}")
+    if xs.size < _MIN_CIRCLE_POINTS:
+        raise ValueError(
+            f"a circle fit needs at least {_MIN_CIRCLE_POINTS} points, got {xs.size}"
+        )
+    centred = np.column_stack([xs - xs.mean(), ys - ys.mean()])
+    spread = np.linalg.svd(centred, compute_uv=False)
+    magnitude = max(np.max(np.abs(xs)), np.max(np.abs(ys)))
+    if spread[0] <= _COINCIDENT_TOLERANCE * magnitude:
+        raise ValueError("all points coincide; a circle fit needs distinct points")
+    if spread[1] <= _COLLINEAR_TOLERANCE * spread[0]:
+        raise ValueError("points are collinear (no finite circle fits them)")
+    return xs, ys
+
+
+def _pratt_root(mxx, myy, mxy, mxz, myz, mzz) -> float:
+    """Smallest non-negative root of Pratt's characteristic polynomial (Newton from 0)."""
+    mz = mxx + myy
+    cov_xy = mxx * myy - mxy * mxy
+    a2 = 4.0 * cov_xy - 3.0 * mz * mz - mzz
+    a1 = mzz * mz + 4.0 * cov_xy * mz - mxz * mxz - myz * myz - mz**3
+    a0 = (
+        mxz * mxz * myy
+        + myz * myz * mxx
+        - mzz * cov_xy
+        - 2.0 * mxz * myz * mxy
+        + mz * mz * cov_xy
+    )
+
+    def poly(eta: float) -> float:
+        return a0 + eta * (a1 + eta * (a2 + 4.0 * eta * eta))
+
+    def slope(eta: float) -> float:
+        return a1 + eta * (2.0 * a2 + 16.0 * eta * eta)
+
+    eta, value = 0.0, poly(0.0)
+    for _ in range(_NEWTON_MAX_ITERATIONS):
+        derivative = slope(eta)
+        if value == 0.0 or derivative == 0.0:
+            break
+        eta_new = eta - value / derivative
+        value_new = poly(eta_new)
+        # Newton from 0 decreases |P| monotonically towards the wanted root;
+        # stop (keeping the last good iterate) if that ever fails.
+        if not np.isfinite(value_new) or abs(value_new) > abs(value):
+            break
+        converged = abs(eta_new - eta) <= _NEWTON_RELATIVE_TOLERANCE * abs(eta_new)
+        eta, value = eta_new, value_new
+        if converged:
+            break
+    return max(eta, 0.0)
+
+
+def pratt_circle_fit(x, y) -> CircleFit:
+    """Fit a circle to points ``(x, y)`` [m] with Pratt's (1987) algebraic fit.
+
+    Follows N. Chernov's Newton-based formulation: the data are centred on
+    their centroid (and scaled to unit RMS spread for conditioning), the
+    normalised moments give a quartic characteristic polynomial whose
+    smallest non-negative root is found by Newton's method started at 0, and
+    the centre and radius follow in closed form. Works on short arcs.
+
+    Raises ValueError for fewer than 3 points, non-finite values, arrays of
+    different lengths, or collinear / coincident points.
+    """
+    xs, ys = _check_circle_points(x, y)
+    x_mean, y_mean = xs.mean(), ys.mean()
+    u, v = xs - x_mean, ys - y_mean
+    scale = np.sqrt(np.mean(u * u + v * v))
+    u, v = u / scale, v / scale
+    z = u * u + v * v
+    mxx, myy, mxy = np.mean(u * u), np.mean(v * v), np.mean(u * v)
+    mxz, myz, mzz = np.mean(u * z), np.mean(v * z), np.mean(z * z)
+
+    eta = _pratt_root(mxx, myy, mxy, mxz, myz, mzz)
+    det = eta * eta - eta * (mxx + myy) + (mxx * myy - mxy * mxy)
+    if det == 0.0 or not np.isfinite(det):
+        raise ValueError("circle fit is degenerate (points are collinear within precision)")
+    cu = (mxz * (myy - eta) - myz * mxy) / (2.0 * det)
+    cv = (myz * (mxx - eta) - mxz * mxy) / (2.0 * det)
+    radius = np.sqrt(cu * cu + cv * cv + mxx + myy + 2.0 * eta)
+
+    center_x = x_mean + scale * cu
+    center_y = y_mean + scale * cv
+    radius_m = scale * radius
+    residuals = np.hypot(xs - center_x, ys - center_y) - radius_m
+    if not np.isfinite(radius_m):
+        raise ValueError("circle fit is degenerate (points are collinear within precision)")
+    return CircleFit(
+        center_x_m=float(center_x),
+        center_y_m=float(center_y),
+        radius_m=float(radius_m),
+        rms_residual_m=float(np.sqrt(np.mean(residuals**2))),
+    )
+
+
+def _apply_mask(mask, n: int) -> np.ndarray:
+    """Validate a boolean sample mask of length ``n``."""
+    array = np.asarray(mask)
+    if array.dtype != bool:
+        raise ValueError(f"mask must be a boolean array, got dtype {array.dtype}")
+    if array.shape != (n,):
+        raise ValueError(f"mask must have shape ({n},) to match the samples, got {array.shape}")
+    return array
+
+
+def rollover_shape(cop_x_m, cop_y_m, ankle_x_m, ankle_y_m, pylon_angle_rad, mask=None):
+    """Roll-over shape and its fitted circle.
+
+    Transforms the COP into the shank frame with :func:`hansen_transform`,
+    keeps the samples where ``mask`` is True (all samples if None; use it to
+    drop e.g. samples with negligible vertical load), and fits a circle with
+    :func:`pratt_circle_fit`.
+
+    Returns ``(ros_x_m, ros_y_m, CircleFit)`` where the ROS arrays hold only
+    the selected samples (the points that were fitted), in the shank frame.
+    """
+    ros_x, ros_y = hansen_transform(cop_x_m, cop_y_m, ankle_x_m, ankle_y_m, pylon_angle_rad)
+    if mask is not None:
+        keep = _apply_mask(mask, ros_x.size)
+        ros_x, ros_y = ros_x[keep], ros_y[keep]
+    return ros_x, ros_y, pratt_circle_fit(ros_x, ros_y)

@@ -1,0 +1,302 @@
+"""From a design to an assembled chain: segments, rigid bodies, joints, markers.
+
+Pure numpy (no physics engine). The reference configuration is the undeformed
+foot in the design's coordinates (x forward, y up, metres). Every rigid body is
+described in that frame: its mass, centre of mass and moment of inertia, and
+every joint by its anchor point, the two bodies it joins and its stiffness.
+
+Rigid links and welds are **merged**: segments joined rigidly to their
+neighbour (``rigid_segments``) and welded pairs become one rigid body with
+several contact shapes. Merging, rather than joining stiff constraints, cannot
+drift under load and removes the stiffest, most expensive degrees of freedom.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .design import Design, load_design
+from .segmentation import offset_nodes, resample_equal_arc, segment_with_shared_start
+from .stiffness import lamina_joint_stiffness
+from . import validation as v
+
+BASE = 0  # body index of the base (pylon or wall)
+
+
+@dataclass(frozen=True)
+class Segment:
+    name: str
+    lamina: str
+    index: int            # 0-based over the whole design (sr1 -> 0)
+    a: np.ndarray         # proximal node [m]
+    b: np.ndarray         # distal node [m]
+    width_m: float
+    thickness_m: float
+    mass_kg: float
+    body: int             # index of the rigid body that carries it
+
+    @property
+    def length_m(self) -> float:
+        return float(np.linalg.norm(self.b - self.a))
+
+    @property
+    def midpoint(self) -> np.ndarray:
+        return 0.5 * (self.a + self.b)
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    index: int
+    segments: tuple[str, ...]
+    mass_kg: float          # 0 for a wall base (static)
+    centre_m: np.ndarray
+    moment_kg_m2: float     # about the centre of mass
+    is_base: bool
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str               # "j<k>": the joint at the proximal end of segment sr<k>
+    segment: str            # the distal segment
+    parent: int             # body index, closer to the base
+    child: int
+    anchor_m: np.ndarray
+    stiffness_Nm_per_rad: float
+
+
+@dataclass(frozen=True)
+class MarkerPlacement:
+    name: str
+    body: int
+    position_m: np.ndarray
+
+
+@dataclass
+class FootGeometry:
+    design: Design
+    segments: list[Segment]
+    bodies: list[RigidBody]
+    joints: list[Joint]
+    markers: dict[str, MarkerPlacement]
+    sole: list[str]
+    lamina_nodes: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def segment(self, name: str) -> Segment:
+        for seg in self.segments:
+            if seg.name == name:
+                return seg
+        raise ValueError(f"segment = {name!r}: no such segment; allowed: sr1..sr{len(self.segments)}")
+
+    def body_of(self, name: str) -> int:
+        """Body index carrying ``name`` ("base" or a segment name)."""
+        if name == "base":
+            return BASE
+        return self.segment(name).body
+
+    def tree_order(self) -> list[Joint]:
+        """Joints ordered from the base outwards; raises if the joints do not form a tree."""
+        children: dict[int, list[Joint]] = {}
+        for j in self.joints:
+            children.setdefault(j.parent, []).append(j)
+        order, seen, queue = [], {BASE}, [BASE]
+        while queue:
+            body = queue.pop(0)
+            for j in children.get(body, []):
+                if j.child in seen:
+                    raise ValueError(f"joint {j.name}: closes a loop; the joint structure is not a tree")
+                seen.add(j.child)
+                order.append(j)
+                queue.append(j.child)
+        return order
+
+    @property
+    def lamina_length_m(self) -> dict[str, float]:
+        return {name: float(np.sum(np.linalg.norm(np.diff(n, axis=0), axis=1)))
+                for name, n in self.lamina_nodes.items()}
+
+
+class _UnionFind:
+    def __init__(self, n: int):
+        self.parent = list(range(n))
+
+    def find(self, i: int) -> int:
+        while self.parent[i] != i:
+            self.parent[i] = self.parent[self.parent[i]]
+            i = self.parent[i]
+        return i
+
+    def union(self, i: int, j: int) -> None:
+        ri, rj = self.find(i), self.find(j)
+        if ri != rj:
+            # keep the smaller root so the base (-> index 0) stays a root
+            self.parent[max(ri, rj)] = min(ri, rj)
+
+
+def _lamina_nodes(design: Design) -> dict[str, np.ndarray]:
+    """Segment nodes of every lamina, with the shared junction segments made to coincide."""
+    nodes: dict[str, np.ndarray] = {}
+    first = design.laminas[0]
+    nodes[first.name] = resample_equal_arc(first.polyline_m, first.segments)
+    for lam in design.laminas[1:]:
+        shared = design.junction.shared
+        if not shared:
+            nodes[lam.name] = resample_equal_arc(lam.polyline_m, lam.segments)
+            continue
+        # Keel segments sr_k ... (running back); the heel's nodes sit under the
+        # keel's nodes, offset by half of both thicknesses plus the clearance.
+        keel_idx = [int(a[2:]) - 1 for a, _ in shared]          # 0-based keel segments
+        heel_idx = [int(b[2:]) - 1 - first.segments for _, b in shared]
+        keel_nodes = nodes[first.name]
+        chain = keel_nodes[keel_idx[-1]:keel_idx[0] + 2]         # proximal -> distal keel nodes
+        gaps = [(first.thickness_m[k] + lam.thickness_m[h]) / 2 + design.junction.clearance_m
+                for k, h in zip(keel_idx, heel_idx)]             # per shared segment, distal first
+        gap_per_node = np.empty(len(chain))
+        seg_gaps = gaps[::-1]                                    # proximal keel segment first
+        gap_per_node[0], gap_per_node[-1] = seg_gaps[0], seg_gaps[-1]
+        for i in range(1, len(chain) - 1):
+            gap_per_node[i] = 0.5 * (seg_gaps[i - 1] + seg_gaps[i])
+        under = np.array([offset_nodes(chain, g)[i] for i, g in enumerate(gap_per_node)])
+        nodes[lam.name] = segment_with_shared_start(lam.polyline_m, lam.segments, under[::-1])
+    return nodes
+
+
+def build_geometry(design: Design | str = "variflex", *, young_modulus_Pa: float | None = None,
+                   density_scale: float = 1.0) -> FootGeometry:
+    """Assemble the segment chain of a design.
+
+    ``young_modulus_Pa`` overrides the design's material; ``density_scale``
+    multiplies every segment mass and moment (inertia scaling, see the model).
+    """
+    design = load_design(design) if not isinstance(design, Design) else design
+    e_mod = design.material.young_modulus_Pa if young_modulus_Pa is None else \
+        v.positive("young_modulus_Pa", young_modulus_Pa)
+    v.positive("density_scale", density_scale)
+    rho = design.material.density_kg_m3 * density_scale
+    lamina_nodes = _lamina_nodes(design)
+
+    raw_segments = []   # (name, lamina, a, b, w, h, mass)
+    roots = set()
+    stiffness: dict[str, float] = {}
+    index = 0
+    for lam in design.laminas:
+        n = lamina_nodes[lam.name]
+        lengths = np.linalg.norm(np.diff(n, axis=0), axis=1)
+        ks = lamina_joint_stiffness(design.stiffness_law, e_mod, lam.width_m, lam.thickness_m, lengths)
+        roots.add(f"sr{index + 1}")
+        for i in range(lam.segments):
+            name = f"sr{index + 1}"
+            mass = rho * lengths[i] * lam.width_m[i] * lam.thickness_m[i]
+            raw_segments.append((name, lam.name, n[i], n[i + 1], lam.width_m[i], lam.thickness_m[i], mass))
+            stiffness[name] = float(ks[i])
+            index += 1
+    names = [s[0] for s in raw_segments]
+    pos = {name: i + 1 for i, name in enumerate(names)}  # union-find slots; 0 = base
+
+    uf = _UnionFind(len(names) + 1)
+    first_root = names[0]
+    for name in design.rigid_segments:
+        if name == first_root:
+            uf.union(0, pos[name])
+        elif name in roots:
+            raise ValueError(f"rigid_segments: {name!r} is the first segment of a lamina that does not "
+                             "attach to the base; use a weld instead")
+        else:
+            uf.union(pos[name], pos[names[pos[name] - 2]])
+    for a, b in design.junction.welds:
+        uf.union(pos[a], pos[b])
+
+    # Body indices: base first, then in order of first segment.
+    root_to_body = {uf.find(0): BASE}
+    for name in names:
+        r = uf.find(pos[name])
+        if r not in root_to_body:
+            root_to_body[r] = len(root_to_body)
+    seg_body = {name: root_to_body[uf.find(pos[name])] for name in names}
+
+    segments = [Segment(name, lam, i, np.asarray(a, float), np.asarray(b, float), w, h, m, seg_body[name])
+                for i, (name, lam, a, b, w, h, m) in enumerate(raw_segments)]
+
+    # Joints: every segment to its proximal neighbour (the base for the first
+    # lamina's root), unless both are on the same body.
+    joints = []
+    extra_k = {}
+    if design.junction.merge_weld_stiffness:
+        for a, b in design.junction.welds:
+            root, other = (a, b) if a in roots else (b, a) if b in roots else (None, None)
+            if root is not None and root != first_root:
+                extra_k[other] = extra_k.get(other, 0.0) + stiffness[root]
+    for seg in segments:
+        if seg.name == first_root:
+            parent = BASE
+        elif seg.name in roots:
+            continue
+        else:
+            parent = seg_body[names[seg.index - 1]]
+        if parent == seg.body:
+            continue
+        k = stiffness[seg.name] + extra_k.get(seg.name, 0.0)
+        joints.append(Joint(f"j{seg.index + 1}", seg.name, parent, seg.body, seg.a.copy(), k))
+
+    bodies = _rigid_bodies(design, segments, len(root_to_body))
+    geometry = FootGeometry(design, segments, bodies, joints, {}, list(design.sole_segments), lamina_nodes)
+    _check_connected(geometry)
+    geometry.markers = _place_markers(design, geometry)
+    return geometry
+
+
+def _rigid_bodies(design: Design, segments: list[Segment], n_bodies: int) -> list[RigidBody]:
+    bodies = []
+    for b in range(n_bodies):
+        parts = []  # (mass, centre, moment about own centre)
+        for seg in segments:
+            if seg.body == b:
+                moment = seg.mass_kg * (seg.length_m**2 + seg.thickness_m**2) / 12.0
+                parts.append((seg.mass_kg, seg.midpoint, moment))
+        if b == BASE and design.base.kind == "pylon":
+            bottom, top = np.array(design.base.axis_bottom_m), np.array(design.base.axis_top_m)
+            m = design.base.mass_kg
+            parts.append((m, 0.5 * (bottom + top), m * float(np.sum((top - bottom) ** 2)) / 12.0))
+        seg_names = tuple(s.name for s in segments if s.body == b)
+        if b == BASE and design.base.kind == "wall":
+            origin = segments[0].a.copy()
+            bodies.append(RigidBody(b, seg_names, 0.0, origin, 0.0, True))
+            continue
+        mass = sum(p[0] for p in parts)
+        centre = sum(p[0] * p[1] for p in parts) / mass
+        moment = sum(p[2] + p[0] * float(np.sum((p[1] - centre) ** 2)) for p in parts)
+        bodies.append(RigidBody(b, seg_names, mass, centre, moment, b == BASE))
+    return bodies
+
+
+def _check_connected(geometry: FootGeometry) -> None:
+    reached = {BASE}
+    changed = True
+    while changed:
+        changed = False
+        for j in geometry.joints:
+            if (j.parent in reached) != (j.child in reached):
+                reached |= {j.parent, j.child}
+                changed = True
+    loose = [s.name for s in geometry.segments if s.body not in reached]
+    if loose:
+        raise ValueError(f"design {geometry.design.name!r}: segments {loose} are not connected to the base "
+                         "by joints, rigid links or welds")
+
+
+def _place_markers(design: Design, geometry: FootGeometry) -> dict[str, MarkerPlacement]:
+    out = {}
+    for m in design.markers:
+        if m.on == "base":
+            out[m.name] = MarkerPlacement(m.name, BASE, np.array(m.position_m, float))
+            continue
+        segs = [s for s in geometry.segments if s.lamina == m.on]
+        lengths = np.array([s.length_m for s in segs])
+        target = m.arc_fraction * lengths.sum()
+        cum = np.concatenate([[0.0], np.cumsum(lengths)])
+        i = int(np.clip(np.searchsorted(cum, target, side="right") - 1, 0, len(segs) - 1))
+        t = (target - cum[i]) / lengths[i]
+        p = segs[i].a + t * (segs[i].b - segs[i].a)
+        out[m.name] = MarkerPlacement(m.name, segs[i].body, p)
+    return out

@@ -1,0 +1,520 @@
+"""The physics model: a foot design assembled in a pymunk space.
+
+One class, :class:`FootModel`, owns the simulation. Every face of footenv
+(protocols, Gymnasium environment, FMU, command line) drives it through the
+same few calls: set loads or the pylon angle, :meth:`FootModel.step`, and
+:meth:`FootModel.sensors`.
+
+Modelling choices
+-----------------
+* One pymunk body per rigid piece of :mod:`footenv.geometry` (rigid links and
+  welds merged), pivot joints at the nodes, and a ``DampedRotarySpring`` per
+  joint with the stiffness law's k, the design's damping b and a rest angle
+  equal to the undeformed relative angle of the two bodies.
+* Contact shapes are capsules (pymunk segments) on the lamina mid-lines with a
+  radius of half the local thickness, so the sole surface is where the lamina
+  surface is. Laminas collide with the ground, with the plate of the bench
+  tests and (``lamina_contact``) with each other, never within one lamina.
+* The pylon (the design's base) is ``"clamped"`` (kinematic: pose prescribed,
+  rotating about the ankle point by :meth:`set_pylon_angle`), ``"servo"``
+  (dynamic in translation; its angle is held to the prescribed one by a gear
+  joint to a kinematic reference body, whose reaction is the pylon moment), or
+  ``"free"``. A wall base is always clamped.
+* The physics step is fixed; :meth:`step` takes equal substeps no longer than
+  it. The default step is from :mod:`footenv.stability`.
+* ``inertia_scale`` multiplies the segment masses and moments (not the
+  pylon). Statics do not depend on it; it raises the stable step by its square
+  root at a cost in dynamic accuracy that the benchmark measures.
+
+Sign conventions: x forward, y up, angles counter-clockwise positive. The pylon
+angle is the rotation of the pylon from its design pose (vertical for the
+shipped foot): positive tilts the pylon top backwards, i.e. the foot ahead of
+the shank, as at heel strike.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+
+from .design import Design, load_design
+from .geometry import BASE, FootGeometry, build_geometry
+from .stability import stability_estimate
+from . import validation as v
+
+GRAVITY_M_S2 = 9.81
+PYLON_MODES = ("clamped", "servo", "free")
+
+# collision types and categories
+_GROUND, _FOOT, _PLATE = 1, 2, 3
+_CAT_GROUND, _CAT_PLATE = 0x1, 0x2
+_CAT_LAMINA0 = 0x4  # lamina i uses bit 2 + i
+
+
+class SimulationDiverged(RuntimeError):
+    """The simulation left its valid range (NaN, bodies flying apart, joints drifting)."""
+
+
+@dataclass
+class Sensors:
+    """What the model measures, in SI units, at the end of the last :meth:`FootModel.step`.
+
+    Forces and the COP are averages over that step, from the contact impulses.
+    """
+
+    time_s: float
+    grf_vertical_N: float        # ground on foot, +y
+    grf_horizontal_N: float      # ground on foot, +x (anterior)
+    cop_x_m: float | None        # None when the foot does not touch the ground
+    in_contact: bool
+    pylon_angle_rad: float
+    pylon_angular_rate_rad_s: float
+    pylon_moment_Nm: float       # moment the angle servo applied to the pylon (0 unless "servo")
+    ankle_m: tuple[float, float]
+    markers_m: dict[str, tuple[float, float]]
+    deflection_m: dict[str, float]   # back, mid, front: distance to TibiaUpFront minus unloaded
+    joint_angles_rad: np.ndarray     # deformation of every joint, geometry.joints order
+    spring_energy_J: float
+    plate_force_N: float = 0.0       # along the plate normal, foot on plate (bench tests)
+    lamina_contact: bool = False
+    extra: dict = field(default_factory=dict)
+
+
+class FootModel:
+    """A foot (or beam) design simulated in pymunk.
+
+    Parameters
+    ----------
+    design: name of a shipped design, path of a design file, or a :class:`Design`.
+    young_modulus_Pa, damping_Nms_per_rad: override the design's material.
+    pylon: ``"clamped"``, ``"servo"`` or ``"free"`` (see module doc).
+    gravity: include gravity (9.81 m/s², -y).
+    ground: add the flat ground (y = ``ground_height_m``) with ``ground_friction``.
+    physics_step_s: fixed physics step; default from the stability estimate.
+    step_safety: fraction of the stability limit 2/ω_max for the default step.
+    iterations: pymunk solver iterations per step.
+    inertia_scale: multiplies segment masses and moments (>= 1 speeds up).
+    drag_rate_per_s: uniform velocity drag λ [1/s] (v ← v·e^(−λ·dt)), for quasi-static
+        tests only; 0 (default) for dynamics. It biases static deflections by the
+        factor e^(λ·dt) (see :meth:`settle`), so keep λ·dt ≪ 0.01.
+    divergence_tolerance_m: largest allowed joint separation.
+    """
+
+    def __init__(self, design: Design | str = "variflex", *, young_modulus_Pa: float | None = None,
+                 damping_Nms_per_rad: float | None = None, pylon: str = "clamped", gravity: bool = True,
+                 ground: bool = True, ground_height_m: float = 0.0, ground_friction: float = 0.8,
+                 physics_step_s: float | None = None, step_safety: float = 0.5, iterations: int = 20,
+                 inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
+                 divergence_tolerance_m: float | None = None):
+        self.design = load_design(design) if not isinstance(design, Design) else design
+        if young_modulus_Pa is not None:
+            v.positive("young_modulus_Pa", young_modulus_Pa)
+        if damping_Nms_per_rad is not None:
+            v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad)
+        self.pylon_mode = v.choice("pylon", pylon, PYLON_MODES)
+        if self.design.base.kind == "wall" and pylon != "clamped":
+            raise ValueError(f"pylon = {pylon!r}: design {self.design.name!r} has a wall base, "
+                             "which is always 'clamped'")
+        self.inertia_scale = v.positive("inertia_scale", inertia_scale)
+        self.geometry: FootGeometry = build_geometry(self.design, young_modulus_Pa=young_modulus_Pa,
+                                                     density_scale=self.inertia_scale)
+        self.young_modulus_Pa = (self.design.material.young_modulus_Pa if young_modulus_Pa is None
+                                 else float(young_modulus_Pa))
+        self.damping = (self.design.material.damping_Nms_per_rad if damping_Nms_per_rad is None
+                        else float(damping_Nms_per_rad))
+        self.stability = stability_estimate(self.geometry, safety=step_safety)
+        self.physics_step_s = (self.stability.default_step_s if physics_step_s is None
+                               else v.positive("physics_step_s", physics_step_s))
+        self.iterations = v.positive_int("iterations", iterations)
+        self.drag_rate_per_s = v.non_negative("drag_rate_per_s", drag_rate_per_s)
+        if self.drag_rate_per_s > 700.0:
+            raise ValueError(f"drag_rate_per_s = {drag_rate_per_s}: must be <= 700")
+        self.gravity = bool(gravity)
+        self.ground_friction = v.non_negative("ground_friction", ground_friction)
+        shortest = min(s.length_m for s in self.geometry.segments)
+        self.divergence_tolerance_m = (max(0.05 * shortest, 5e-4) if divergence_tolerance_m is None
+                                       else v.positive("divergence_tolerance_m", divergence_tolerance_m))
+        self._build(ground, v.finite("ground_height_m", ground_height_m))
+        self.time_s = 0.0
+        self._loads: dict[str, tuple[pymunk.Body, tuple[float, float], tuple[float, float]]] = {}
+        self._pylon_force = (0.0, 0.0)
+        self._target_angle = 0.0
+        self._last = self._zero_accumulators()
+        self._unloaded_distance = self._marker_distances()
+        self._last_dt = self.physics_step_s
+
+    # ------------------------------------------------------------------ build
+    def _build(self, ground: bool, ground_height: float) -> None:
+        space = pymunk.Space()
+        space.iterations = self.iterations
+        space.gravity = (0.0, -GRAVITY_M_S2 if self.gravity else 0.0)
+        space.damping = math.exp(-self.drag_rate_per_s)
+        self.space = space
+        geo = self.geometry
+        self.bodies: list[pymunk.Body] = []
+        for rb in geo.bodies:
+            if rb.is_base and (self.pylon_mode == "clamped" or self.design.base.kind == "wall"):
+                body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            else:
+                body = pymunk.Body(rb.mass_kg, rb.moment_kg_m2)
+            body.position = tuple(rb.centre_m)
+            self.bodies.append(body)
+            space.add(body)
+        self.base = self.bodies[BASE]
+        self._base_centre0 = np.array(self.base.position)
+        self.shapes: dict[str, pymunk.Segment] = {}
+        lamina_bits = {lam.name: _CAT_LAMINA0 << i for i, lam in enumerate(self.design.laminas)}
+        all_laminas = sum(lamina_bits.values())
+        for seg in geo.segments:
+            body = self.bodies[seg.body]
+            c = np.array(body.position)
+            shape = pymunk.Segment(body, tuple(seg.a - c), tuple(seg.b - c), seg.thickness_m / 2)
+            shape.friction = self.ground_friction
+            shape.elasticity = 0.0
+            shape.collision_type = _FOOT
+            mask = _CAT_GROUND | _CAT_PLATE
+            if self.design.lamina_contact:
+                mask |= all_laminas & ~lamina_bits[seg.lamina]
+            shape.filter = pymunk.ShapeFilter(categories=lamina_bits[seg.lamina], mask=mask)
+            self.shapes[seg.name] = shape
+            space.add(shape)
+        self.pivots, self.springs = [], []
+        for j in geo.joints:
+            a, b = self.bodies[j.parent], self.bodies[j.child]
+            pivot = pymunk.PivotJoint(a, b, tuple(j.anchor_m))
+            pivot.collide_bodies = False
+            rest = a.angle - b.angle   # undeformed relative angle, as pymunk defines it
+            spring = pymunk.DampedRotarySpring(a, b, rest, j.stiffness_Nm_per_rad, self.damping)
+            self.pivots.append(pivot)
+            self.springs.append(spring)
+            space.add(pivot, spring)
+        self._rest_angles = np.array([s.rest_angle for s in self.springs])
+        self._k = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
+        self.servo_body = None
+        self.servo = None
+        if self.pylon_mode == "servo":
+            self.servo_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            self.servo_body.position = self.base.position
+            self.servo = pymunk.GearJoint(self.servo_body, self.base, 0.0, 1.0)
+            space.add(self.servo_body, self.servo)
+        self.ground_shape = None
+        if ground:
+            thick = 0.05  # a thick slab: nothing tunnels through it
+            self.ground_shape = pymunk.Segment(space.static_body, (-5.0, ground_height - thick),
+                                               (5.0, ground_height - thick), thick)
+            self.ground_shape.friction = 1.0  # pymunk multiplies the two frictions
+            self.ground_shape.collision_type = _GROUND
+            self.ground_shape.filter = pymunk.ShapeFilter(categories=_CAT_GROUND)
+            space.add(self.ground_shape)
+        self.ground_height_m = ground_height
+        self.plate_body = None
+        self.plate_shape = None
+        handler = space.on_collision
+        handler(_GROUND, _FOOT, post_solve=self._on_ground)
+        handler(_PLATE, _FOOT, post_solve=self._on_plate)
+        if self.design.lamina_contact:
+            handler(_FOOT, _FOOT, post_solve=self._on_lamina)
+        self._markers_local = {}
+        for name, m in geo.markers.items():
+            self._markers_local[name] = (self.bodies[m.body],
+                                         self.bodies[m.body].world_to_local(tuple(m.position_m)))
+        if self.design.base.kind == "pylon":
+            self._ankle_local = self.base.world_to_local(self.design.base.ankle_m)
+            self._load_local = self.base.world_to_local(self.design.base.load_point_m)
+        else:
+            self._ankle_local = self.base.world_to_local(tuple(geo.segments[0].a))
+            self._load_local = self._ankle_local
+
+    # ----------------------------------------------------------- contacts
+    def _zero_accumulators(self):
+        return {"ground": np.zeros(3), "plate": np.zeros(3), "lamina": 0, "servo": 0.0, "dt": 0.0}
+
+    def _on_ground(self, arbiter, space, data):
+        j = arbiter.total_impulse
+        pts = arbiter.contact_point_set.points
+        if pts:
+            x = sum(p.point_a.x + p.point_b.x for p in pts) / (2 * len(pts))
+        else:
+            x = 0.0
+        acc = self._acc["ground"]
+        acc[0] += j.x
+        acc[1] += j.y
+        acc[2] += x * j.y
+
+    def _on_plate(self, arbiter, space, data):
+        j = arbiter.total_impulse
+        acc = self._acc["plate"]
+        acc[0] += j.x
+        acc[1] += j.y
+
+    def _on_lamina(self, arbiter, space, data):
+        self._acc["lamina"] += 1
+
+    # ------------------------------------------------------------- loads
+    def set_pylon_force(self, force_N) -> None:
+        """Force [N] (x, y, world frame) applied at the design's load point on the pylon."""
+        self._require_pylon("set_pylon_force")
+        fx, fy = v.finite("force_N[0]", force_N[0]), v.finite("force_N[1]", force_N[1])
+        if self.pylon_mode == "clamped" and (fx or fy):
+            raise ValueError("set_pylon_force: the pylon is 'clamped'; use pylon='servo' or 'free'")
+        self._pylon_force = (fx, fy)
+
+    def set_load(self, name: str, on: str, point_m, force_N) -> None:
+        """A dead load: ``force_N`` (world x, y) at the point of body ``on`` that is at
+        ``point_m`` in the undeformed design. ``on`` is a segment name or "base".
+        Replaces a load of the same ``name``."""
+        body = self.bodies[self.geometry.body_of(on)]
+        px, py = v.point("point_m", point_m)
+        fx, fy = v.point("force_N", force_N)
+        rb = self.geometry.bodies[self.geometry.body_of(on)]
+        local = (px - rb.centre_m[0], py - rb.centre_m[1])  # bodies start at angle 0
+        self._loads[name] = (body, local, (fx, fy))
+
+    def clear_loads(self) -> None:
+        self._loads.clear()
+        if self.design.base.kind == "pylon":
+            self._pylon_force = (0.0, 0.0)
+
+    def set_pylon_angle(self, angle_rad: float) -> None:
+        """Prescribed pylon angle [rad] reached at the end of the next :meth:`step`
+        (linear in time over it). For "clamped" the pylon rotates about the ankle
+        point; for "servo" the angle servo follows it; "free" refuses."""
+        self._require_pylon("set_pylon_angle")
+        if self.pylon_mode == "free":
+            raise ValueError("set_pylon_angle: the pylon is 'free'; use pylon='clamped' or 'servo'")
+        self._target_angle = v.finite("angle_rad", angle_rad)
+
+    def _require_pylon(self, what: str) -> None:
+        if self.design.base.kind != "pylon":
+            raise ValueError(f"{what}: design {self.design.name!r} has no pylon (base is a wall)")
+
+    # --------------------------------------------------------------- plate
+    def add_plate(self, normal, offset_m: float, friction: float = 0.3, half_length_m: float = 0.3) -> None:
+        """A rigid, kinematic plate: the line {x : n·x = offset} with the foot on the
+        side the unit ``normal`` points to. Move it with :meth:`move_plate`."""
+        n = np.array(v.point("normal", normal))
+        if np.linalg.norm(n) == 0:
+            raise ValueError("normal: must not be zero")
+        n /= np.linalg.norm(n)
+        v.finite("offset_m", offset_m)
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        thick = 0.02
+        centre = n * (offset_m - thick)
+        body.position = tuple(centre)
+        t = np.array([-n[1], n[0]]) * v.positive("half_length_m", half_length_m)
+        shape = pymunk.Segment(body, tuple(-t), tuple(t), thick)
+        shape.friction = v.non_negative("friction", friction) / max(self.ground_friction, 1e-9)
+        shape.collision_type = _PLATE
+        shape.filter = pymunk.ShapeFilter(categories=_CAT_PLATE)
+        self.space.add(body, shape)
+        self.plate_body, self.plate_shape, self._plate_normal = body, shape, n
+        self._plate_offset = float(offset_m)
+
+    def move_plate(self, offset_m: float) -> None:
+        """Move the plate along its normal to ``offset_m`` over the next :meth:`step`."""
+        if self.plate_body is None:
+            raise ValueError("move_plate: no plate; call add_plate first")
+        self._plate_target = v.finite("offset_m", offset_m)
+
+    # --------------------------------------------------------------- step
+    def step(self, duration_s: float) -> Sensors:
+        """Advance by ``duration_s`` in equal substeps no longer than the physics
+        step; returns the sensors at the end. Raises :class:`SimulationDiverged`."""
+        duration = v.positive("duration_s", duration_s)
+        n_sub = max(1, math.ceil(duration / self.physics_step_s - 1e-9))
+        dt = duration / n_sub
+        self._acc = acc = self._zero_accumulators()
+        space, base = self.space, self.base
+        loads = list(self._loads.values())
+        pylon_force = self._pylon_force
+        load_local = self._load_local
+        clamped_pylon = self.pylon_mode == "clamped" and self.design.base.kind == "pylon"
+        servo = self.servo
+        angle0 = base.angle if self.servo is None else self.servo_body.angle
+        rate = (self._target_angle - angle0) / duration if self.design.base.kind == "pylon" else 0.0
+        if self.pylon_mode == "free":
+            rate = 0.0
+        plate_rate = 0.0
+        if self.plate_body is not None and getattr(self, "_plate_target", None) is not None:
+            plate_rate = (self._plate_target - self._plate_offset) / duration
+            self.plate_body.velocity = tuple(self._plate_normal * plate_rate)
+        if servo is not None:
+            self.servo_body.angular_velocity = rate
+        servo_impulse = 0.0
+        for i in range(n_sub):
+            if clamped_pylon and rate != 0.0:
+                self._drive_clamped(angle0 + rate * i * dt, rate)
+            for body, local, force in loads:
+                body.apply_force_at_world_point(force, body.local_to_world(local))
+            if pylon_force[0] or pylon_force[1]:
+                base.apply_force_at_world_point(pylon_force, base.local_to_world(load_local))
+            space.step(dt)
+            if servo is not None:
+                servo_impulse += servo.impulse
+        if clamped_pylon and rate != 0.0:
+            self._drive_clamped(self._target_angle, 0.0)
+        if self.plate_body is not None:
+            self.plate_body.velocity = (0.0, 0.0)
+            if plate_rate:
+                self._plate_offset = self._plate_target
+                self.plate_body.position = tuple(self._plate_normal * (self._plate_offset - 0.02))
+            self._plate_target = None
+        acc["servo"] = servo_impulse
+        acc["dt"] = duration
+        self.time_s += duration
+        self._last = acc
+        self._last_dt = dt
+        self._check_divergence()
+        return self.sensors()
+
+    def _drive_clamped(self, angle: float, rate: float) -> None:
+        """Pose and velocity of a kinematic pylon rotating about the ankle point."""
+        base = self.base
+        ankle = np.array(self.design.base.ankle_m)
+        c, s = math.cos(angle), math.sin(angle)
+        r = self._base_centre0 - ankle
+        rx, ry = c * r[0] - s * r[1], s * r[0] + c * r[1]
+        base.angle = angle
+        base.position = (ankle[0] + rx, ankle[1] + ry)
+        base.angular_velocity = rate
+        base.velocity = (-rate * ry, rate * rx)
+
+    # ------------------------------------------------------------ sensors
+    def _marker_distances(self) -> dict[str, float]:
+        if "TibiaUpFront" not in self._markers_local:
+            return {}
+        ref = self.marker("TibiaUpFront")
+        out = {}
+        for key, name in (("back", "FootBack"), ("mid", "FootMid"), ("front", "FootFront")):
+            p = self.marker(name)
+            out[key] = math.hypot(p[0] - ref[0], p[1] - ref[1])
+        return out
+
+    def marker(self, name: str) -> tuple[float, float]:
+        """World position [m] of a design marker."""
+        if name not in self._markers_local:
+            raise ValueError(f"marker = {name!r}: unknown; allowed: {', '.join(self._markers_local)}")
+        body, local = self._markers_local[name]
+        p = body.local_to_world(local)
+        return (p.x, p.y)
+
+    def joint_angles(self) -> np.ndarray:
+        """Deformation of every joint [rad]: child rotation minus parent rotation."""
+        rel = np.array([s.a.angle - s.b.angle for s in self.springs])
+        return -(rel - self._rest_angles)
+
+    def spring_energy(self) -> float:
+        """Potential energy stored in the joint springs [J]."""
+        q = self.joint_angles()
+        return float(0.5 * np.sum(self._k * q * q))
+
+    def sensors(self) -> Sensors:
+        acc, duration = self._last, max(self._last["dt"], 1e-300)
+        g = acc["ground"]
+        fy, fx = g[1] / duration, g[0] / duration
+        in_contact = abs(g[1]) > 0.0
+        cop = float(g[2] / g[1]) if in_contact else None
+        plate = acc["plate"]
+        plate_force = 0.0
+        if self.plate_body is not None:
+            plate_force = float(-(plate[0] * self._plate_normal[0] + plate[1] * self._plate_normal[1]) / duration)
+        now = self._marker_distances()
+        deflection = {k: now[k] - self._unloaded_distance[k] for k in now}
+        ankle = self.base.local_to_world(self._ankle_local)
+        angle = self.base.angle
+        return Sensors(
+            time_s=self.time_s,
+            grf_vertical_N=float(fy * self._impulse_sign),
+            grf_horizontal_N=float(fx * self._impulse_sign),
+            cop_x_m=cop,
+            in_contact=in_contact,
+            pylon_angle_rad=float(angle),
+            pylon_angular_rate_rad_s=float(self.base.angular_velocity),
+            pylon_moment_Nm=float(acc["servo"] / duration),
+            ankle_m=(ankle.x, ankle.y),
+            markers_m={name: self.marker(name) for name in self._markers_local},
+            deflection_m=deflection,
+            joint_angles_rad=self.joint_angles(),
+            spring_energy_J=self.spring_energy(),
+            plate_force_N=plate_force * self._impulse_sign,
+            lamina_contact=acc["lamina"] > 0,
+        )
+
+    # pymunk reports an arbiter's impulse as applied to its first shape (the
+    # ground or the plate); the reaction on the foot is the opposite.
+    _impulse_sign = -1.0
+
+    def _check_divergence(self) -> None:
+        for i, body in enumerate(self.bodies):
+            x, y = body.position
+            vx, vy = body.velocity
+            if not all(map(math.isfinite, (x, y, vx, vy, body.angle, body.angular_velocity))):
+                raise SimulationDiverged(f"t = {self.time_s:.6f} s: body {i} has a non-finite state")
+            if abs(x) > 10.0 or abs(y) > 10.0:
+                raise SimulationDiverged(f"t = {self.time_s:.6f} s: body {i} left the 10 m box at ({x:.3g}, {y:.3g}) m")
+        tol = self.divergence_tolerance_m
+        for joint, pivot in zip(self.geometry.joints, self.pivots):
+            pa = pivot.a.local_to_world(pivot.anchor_a)
+            pb = pivot.b.local_to_world(pivot.anchor_b)
+            gap = math.hypot(pa.x - pb.x, pa.y - pb.y)
+            if gap > tol:
+                raise SimulationDiverged(
+                    f"t = {self.time_s:.6f} s: joint {joint.name} drifted {gap * 1e3:.3f} mm apart "
+                    f"(tolerance {tol * 1e3:.3f} mm); try a smaller physics_step_s or more iterations")
+
+    def joint_separation_max_m(self) -> float:
+        """Largest distance between the two anchors of any pivot joint [m]."""
+        gaps = [(p.a.local_to_world(p.anchor_a) - p.b.local_to_world(p.anchor_b)).length for p in self.pivots]
+        return float(max(gaps)) if gaps else 0.0
+
+    def kinetic_energy(self) -> float:
+        return float(sum(b.kinetic_energy for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC))
+
+    def set_drag_rate(self, drag_rate_per_s: float) -> None:
+        """Change the uniform velocity drag λ [1/s] (see the class doc)."""
+        rate = v.non_negative("drag_rate_per_s", drag_rate_per_s)
+        if rate > 700.0:
+            raise ValueError(f"drag_rate_per_s = {drag_rate_per_s}: must be <= 700")
+        self.drag_rate_per_s = rate
+        self.space.damping = math.exp(-rate)
+
+    def settle(self, max_time_s: float = 2.0, speed_tolerance_m_s: float = 1e-5,
+               drag_rate_per_s: float = 300.0, bias_tolerance: float = 1e-5,
+               check_every_s: float = 0.005) -> Sensors:
+        """Step with the loads held until the foot is at rest; returns the sensors.
+
+        Settling uses a uniform velocity drag. pymunk applies it after the spring
+        impulses of a step, which biases the static equilibrium: spring deflections
+        come out too large by the factor e^(λ·dt). So the drag starts at
+        ``drag_rate_per_s`` and is cut tenfold each time the foot is at rest,
+        until λ·dt < ``bias_tolerance``; then the drag is restored to its value
+        before the call. ``extra["settled"]`` says whether rest was reached
+        within ``max_time_s`` of simulated time.
+        """
+        v.positive("max_time_s", max_time_s)
+        v.positive("speed_tolerance_m_s", speed_tolerance_m_s)
+        v.positive("bias_tolerance", bias_tolerance)
+        before = self.drag_rate_per_s
+        rate = min(v.non_negative("drag_rate_per_s", drag_rate_per_s), 700.0)
+        elapsed, settled = 0.0, False
+        self.set_drag_rate(rate)
+        try:
+            while elapsed < max_time_s:
+                sensors = self.step(check_every_s)
+                elapsed += check_every_s
+                speed = max(b.velocity.length for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC)
+                if speed < speed_tolerance_m_s:
+                    if rate * self._last_dt < bias_tolerance:
+                        settled = True
+                        break
+                    rate = rate / 10.0
+                    self.set_drag_rate(rate)
+        finally:
+            self.set_drag_rate(before)
+        sensors.extra["settled"] = settled
+        sensors.extra["max_speed_m_s"] = speed
+        sensors.extra["settle_time_s"] = elapsed
+        return sensors
