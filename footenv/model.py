@@ -165,6 +165,8 @@ class FootModel:
             space.add(body)
         self.base = self.bodies[BASE]
         self._base_centre0 = np.array(self.base.position)
+        self._ankle_world0 = (np.array(self.design.base.ankle_m) if self.design.base.kind == "pylon"
+                              else np.array(geo.segments[0].a))
         self.shapes: dict[str, pymunk.Segment] = {}
         lamina_bits = {lam.name: _CAT_LAMINA0 << i for i, lam in enumerate(self.design.laminas)}
         all_laminas = sum(lamina_bits.values())
@@ -373,7 +375,7 @@ class FootModel:
     def _drive_clamped(self, angle: float, rate: float) -> None:
         """Pose and velocity of a kinematic pylon rotating about the ankle point."""
         base = self.base
-        ankle = np.array(self.design.base.ankle_m)
+        ankle = self._ankle_world0
         c, s = math.cos(angle), math.sin(angle)
         r = self._base_centre0 - ankle
         rx, ry = c * r[0] - s * r[1], s * r[0] + c * r[1]
@@ -382,7 +384,40 @@ class FootModel:
         base.angular_velocity = rate
         base.velocity = (-rate * ry, rate * rx)
 
-    # ------------------------------------------------------------ sensors
+    # ------------------------------------------------------------- pose
+    def place(self, pylon_angle_rad: float = 0.0, clearance_m: float = 0.0) -> None:
+        """Put the undeformed foot, at rest, rotated by ``pylon_angle_rad`` about the
+        ankle and lowered so that its lowest sole point is ``clearance_m`` above
+        the ground. Resets time, loads' history and the prescribed angle."""
+        self._require_pylon("place")
+        angle = v.finite("pylon_angle_rad", pylon_angle_rad)
+        clearance = v.non_negative("clearance_m", clearance_m)
+        ankle = np.array(self.design.base.ankle_m)
+        c, s = math.cos(angle), math.sin(angle)
+        rot = np.array([[c, -s], [s, c]])
+        lowest = math.inf
+        for seg in self.geometry.segments:
+            for node in (seg.a, seg.b):
+                y = (ankle + rot @ (node - ankle))[1] - seg.thickness_m / 2
+                lowest = min(lowest, y)
+        shift = np.array([0.0, self.ground_height_m + clearance - lowest])
+        for rb, body in zip(self.geometry.bodies, self.bodies):
+            body.angle = angle
+            body.position = tuple(ankle + rot @ (rb.centre_m - ankle) + shift)
+            body.velocity = (0.0, 0.0)
+            body.angular_velocity = 0.0
+        if self.servo_body is not None:
+            self.servo_body.angle = angle
+            self.servo_body.angular_velocity = 0.0
+        self._place_shift = shift
+        self._base_centre0 = np.array(self.geometry.bodies[BASE].centre_m) + shift
+        self._ankle_world0 = ankle + shift
+        self._target_angle = angle
+        self.time_s = 0.0
+        for body in self.bodies:
+            self.space.reindex_shapes_for_body(body)
+
+
     def _marker_distances(self) -> dict[str, float]:
         if "TibiaUpFront" not in self._markers_local:
             return {}

@@ -1,0 +1,1 @@
+"""Command-line sub-commands: argument parsing and output only, no physics."""

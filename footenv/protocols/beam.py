@@ -1,0 +1,102 @@
+"""Cantilever validation (§2.2): tip deflection of the segmented beam against theory.
+
+The shipped ``beam`` design (L = 1 m, W = H = 0.1 m, E = 134 GPa) is clamped at
+x = 0 and loaded at its free end by a vertical force ramped up slowly, then held
+until the beam is at rest. Gravity is off, as in beam theory's P·L³/(3·E·J).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+from ..design import load_design
+from ..model import FootModel
+from ..stiffness import LAWS, second_moment_of_area
+from .. import validation as v
+
+
+@dataclass
+class BeamCase:
+    segments: int
+    tip_deflection_m: float
+    error_percent: float
+    physics_step_s: float
+    settled: bool
+    wall_time_s: float
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class BeamResult:
+    law: str
+    load_N: float
+    length_m: float
+    young_modulus_Pa: float
+    theory_tip_deflection_m: float
+    results: list[BeamCase] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        out = {k: val for k, val in self.__dict__.items() if k != "results"}
+        out["results"] = [c.to_dict() for c in self.results]
+        return out
+
+
+def beam_tip_deflection(segments: int, law: str = "analytic", load_N: float = 1000.0,
+                        design: str = "beam", ramp_s: float = 0.1) -> BeamCase:
+    """Settled tip deflection [m] (downward positive) of the beam cut in ``segments``."""
+    n = v.positive_int("segments", segments)
+    v.choice("law", law, LAWS)
+    load = v.positive("load_N", load_N)
+    base = load_design(design)
+    lamina = base.laminas[0].name
+    d = base.with_changes(segments={lamina: n})
+    d = dataclasses.replace(d, stiffness_law=law)
+    start = time.perf_counter()
+    model = FootModel(d, gravity=False, ground=False)
+    tip_segment = f"sr{n}"
+    tip = model.geometry.segment(tip_segment).b
+    model.set_drag_rate(min(300.0, 1e-3 / model.physics_step_s))
+    ramp_steps = 20
+    for i in range(1, ramp_steps + 1):
+        model.set_load("tip", tip_segment, tuple(tip), (0.0, -load * i / ramp_steps))
+        model.step(ramp_s / ramp_steps)
+    sensors = model.settle()
+    x, y = model.marker("Tip") if "Tip" in model.geometry.markers else (None, None)
+    deflection = -(y - tip[1])
+    length, width, thickness = _beam_dimensions(d)
+    theory = load * length**3 / (3 * model.young_modulus_Pa * second_moment_of_area(width, thickness))
+    return BeamCase(n, float(deflection), float(100.0 * (deflection - theory) / theory),
+                    model.physics_step_s, bool(sensors.extra["settled"]), time.perf_counter() - start)
+
+
+def _beam_dimensions(design) -> tuple[float, float, float]:
+    lam = design.laminas[0]
+    if len(set(lam.width_m)) != 1 or len(set(lam.thickness_m)) != 1 or len(lam.polyline_m) != 2:
+        raise ValueError(f"design {design.name!r}: the beam test needs a straight, uniform beam")
+    (x0, y0), (x1, y1) = lam.polyline_m
+    return float(((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5), lam.width_m[0], lam.thickness_m[0]
+
+
+def run_beam(segments=(1, 2, 5, 10, 20), law: str = "analytic", load_N: float = 1000.0,
+             design: str = "beam", progress: bool = False) -> BeamResult:
+    """The beam test for every segment count."""
+    if not segments:
+        raise ValueError("segments: give at least one segment count")
+    counts = [v.positive_int("segments", n) for n in segments]
+    v.choice("law", law, LAWS)
+    d = load_design(design)
+    length, width, thickness = _beam_dimensions(d)
+    e = d.material.young_modulus_Pa
+    theory = v.positive("load_N", load_N) * length**3 / (3 * e * second_moment_of_area(width, thickness))
+    result = BeamResult(law, float(load_N), length, e, theory)
+    iterator = counts
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(counts, desc=f"beam ({law})", unit="case")
+    for n in iterator:
+        result.results.append(beam_tip_deflection(n, law, load_N, design))
+    return result

@@ -1,0 +1,276 @@
+"""Stance replay: drive the foot through one stance phase of stance data.
+
+Two modes:
+
+``contact`` (default)
+    The pylon angle is prescribed (servo), the body-weight load of the stance
+    data is applied at the pylon load point (vertical, and optionally the AP
+    component), and the foot meets the ground through contact. GRF and COP are
+    outputs of the simulation.
+``prescribed-grf`` (the thesis' method, chapter 5)
+    The ankle is fixed and the pylon angle prescribed; the GRF of the data is
+    applied to the sole segments chosen by the data's COP, with the thesis'
+    second strategy: each segment's share of the load ramps down over the last
+    30 % of its dwell time while the next segment's ramps up, total unchanged.
+
+Both record, every control step: GRF, COP, the three marker deflections, joint
+angles and the pylon moment; the roll-over shape is fitted afterwards.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis.rollover import rollover_shape
+from ..model import FootModel, Sensors
+from ..stance import StanceData, load_stance, validate_body_weight
+from .. import validation as v
+
+MODES = ("contact", "prescribed-grf")
+RAMP_FRACTION = 0.7  # §5: a segment's load starts to hand over at 70 % of its dwell time
+DEFAULT_BODY_WEIGHT_N = 80.0 * 9.81
+
+
+def pylon_load_N(stance: StanceData, t_s: float, body_weight_N: float,
+                 include_ap: bool = True, load_scale: float = 1.0) -> tuple[float, float]:
+    """Force [N] (x, y) the body applies to the pylon at time ``t_s`` of the stance.
+
+    It is the opposite of the data's GRF on the foot: down by vGRF, and back by
+    the AP GRF when ``include_ap``.
+    """
+    ref = stance.interpolate(t_s)
+    bw = validate_body_weight(body_weight_N)
+    scale = v.non_negative("load_scale", load_scale)
+    fx = -ref["grf_ap_bw"] * bw * scale if include_ap else 0.0
+    return fx, -ref["grf_vertical_bw"] * bw * scale
+
+
+def foot_length_m(model: FootModel) -> tuple[float, float]:
+    """Heel-end and toe-end x [m] of the undeformed sole, in the design frame."""
+    xs = []
+    for name in model.geometry.sole or [s.name for s in model.geometry.segments]:
+        seg = model.geometry.segment(name)
+        xs += [seg.a[0] - seg.thickness_m / 2, seg.b[0] - seg.thickness_m / 2,
+               seg.a[0] + seg.thickness_m / 2, seg.b[0] + seg.thickness_m / 2]
+    return float(min(xs)), float(max(xs))
+
+
+@dataclass
+class ReplayResult:
+    mode: str
+    design: str
+    young_modulus_Pa: float
+    damping_Nms_per_rad: float
+    body_weight_N: float
+    synthetic_data: bool
+    data_source: str
+    control_step_s: float
+    physics_step_s: float
+    time_s: list = field(default_factory=list)
+    pylon_angle_rad: list = field(default_factory=list)
+    applied_vertical_N: list = field(default_factory=list)
+    applied_horizontal_N: list = field(default_factory=list)
+    grf_vertical_N: list = field(default_factory=list)
+    grf_horizontal_N: list = field(default_factory=list)
+    cop_m: list = field(default_factory=list)          # x of the COP [m], None without contact
+    cop_reference_m: list = field(default_factory=list)   # reference COP, foot frame
+    cop_foot_m: list = field(default_factory=list)        # simulated COP, foot frame
+    ankle_m: list = field(default_factory=list)
+    deflection_m: dict = field(default_factory=lambda: {"back": [], "mid": [], "front": []})
+    joint_angles_rad: list = field(default_factory=list)
+    pylon_moment_Nm: list = field(default_factory=list)
+    lamina_contact: list = field(default_factory=list)
+    ros: dict = field(default_factory=dict)
+    metrics: dict = field(default_factory=dict)
+    wall_time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        out = dict(self.__dict__)
+        out["joint_angles_rad"] = [list(map(float, q)) for q in self.joint_angles_rad]
+        return out
+
+
+def cop_in_foot_frame(model: FootModel, cop_x_m: float | None) -> float | None:
+    """x [m] of a ground COP in the undeformed design frame of the pylon (the foot frame)."""
+    if cop_x_m is None:
+        return None
+    local = model.base.world_to_local((cop_x_m, model.ground_height_m))
+    return float(local.x + model.geometry.bodies[0].centre_m[0])
+
+
+def _record(result: ReplayResult, s: Sensors, applied: tuple[float, float], cop_ref: float,
+            cop_foot: float | None) -> None:
+    result.time_s.append(s.time_s)
+    result.pylon_angle_rad.append(s.pylon_angle_rad)
+    result.applied_horizontal_N.append(applied[0])
+    result.applied_vertical_N.append(applied[1])
+    result.grf_vertical_N.append(s.grf_vertical_N)
+    result.grf_horizontal_N.append(s.grf_horizontal_N)
+    result.cop_m.append(s.cop_x_m)
+    result.cop_reference_m.append(cop_ref)
+    result.cop_foot_m.append(cop_foot)
+    result.ankle_m.append(list(s.ankle_m))
+    for key in ("back", "mid", "front"):
+        result.deflection_m[key].append(s.deflection_m[key])
+    result.joint_angles_rad.append(s.joint_angles_rad)
+    result.pylon_moment_Nm.append(s.pylon_moment_Nm)
+    result.lamina_contact.append(bool(s.lamina_contact))
+
+
+def sole_schedule(model: FootModel, stance: StanceData, times_s: np.ndarray) -> np.ndarray:
+    """Weights (n_times x n_sole) of each sole segment in carrying the GRF (rows sum to 1).
+
+    Strategy 2 of §5: the segment under the reference COP carries the load; over
+    the last 30 % of its dwell its share ramps linearly to the next segment.
+    """
+    sole = model.geometry.sole
+    if not sole:
+        raise ValueError(f"design {model.design.name!r} has no sole_segments: prescribed-grf needs them")
+    heel_x, toe_x = foot_length_m(model)
+    mids = np.array([model.geometry.segment(n).midpoint[0] for n in sole])
+    order = np.argsort(mids)
+    edges = np.concatenate([[heel_x], 0.5 * (mids[order][1:] + mids[order][:-1]), [toe_x]])
+    cop_x = heel_x + stance.cop_fraction * (toe_x - heel_x)
+    seg_at_sample = np.clip(np.searchsorted(edges, cop_x, side="right") - 1, 0, len(sole) - 1)
+    # dwell runs over the data samples
+    runs = []  # (segment rank, t_start, t_end)
+    start = 0
+    for i in range(1, len(seg_at_sample) + 1):
+        if i == len(seg_at_sample) or seg_at_sample[i] != seg_at_sample[start]:
+            t_end = stance.time_s[i] if i < len(seg_at_sample) else stance.time_s[-1]
+            runs.append((int(seg_at_sample[start]), float(stance.time_s[start]), float(t_end)))
+            start = i
+    weights = np.zeros((len(times_s), len(sole)))
+    for k, t in enumerate(times_s):
+        for r, (rank, t0, t1) in enumerate(runs):
+            if t0 <= t <= t1 or (r == len(runs) - 1 and t >= t0):
+                ramp_start = t0 + RAMP_FRACTION * (t1 - t0)
+                if r + 1 < len(runs) and t > ramp_start and t1 > ramp_start:
+                    share = (t - ramp_start) / (t1 - ramp_start)
+                    weights[k, order[rank]] += 1.0 - share
+                    weights[k, order[runs[r + 1][0]]] += share
+                else:
+                    weights[k, order[rank]] += 1.0
+                break
+    return weights
+
+
+def replay(mode: str = "contact", stance: StanceData | str | None = None, *, design="variflex",
+           young_modulus_Pa: float | None = None, damping_Nms_per_rad: float | None = None,
+           body_weight_N: float = DEFAULT_BODY_WEIGHT_N, include_ap: bool = True,
+           control_step_s: float = 0.01, physics_step_s: float | None = None,
+           inertia_scale: float = 1.0, progress: bool = False) -> ReplayResult:
+    """Replay one stance phase; see the module doc for the two modes."""
+    v.choice("mode", mode, MODES)
+    data = stance if isinstance(stance, StanceData) else load_stance(stance)
+    bw = validate_body_weight(body_weight_N)
+    dt_c = v.positive("control_step_s", control_step_s)
+    start = time.perf_counter()
+    model = FootModel(design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping_Nms_per_rad,
+                      pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
+                      physics_step_s=physics_step_s, inertia_scale=inertia_scale)
+    n_steps = max(1, int(round(data.duration_s / dt_c)))
+    times = np.linspace(0.0, data.duration_s, n_steps + 1)
+    heel_x, toe_x = foot_length_m(model)
+    model.place(float(data.pylon_angle_rad[0]))
+    result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
+                          data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s)
+    weights = sole_schedule(model, data, times) if mode == "prescribed-grf" else None
+    sole = model.geometry.sole
+    iterator = range(1, n_steps + 1)
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(iterator, desc=f"replay ({mode})", unit="step")
+    for k in iterator:
+        t0, t1 = times[k - 1], times[k]
+        ref = data.interpolate(t1)
+        model.set_pylon_angle(ref["pylon_angle_rad"])
+        if mode == "contact":
+            applied = pylon_load_N(data, 0.5 * (t0 + t1), bw, include_ap)
+            model.set_pylon_force(applied)
+            grf_applied = (-applied[0], -applied[1])
+        else:
+            mid = data.interpolate(0.5 * (t0 + t1))
+            fy = mid["grf_vertical_bw"] * bw
+            fx = mid["grf_ap_bw"] * bw if include_ap else 0.0
+            w = 0.5 * (weights[k - 1] + weights[k])
+            for name, share in zip(sole, w):
+                seg = model.geometry.segment(name)
+                model.set_load(name, name, tuple(seg.midpoint), (fx * share, fy * share))
+            grf_applied = (fx, fy)
+        s = model.step(t1 - t0)
+        if mode == "prescribed-grf":
+            s = _with_applied_grf(model, s, sole, w, grf_applied)
+            cop_foot = float(np.dot(w, [model.geometry.segment(n).midpoint[0] for n in sole]) / np.sum(w))
+        else:
+            cop_foot = cop_in_foot_frame(model, s.cop_x_m)
+        cop_ref = heel_x + ref["cop_fraction"] * (toe_x - heel_x)
+        _record(result, s, (-grf_applied[0], -grf_applied[1]), cop_ref, cop_foot)
+    result.wall_time_s = time.perf_counter() - start
+    _finish(result, model, data, heel_x, toe_x)
+    return result
+
+
+def _with_applied_grf(model: FootModel, s: Sensors, sole, weights, grf) -> Sensors:
+    """In prescribed-grf mode the GRF is an input: report it, and its COP on the moving sole."""
+    xs = []
+    for name in sole:
+        seg = model.geometry.segment(name)
+        body = model.bodies[seg.body]
+        local = tuple(seg.midpoint - model.geometry.bodies[seg.body].centre_m)
+        xs.append(body.local_to_world(local).x)
+    s.grf_vertical_N, s.grf_horizontal_N = grf[1], grf[0]
+    s.cop_x_m = float(np.dot(weights, xs) / np.sum(weights)) if np.sum(weights) > 0 else None
+    s.in_contact = True
+    return s
+
+
+def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: float, toe_x: float) -> None:
+    grf = np.array(result.grf_vertical_N)
+    applied = -np.array(result.applied_vertical_N)
+    has_cop = np.array([c is not None for c in result.cop_m])
+    loaded = has_cop & (applied > 0.2 * result.body_weight_N)
+    metrics = {}
+    if loaded.sum() >= 3:
+        cop = np.array([c if c is not None else np.nan for c in result.cop_m])
+        angle = np.array(result.pylon_angle_rad)
+        ankle = np.array(result.ankle_m)
+        ros_x, ros_y, fit = rollover_shape(cop[loaded], model.ground_height_m, ankle[loaded, 0],
+                                           ankle[loaded, 1], angle[loaded])
+        result.ros = {**fit.to_dict(), "points_m": [[float(a), float(b)] for a, b in zip(ros_x, ros_y)]}
+        cop_foot = np.array([c if c is not None else np.nan for c in result.cop_foot_m])
+        err = cop_foot[loaded] - np.array(result.cop_reference_m)[loaded]
+        metrics["cop_rmse_percent_foot"] = float(100 * np.sqrt(np.mean(err**2)) / (toe_x - heel_x))
+    if result.mode == "contact":
+        mask = applied > 0.2 * result.body_weight_N
+        metrics["grf_vertical_rms_error_N"] = float(np.sqrt(np.mean((grf[mask] - applied[mask]) ** 2)))
+        metrics["grf_vertical_rms_error_percent_bw"] = 100 * metrics["grf_vertical_rms_error_N"] / result.body_weight_N
+        metrics["grf_vertical_mean_ratio"] = float(np.mean(grf[mask]) / np.mean(applied[mask]))
+    metrics["rocker_effect"] = _rocker(result, data)
+    metrics["lamina_contact_fraction"] = float(np.mean(result.lamina_contact))
+    metrics["foot_heel_x_m"], metrics["foot_toe_x_m"] = heel_x, toe_x
+    result.metrics = metrics
+
+
+def _rocker(result: ReplayResult, data: StanceData) -> dict:
+    """Signs of the marker deflections under heel load and under forefoot load.
+
+    The real foot's rocker effect (§5.2): under heel load FootBack approaches the
+    pylon (negative deflection) while FootFront moves away (positive); under
+    forefoot load the reverse.
+    """
+    t = np.array(result.time_s)
+    cop_fraction = np.interp(t, data.time_s, data.cop_fraction)
+    back, front = np.array(result.deflection_m["back"]), np.array(result.deflection_m["front"])
+    heel = cop_fraction < 0.35
+    fore = cop_fraction > 0.7
+    out = {"heel_back_mean_m": float(back[heel].mean()) if heel.any() else None,
+           "heel_front_mean_m": float(front[heel].mean()) if heel.any() else None,
+           "fore_back_mean_m": float(back[fore].mean()) if fore.any() else None,
+           "fore_front_mean_m": float(front[fore].mean()) if fore.any() else None}
+    out["shown"] = bool(heel.any() and fore.any() and out["heel_back_mean_m"] < 0 < out["heel_front_mean_m"]
+                        and out["fore_front_mean_m"] < 0 < out["fore_back_mean_m"])
+    return out
