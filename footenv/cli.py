@@ -12,6 +12,7 @@ import sys
 
 # name -> (module, help)
 COMMANDS = {
+    "replay": ("footenv.commands.replay", "replay one stance phase (the main job)"),
     "beam": ("footenv.commands.beam", "cantilever validation against beam theory"),
 }
 

@@ -64,6 +64,7 @@ class Joint:
     child: int
     anchor_m: np.ndarray
     stiffness_Nm_per_rad: float
+    group: str = ""         # stiffness group: its lamina's name, or "junction" (see build_geometry)
 
 
 @dataclass(frozen=True)
@@ -110,6 +111,11 @@ class FootGeometry:
                 order.append(j)
                 queue.append(j.child)
         return order
+
+    @property
+    def stiffness_groups(self) -> list[str]:
+        """Names accepted by ``build_geometry(stiffness_scale=...)`` for this design."""
+        return stiffness_group_names(self.design)
 
     @property
     def lamina_length_m(self) -> dict[str, float]:
@@ -162,17 +168,55 @@ def _lamina_nodes(design: Design) -> dict[str, np.ndarray]:
     return nodes
 
 
+JUNCTION_GROUP = "junction"
+
+
+def stiffness_group_names(design: Design) -> list[str]:
+    """Stiffness groups of a design: its lamina names, then ``"junction"`` if a
+    rigid body carries segments of two laminas (a weld)."""
+    names = [lam.name for lam in design.laminas]
+    lamina_of, index = {}, 1
+    for lam in design.laminas:
+        for _ in range(lam.segments):
+            lamina_of[f"sr{index}"] = lam.name
+            index += 1
+    across = any(lamina_of[a] != lamina_of[b] for a, b in design.junction.welds)
+    return names + [JUNCTION_GROUP] if across else names
+
+
+def _check_stiffness_scale(design: Design, stiffness_scale) -> dict[str, float]:
+    if stiffness_scale is None:
+        return {}
+    if not isinstance(stiffness_scale, dict):
+        raise ValueError(f"stiffness_scale = {stiffness_scale!r}: expected a dict "
+                         "{group name: factor}")
+    allowed = stiffness_group_names(design)
+    out = {}
+    for name, factor in stiffness_scale.items():
+        if name not in allowed:
+            raise ValueError(f"stiffness_scale: group {name!r} is unknown for design {design.name!r}; "
+                             f"allowed: {', '.join(allowed)}")
+        out[name] = v.positive(f"stiffness_scale[{name!r}]", factor)
+    return out
+
+
 def build_geometry(design: Design | str = "variflex", *, young_modulus_Pa: float | None = None,
-                   density_scale: float = 1.0) -> FootGeometry:
+                   density_scale: float = 1.0, stiffness_scale: dict[str, float] | None = None) -> FootGeometry:
     """Assemble the segment chain of a design.
 
     ``young_modulus_Pa`` overrides the design's material; ``density_scale``
     multiplies every segment mass and moment (inertia scaling, see the model).
+    ``stiffness_scale`` multiplies joint stiffnesses by group (parameter fitting):
+    ``{"keel": 1.0, "heel": 1.0, "junction": 1.0}``. A joint belongs to
+    ``"junction"`` if its parent or child body carries segments of more than one
+    lamina (the welded bodies), otherwise to the lamina of its distal segment.
+    Missing groups keep factor 1.
     """
     design = load_design(design) if not isinstance(design, Design) else design
     e_mod = design.material.young_modulus_Pa if young_modulus_Pa is None else \
         v.positive("young_modulus_Pa", young_modulus_Pa)
     v.positive("density_scale", density_scale)
+    scale = _check_stiffness_scale(design, stiffness_scale)
     rho = design.material.density_kg_m3 * density_scale
     lamina_nodes = _lamina_nodes(design)
 
@@ -220,6 +264,9 @@ def build_geometry(design: Design | str = "variflex", *, young_modulus_Pa: float
 
     # Joints: every segment to its proximal neighbour (the base for the first
     # lamina's root), unless both are on the same body.
+    body_laminas: dict[int, set[str]] = {}
+    for seg in segments:
+        body_laminas.setdefault(seg.body, set()).add(seg.lamina)
     joints = []
     extra_k = {}
     if design.junction.merge_weld_stiffness:
@@ -237,7 +284,10 @@ def build_geometry(design: Design | str = "variflex", *, young_modulus_Pa: float
         if parent == seg.body:
             continue
         k = stiffness[seg.name] + extra_k.get(seg.name, 0.0)
-        joints.append(Joint(f"j{seg.index + 1}", seg.name, parent, seg.body, seg.a.copy(), k))
+        at_weld = len(body_laminas.get(parent, ())) > 1 or len(body_laminas[seg.body]) > 1
+        group = JUNCTION_GROUP if at_weld else seg.lamina
+        k *= scale.get(group, 1.0)
+        joints.append(Joint(f"j{seg.index + 1}", seg.name, parent, seg.body, seg.a.copy(), k, group))
 
     bodies = _rigid_bodies(design, segments, len(root_to_body))
     geometry = FootGeometry(design, segments, bodies, joints, {}, list(design.sole_segments), lamina_nodes)

@@ -78,7 +78,8 @@ class Sensors:
     deflection_m: dict[str, float]   # back, mid, front: distance to TibiaUpFront minus unloaded
     joint_angles_rad: np.ndarray     # deformation of every joint, geometry.joints order
     spring_energy_J: float
-    plate_force_N: float = 0.0       # along the plate normal, foot on plate (bench tests)
+    plate_force_N: float = 0.0       # plate on foot along the plate normal, > 0 pressing (bench tests)
+    plate_cop_m: tuple[float, float] | None = None  # centre of pressure on the plate; None without contact
     lamina_contact: bool = False
     extra: dict = field(default_factory=dict)
 
@@ -101,6 +102,8 @@ class FootModel:
         tests only; 0 (default) for dynamics. It biases static deflections by the
         factor e^(λ·dt) (see :meth:`settle`), so keep λ·dt ≪ 0.01.
     divergence_tolerance_m: largest allowed joint separation.
+    stiffness_scale: joint stiffness factors by group, e.g. ``{"keel": 1.0, "heel": 1.0,
+        "junction": 1.0}`` (see :func:`footenv.geometry.build_geometry`); default none.
     """
 
     def __init__(self, design: Design | str = "variflex", *, young_modulus_Pa: float | None = None,
@@ -108,7 +111,8 @@ class FootModel:
                  ground: bool = True, ground_height_m: float = 0.0, ground_friction: float = 0.8,
                  physics_step_s: float | None = None, step_safety: float = 0.5, iterations: int = 20,
                  inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
-                 divergence_tolerance_m: float | None = None):
+                 divergence_tolerance_m: float | None = None,
+                 stiffness_scale: dict[str, float] | None = None):
         self.design = load_design(design) if not isinstance(design, Design) else design
         if young_modulus_Pa is not None:
             v.positive("young_modulus_Pa", young_modulus_Pa)
@@ -120,7 +124,8 @@ class FootModel:
                              "which is always 'clamped'")
         self.inertia_scale = v.positive("inertia_scale", inertia_scale)
         self.geometry: FootGeometry = build_geometry(self.design, young_modulus_Pa=young_modulus_Pa,
-                                                     density_scale=self.inertia_scale)
+                                                     density_scale=self.inertia_scale,
+                                                     stiffness_scale=stiffness_scale)
         self.young_modulus_Pa = (self.design.material.young_modulus_Pa if young_modulus_Pa is None
                                  else float(young_modulus_Pa))
         self.damping = (self.design.material.damping_Nms_per_rad if damping_Nms_per_rad is None
@@ -251,6 +256,13 @@ class FootModel:
         acc = self._acc["plate"]
         acc[0] += j.x
         acc[1] += j.y
+        pts = arbiter.contact_point_set.points
+        if pts:
+            n = self._plate_normal
+            x = sum(p.point_a.x + p.point_b.x for p in pts) / (2 * len(pts))
+            y = sum(p.point_a.y + p.point_b.y for p in pts) / (2 * len(pts))
+            # tangent coordinate t = (-n_y, n_x)·point, weighted by the normal impulse
+            acc[2] += (-n[1] * x + n[0] * y) * (j.x * n[0] + j.y * n[1])
 
     def _on_lamina(self, arbiter, space, data):
         self._acc["lamina"] += 1
@@ -296,10 +308,14 @@ class FootModel:
     # --------------------------------------------------------------- plate
     def add_plate(self, normal, offset_m: float, friction: float = 0.3, half_length_m: float = 0.3) -> None:
         """A rigid, kinematic plate: the line {x : n·x = offset} with the foot on the
-        side the unit ``normal`` points to. Move it with :meth:`move_plate`."""
+        side the unit ``normal`` points to. Move it with :meth:`move_plate`.
+        ``friction`` is the plate-foot friction coefficient; the plate spans
+        ``half_length_m`` either side of the point of the line nearest the origin."""
+        if self.plate_body is not None:
+            raise ValueError("add_plate: the model already has a plate; move it with move_plate")
         n = np.array(v.point("normal", normal))
         if np.linalg.norm(n) == 0:
-            raise ValueError("normal: must not be zero")
+            raise ValueError(f"normal = {normal!r}: must not be the zero vector")
         n /= np.linalg.norm(n)
         v.finite("offset_m", offset_m)
         body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
@@ -308,7 +324,12 @@ class FootModel:
         body.position = tuple(centre)
         t = np.array([-n[1], n[0]]) * v.positive("half_length_m", half_length_m)
         shape = pymunk.Segment(body, tuple(-t), tuple(t), thick)
-        shape.friction = v.non_negative("friction", friction) / max(self.ground_friction, 1e-9)
+        friction = v.non_negative("friction", friction)
+        if friction > 0.0 and self.ground_friction == 0.0:
+            raise ValueError(f"friction = {friction}: the foot's shapes are frictionless "
+                             "(ground_friction = 0), so the plate friction can only be 0")
+        # pymunk multiplies the two shapes' coefficients; the foot's is ground_friction
+        shape.friction = friction / self.ground_friction if friction > 0.0 else 0.0
         shape.collision_type = _PLATE
         shape.filter = pymunk.ShapeFilter(categories=_CAT_PLATE)
         self.space.add(body, shape)
@@ -436,6 +457,16 @@ class FootModel:
         p = body.local_to_world(local)
         return (p.x, p.y)
 
+    def segment_endpoints(self) -> np.ndarray:
+        """World positions [m] of every segment's proximal and distal node, shape (n, 2, 2)."""
+        out = np.empty((len(self.geometry.segments), 2, 2))
+        for i, seg in enumerate(self.geometry.segments):
+            shape = self.shapes[seg.name]
+            body = shape.body
+            a, b = body.local_to_world(shape.a), body.local_to_world(shape.b)
+            out[i] = ((a.x, a.y), (b.x, b.y))
+        return out
+
     def joint_angles(self) -> np.ndarray:
         """Deformation of every joint [rad]: child rotation minus parent rotation."""
         rel = np.array([s.a.angle - s.b.angle for s in self.springs])
@@ -453,9 +484,15 @@ class FootModel:
         in_contact = abs(g[1]) > 0.0
         cop = float(g[2] / g[1]) if in_contact else None
         plate = acc["plate"]
-        plate_force = 0.0
+        plate_force, plate_cop = 0.0, None
         if self.plate_body is not None:
-            plate_force = float(-(plate[0] * self._plate_normal[0] + plate[1] * self._plate_normal[1]) / duration)
+            n = self._plate_normal
+            normal_impulse = plate[0] * n[0] + plate[1] * n[1]   # on the plate, see _impulse_sign
+            plate_force = float(normal_impulse / duration)
+            if normal_impulse != 0.0:
+                t = plate[2] / normal_impulse
+                plate_cop = (float(n[0] * self._plate_offset - n[1] * t),
+                             float(n[1] * self._plate_offset + n[0] * t))
         now = self._marker_distances()
         deflection = {k: now[k] - self._unloaded_distance[k] for k in now}
         ankle = self.base.local_to_world(self._ankle_local)
@@ -475,6 +512,7 @@ class FootModel:
             joint_angles_rad=self.joint_angles(),
             spring_energy_J=self.spring_energy(),
             plate_force_N=plate_force * self._impulse_sign,
+            plate_cop_m=plate_cop,
             lamina_contact=acc["lamina"] > 0,
         )
 

@@ -17,6 +17,9 @@ from ..stiffness import LAWS, second_moment_of_area
 from .. import validation as v
 
 
+MAX_STEP_S = 2e-5
+
+
 @dataclass
 class BeamCase:
     segments: int
@@ -57,6 +60,9 @@ def beam_tip_deflection(segments: int, law: str = "analytic", load_N: float = 10
     d = dataclasses.replace(d, stiffness_law=law)
     start = time.perf_counter()
     model = FootModel(d, gravity=False, ground=False)
+    if model.physics_step_s > MAX_STEP_S:
+        # few segments allow long steps, but settling to rest takes fewer steps when short
+        model = FootModel(d, gravity=False, ground=False, physics_step_s=MAX_STEP_S)
     tip_segment = f"sr{n}"
     tip = model.geometry.segment(tip_segment).b
     model.set_drag_rate(min(300.0, 1e-3 / model.physics_step_s))

@@ -84,6 +84,7 @@ class ReplayResult:
     pylon_moment_Nm: list = field(default_factory=list)
     lamina_contact: list = field(default_factory=list)
     ros: dict = field(default_factory=dict)
+    poses_m: list = field(default_factory=list)       # segment endpoints per step (record_poses)
     metrics: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
 
@@ -162,7 +163,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            young_modulus_Pa: float | None = None, damping_Nms_per_rad: float | None = None,
            body_weight_N: float = DEFAULT_BODY_WEIGHT_N, include_ap: bool = True,
            control_step_s: float = 0.01, physics_step_s: float | None = None,
-           inertia_scale: float = 1.0, progress: bool = False) -> ReplayResult:
+           inertia_scale: float = 1.0, record_poses: bool = False,
+           progress: bool = False) -> ReplayResult:
     """Replay one stance phase; see the module doc for the two modes."""
     v.choice("mode", mode, MODES)
     data = stance if isinstance(stance, StanceData) else load_stance(stance)
@@ -209,6 +211,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
             cop_foot = cop_in_foot_frame(model, s.cop_x_m)
         cop_ref = heel_x + ref["cop_fraction"] * (toe_x - heel_x)
         _record(result, s, (-grf_applied[0], -grf_applied[1]), cop_ref, cop_foot)
+        if record_poses:
+            result.poses_m.append(model.segment_endpoints().tolist())
     result.wall_time_s = time.perf_counter() - start
     _finish(result, model, data, heel_x, toe_x)
     return result

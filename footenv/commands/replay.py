@@ -1,0 +1,58 @@
+"""``footenv replay``: one stance phase of stance data, in contact or prescribed-GRF mode."""
+
+from __future__ import annotations
+
+from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, replay
+from ._io import write_json
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--mode", choices=MODES, default="contact",
+                   help="contact (default: load on the pylon, GRF from contact) or prescribed-grf "
+                        "(the thesis' method: GRF applied to the sole segments)")
+    p.add_argument("--data", metavar="CSV", help="stance file (default: the embedded SYNTHETIC reference)")
+    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    p.add_argument("--young-modulus-gpa", type=float, help="Young's modulus [GPa] (default: the design's)")
+    p.add_argument("--damping", type=float, help="joint damping [N·m·s/rad] (default: the design's)")
+    p.add_argument("--body-weight", type=float, default=DEFAULT_BODY_WEIGHT_N,
+                   help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
+    p.add_argument("--no-ap", action="store_true", help="apply the vertical load only")
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--plot", metavar="PNG", help="write a figure of the results")
+    p.add_argument("--gif", metavar="GIF", help="write an animation of the foot rolling over")
+
+
+def run(args) -> int:
+    from ..plots import _check_target
+    for target, suffixes in ((args.plot, (".png", ".pdf", ".svg")), (args.gif, (".gif",))):
+        if target:
+            _check_target(target, suffixes)     # fail before the simulation, not after
+    e = None if args.young_modulus_gpa is None else args.young_modulus_gpa * 1e9
+    result = replay(args.mode, args.data, design=args.design, young_modulus_Pa=e,
+                    damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
+                    include_ap=not args.no_ap, record_poses=bool(args.gif), progress=True)
+    data = result.to_dict()
+    data.pop("poses_m", None)
+    if args.json:
+        write_json(args.json, data)
+    if args.plot:
+        from ..plots import plot_replay
+        plot_replay(result, args.plot)
+    if args.gif:
+        from ..plots import animate_replay
+        animate_replay(result, args.gif)
+    m = result.metrics
+    synthetic = "SYNTHETIC reference data" if result.synthetic_data else f"data: {result.data_source}"
+    print(f"stance replay ({result.mode}), {result.design}, E = {result.young_modulus_Pa / 1e9:g} GPa, "
+          f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {synthetic}")
+    print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
+          f"(physics step {result.physics_step_s:.3g} s)")
+    if "grf_vertical_mean_ratio" in m:
+        print(f"  vertical GRF / applied load: mean ratio {m['grf_vertical_mean_ratio']:.4f}, "
+              f"RMS difference {m['grf_vertical_rms_error_N']:.1f} N ({m['grf_vertical_rms_error_percent_bw']:.2f} % BW)")
+    if "cop_rmse_percent_foot" in m:
+        print(f"  COP RMSE against the reference: {m['cop_rmse_percent_foot']:.2f} % of foot length")
+    if result.ros:
+        print(f"  roll-over shape radius {result.ros['radius_m'] * 100:.1f} cm")
+    print(f"  rocker effect shown: {m['rocker_effect']['shown']}")
+    return 0

@@ -1,0 +1,102 @@
+"""Pictures of results (matplotlib, no display needed). Millimetres and degrees on axes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _check_target(path, suffixes) -> Path:
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(f"{path}: expected a file ending in {' or '.join(suffixes)}")
+    if not path.parent.is_dir() and str(path.parent):
+        raise ValueError(f"{path}: folder {path.parent} does not exist")
+    return path
+
+
+def plot_replay(result, path) -> Path:
+    """GRF applied vs simulated, COP, marker deflections and the roll-over shape."""
+    path = _check_target(path, (".png", ".pdf", ".svg"))
+    plt = _pyplot()
+    t = np.array(result.time_s)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
+    label = " (SYNTHETIC reference data)" if result.synthetic_data else ""
+    fig.suptitle(f"Stance replay, {result.mode} mode, {result.design}, "
+                 f"E = {result.young_modulus_Pa / 1e9:g} GPa{label}")
+    ax = axes[0, 0]
+    ax.plot(t, -np.array(result.applied_vertical_N), "k--", label="applied load (vertical)")
+    ax.plot(t, result.grf_vertical_N, label="GRF vertical")
+    ax.plot(t, -np.array(result.applied_horizontal_N), "k:", label="applied load (AP)")
+    ax.plot(t, result.grf_horizontal_N, label="GRF AP")
+    ax.set_xlabel("time [s]"), ax.set_ylabel("force [N]"), ax.legend(fontsize=8), ax.grid(alpha=0.3)
+    ax = axes[0, 1]
+    cop = np.array([np.nan if c is None else c for c in result.cop_foot_m]) * 1e3
+    ax.plot(t, np.array(result.cop_reference_m) * 1e3, "k--", label="reference")
+    ax.plot(t, cop, label="simulated")
+    ax.set_xlabel("time [s]"), ax.set_ylabel("COP along the foot [mm]"), ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax = axes[1, 0]
+    for key in ("back", "mid", "front"):
+        ax.plot(t, np.array(result.deflection_m[key]) * 1e3, label=f"Foot{key.capitalize()}")
+    ax.set_xlabel("time [s]"), ax.set_ylabel("marker deflection [mm]"), ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax = axes[1, 1]
+    if result.ros:
+        pts = np.array(result.ros["points_m"]) * 1e3
+        ax.plot(pts[:, 0], pts[:, 1], ".", label="ROS points")
+        cx, cy = np.array(result.ros["center_m"]) * 1e3
+        r = result.ros["radius_m"] * 1e3
+        a = np.linspace(0, 2 * np.pi, 400)
+        ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", lw=0.8,
+                label=f"Pratt fit, R = {r / 10:.1f} cm")
+        ax.set_xlim(pts[:, 0].min() - 40, pts[:, 0].max() + 40)
+        ax.set_ylim(pts[:, 1].min() - 40, pts[:, 1].max() + 40)
+        ax.set_aspect("equal")
+        ax.legend(fontsize=8)
+    ax.set_xlabel("shank frame x [mm]"), ax.set_ylabel("shank frame y [mm]"), ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def animate_replay(result, path, fps: int = 20) -> Path:
+    """A GIF of the foot rolling over the ground (needs ``record_poses``)."""
+    path = _check_target(path, (".gif",))
+    if not result.poses_m:
+        raise ValueError("the replay has no recorded poses (run it with record_poses=True)")
+    plt = _pyplot()
+    from matplotlib.animation import FuncAnimation, PillowWriter
+    poses = np.array(result.poses_m) * 1e3
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    lines = [ax.plot([], [], "-", lw=2.5, color="C0")[0] for _ in range(poses.shape[1])]
+    cop_dot, = ax.plot([], [], "v", color="C3", ms=8)
+    ax.axhline(0, color="k", lw=1)
+    ax.set_xlim(poses[..., 0].min() - 30, poses[..., 0].max() + 30)
+    ax.set_ylim(-20, poses[..., 1].max() + 20)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [mm]"), ax.set_ylabel("y [mm]")
+    title = ax.set_title("")
+    step = max(1, len(poses) // 60)
+
+    def draw(k):
+        for line, seg in zip(lines, poses[k]):
+            line.set_data(seg[:, 0], seg[:, 1])
+        cop = result.cop_m[k]
+        cop_dot.set_data([cop * 1e3] if cop is not None else [], [0.0] if cop is not None else [])
+        title.set_text(f"t = {result.time_s[k]:.2f} s, GRF = {result.grf_vertical_N[k]:.0f} N")
+        return lines + [cop_dot, title]
+
+    anim = FuncAnimation(fig, draw, frames=range(0, len(poses), step), blit=False)
+    anim.save(path, writer=PillowWriter(fps=fps))
+    plt.close(fig)
+    return path

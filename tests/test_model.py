@@ -1,0 +1,155 @@
+"""The Vari-Flex physics model: agreement with the static solver, standing on the
+ground, energy, divergence and bad input."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from footenv.design import load_design
+from footenv.model import FootModel, SimulationDiverged
+from footenv.statics import solve_static
+
+
+def _clamped_point_load(segment: str, force, ramp_steps: int = 20, lamina_contact: bool = True):
+    """Clamped pylon, no gravity, dead load at the distal node of ``segment``;
+    returns (model, settled sensors, load point, loaded point now, work done by the load)."""
+    design = dataclasses.replace(load_design("variflex"), lamina_contact=lamina_contact)
+    model = FootModel(design, pylon="clamped", gravity=False, ground=False)
+    seg = model.geometry.segment(segment)
+    point = tuple(seg.b)
+    body = model.bodies[seg.body]
+    local = tuple(np.array(point) - model.geometry.bodies[seg.body].centre_m)
+    model.set_drag_rate(1e-3 / model.physics_step_s)
+    work, previous, f_prev = 0.0, np.array(point), np.zeros(2)
+    for i in range(1, ramp_steps + 1):
+        f = np.array(force) * i / ramp_steps
+        model.set_load("p", segment, point, tuple(f))
+        model.step(0.005)
+        now = np.array(body.local_to_world(local))
+        work += 0.5 * (f_prev + f) @ (now - previous)  # trapezoid over the ramp
+        previous, f_prev = now, f
+    sensors = model.settle()
+    now = np.array(body.local_to_world(local))
+    work += f_prev @ (now - previous)                 # held load while settling
+    return model, sensors, point, now, work
+
+
+# Under a heel load the heel lamina presses up into the keel where they are stacked
+# (junction); the solver has no contact, so that case runs without lamina contact.
+@pytest.mark.parametrize("segment, force, contact", [("sr16", (0.0, 300.0), True),
+                                                     ("sr25", (0.0, 150.0), False)],
+                         ids=["toe-300N", "heel-150N"])
+def test_clamped_foot_agrees_with_static_solver(segment, force, contact):
+    model, sensors, point, tip, _ = _clamped_point_load(segment, force, lamina_contact=contact)
+    assert not sensors.lamina_contact          # the solver has no contact: stay where it is valid
+    ref = solve_static(model.geometry, [(segment, point, force)])
+    ref_tip = ref.point(model.geometry.segment(segment).body, point)
+    d_sim, d_ref = tip - np.array(point), ref_tip - np.array(point)
+    assert np.linalg.norm(d_ref) > 5e-3        # a deflection of several millimetres
+    assert np.linalg.norm(d_sim - d_ref) / np.linalg.norm(d_ref) < 0.01
+    assert sensors.spring_energy_J == pytest.approx(ref.spring_energy_J, rel=0.01)
+    assert np.allclose(sensors.joint_angles_rad, _tree_to_joint_order(model, ref.q_rad),
+                       atol=0.01 * np.max(np.abs(ref.q_rad)))
+
+
+def _tree_to_joint_order(model, q_tree):
+    order = [j.name for j in ref_order(model)]
+    return np.array([q_tree[order.index(j.name)] for j in model.geometry.joints])
+
+
+def ref_order(model):
+    return model.geometry.tree_order()
+
+
+def test_spring_energy_equals_work_of_slow_load():
+    model, sensors, _, _, work = _clamped_point_load("sr16", (0.0, 300.0), ramp_steps=40)
+    assert work > 1.0
+    assert sensors.spring_energy_J == pytest.approx(work, rel=0.03)
+
+
+@pytest.fixture(scope="module")
+def standing():
+    """The foot on flat ground, pylon angle held at 0, 800 N down on the pylon."""
+    model = FootModel("variflex", pylon="servo", gravity=True)
+    model.place(0.0)
+    model.set_drag_rate(1e-3 / model.physics_step_s)
+    for i in range(1, 41):
+        model.set_pylon_force((0.0, -800.0 * i / 40))
+        model.step(0.005)
+    sensors = model.settle(max_time_s=1.0)
+    return model, sensors
+
+
+def test_standing_grf_balances_the_load(standing):
+    model, s = standing
+    weight = sum(b.mass for b in model.bodies if b.body_type == b.DYNAMIC) * 9.81
+    assert s.extra["settled"]
+    assert s.in_contact
+    assert s.grf_vertical_N == pytest.approx(800.0 + weight, rel=0.01)
+    assert abs(s.grf_horizontal_N) < 0.01 * 800.0
+
+
+def test_standing_cop_is_under_the_sole_and_joints_hold(standing):
+    model, s = standing
+    sole_x = [x for name in model.geometry.sole for x in (model.geometry.segment(name).a[0],
+                                                          model.geometry.segment(name).b[0])]
+    assert min(sole_x) < s.cop_x_m < max(sole_x)
+    assert model.joint_separation_max_m() < 1e-5      # no joint drift under 800 N
+    assert abs(s.pylon_angle_rad) < 1e-6               # the servo holds the angle
+    # the foot is compressed: the heel marker moves towards the pylon
+    assert s.deflection_m["back"] < -1e-3
+
+
+def test_default_step_comes_from_the_stability_estimate():
+    model = FootModel("variflex")
+    est = model.stability
+    assert est.default_step_s == pytest.approx(0.5 * 2 / est.omega_max_rad_s)
+    assert model.physics_step_s == est.default_step_s
+    assert 1e3 < est.frequency_max_Hz < 1e5            # stiff springs on gram-scale segments
+
+
+def test_stable_below_the_limit_and_diverges_above_it():
+    # Pressing the toe with the step at 90 % of the stability limit stays bounded;
+    # at 3x the limit the explicit springs blow up and the model says so.
+    for factor, diverges in ((0.9, False), (3.0, True)):
+        probe = FootModel("variflex", gravity=False, ground=False)
+        limit = probe.stability.stable_step_limit_s
+        model = FootModel("variflex", gravity=False, ground=False, physics_step_s=factor * limit)
+        seg = model.geometry.segment("sr16")
+        model.set_load("p", "sr16", tuple(seg.b), (0.0, 50.0))
+        if diverges:
+            with pytest.raises(SimulationDiverged):
+                for _ in range(100):
+                    model.step(0.002)
+        else:
+            for _ in range(50):
+                s = model.step(0.002)
+            assert all(math.isfinite(x) for x in s.joint_angles_rad)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(young_modulus_Pa=float("nan")), "young_modulus_Pa = nan"),
+    (dict(young_modulus_Pa=-1e9), "young_modulus_Pa = -1000000000.0: must be > 0"),
+    (dict(damping_Nms_per_rad=-0.1), "damping_Nms_per_rad = -0.1: must be >= 0"),
+    (dict(design="nofoot"), "unknown design; available: beam, variflex"),
+    (dict(pylon="loose"), "pylon = 'loose': unknown; allowed: clamped, servo, free"),
+    (dict(physics_step_s=0.0), "physics_step_s = 0.0: must be > 0"),
+    (dict(inertia_scale=float("inf")), "inertia_scale = inf"),
+])
+def test_bad_model_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        FootModel(**kwargs)
+
+
+def test_bad_loads_and_steps():
+    model = FootModel("variflex", pylon="servo")
+    with pytest.raises(ValueError, match=r"force_N\[1\] = nan"):
+        model.set_pylon_force((0.0, float("nan")))
+    with pytest.raises(ValueError, match="duration_s = -0.01: must be > 0"):
+        model.step(-0.01)
+    with pytest.raises(ValueError, match="segment = 'sr99'"):
+        model.set_load("x", "sr99", (0, 0), (0, 1))
+    with pytest.raises(ValueError, match="angle_rad = inf"):
+        model.set_pylon_angle(float("inf"))

@@ -1,0 +1,101 @@
+"""Stance replay in both modes, on the embedded synthetic reference stance."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from footenv.protocols.replay import pylon_load_N, replay, sole_schedule
+from footenv.model import FootModel
+from footenv.stance import load_stance
+
+
+@pytest.fixture(scope="module")
+def contact():
+    return replay("contact")
+
+
+@pytest.fixture(scope="module")
+def prescribed():
+    return replay("prescribed-grf")
+
+
+def test_contact_grf_comes_out_equal_to_the_applied_load(contact):
+    m = contact.metrics
+    # the foot is light (0.7 kg) and slow: what goes in at the pylon comes out at the ground
+    assert m["grf_vertical_mean_ratio"] == pytest.approx(1.0, abs=0.02)
+    assert m["grf_vertical_rms_error_percent_bw"] < 3.0
+    applied_ap = -np.array(contact.applied_horizontal_N)
+    grf_ap = np.array(contact.grf_horizontal_N)
+    assert np.sqrt(np.mean((grf_ap - applied_ap) ** 2)) < 0.03 * contact.body_weight_N
+
+
+def test_contact_cop_rolls_from_heel_to_toe(contact):
+    cop = np.array([c for c in contact.cop_foot_m if c is not None])
+    heel, toe = contact.metrics["foot_heel_x_m"], contact.metrics["foot_toe_x_m"]
+    n = len(cop)
+    assert cop[: n // 10].mean() < heel + 0.3 * (toe - heel)      # starts under the heel
+    assert cop[-n // 10:].mean() > heel + 0.7 * (toe - heel)      # ends under the forefoot
+    # a roll-over, not a jump: the COP never runs back by more than 1 cm
+    assert np.all(np.maximum.accumulate(cop) - cop < 0.01)
+
+
+def test_contact_roll_over_shape_is_a_large_circle(contact):
+    r = contact.ros["radius_m"]
+    assert 0.2 < r < 1.0      # a rocker of tens of centimetres (thesis: 0.46 m for the real foot)
+    assert contact.ros["rms_residual_m"] < 0.01
+
+
+def test_rocker_effect_in_both_modes(contact, prescribed):
+    for result in (contact, prescribed):
+        rock = result.metrics["rocker_effect"]
+        assert rock["heel_back_mean_m"] < 0 < rock["heel_front_mean_m"]
+        assert rock["fore_front_mean_m"] < 0 < rock["fore_back_mean_m"]
+
+
+def test_prescribed_grf_follows_the_reference_cop(prescribed):
+    # the discrete sole segments approximate the continuous COP (thesis: 2.44 / 2.53 %)
+    assert prescribed.metrics["cop_rmse_percent_foot"] < 4.0
+    assert np.allclose(prescribed.grf_vertical_N, -np.array(prescribed.applied_vertical_N))
+
+
+def test_sole_schedule_conserves_the_load_and_hands_over_gradually():
+    model = FootModel("variflex", pylon="clamped", ground=False)
+    stance = load_stance()
+    t = np.linspace(0, stance.duration_s, 400)
+    w = sole_schedule(model, stance, t)
+    assert np.allclose(w.sum(axis=1), 1.0)
+    assert np.all(w >= 0)
+    # at most two segments share the load at any time, and shares change continuously
+    assert np.all((w > 1e-9).sum(axis=1) <= 2)
+    assert np.max(np.abs(np.diff(w, axis=0))) < 0.5
+
+
+def test_pylon_load_is_the_opposite_of_the_grf():
+    stance = load_stance()
+    fx, fy = pylon_load_N(stance, 0.3, 800.0)
+    ref = stance.interpolate(0.3)
+    assert fy == pytest.approx(-800.0 * ref["grf_vertical_bw"])
+    assert fx == pytest.approx(-800.0 * ref["grf_ap_bw"])
+    with pytest.raises(ValueError, match="body_weight"):
+        pylon_load_N(stance, 0.3, -1.0)
+
+
+def test_replay_rejects_bad_arguments(tmp_path):
+    with pytest.raises(ValueError, match="mode = 'flying'"):
+        replay("flying")
+    with pytest.raises(ValueError, match="young_modulus_Pa = -1"):
+        replay("contact", young_modulus_Pa=-1.0)
+    bad = tmp_path / "short.csv"
+    bad.write_text("time_s,pylon_angle_rad,grf_vertical_bw,grf_ap_bw,cop_percent_foot\n0,0,0.1,0,10\n")
+    with pytest.raises(ValueError, match="short.csv"):
+        replay("contact", str(bad))
+
+
+def test_replay_command_refuses_a_bad_plot_name_before_simulating(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "footenv.cli", "replay", "--plot", str(tmp_path / "x.txt")],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "x.txt" in proc.stderr
+    assert not (tmp_path / "x.txt").exists()
