@@ -13,6 +13,7 @@ import sys
 # name -> (module, help)
 COMMANDS = {
     "replay": ("footenv.commands.replay", "replay one stance phase (the main job)"),
+    "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
     "beam": ("footenv.commands.beam", "cantilever validation against beam theory"),
 }
 

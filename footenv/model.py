@@ -147,7 +147,7 @@ class FootModel:
         self._loads: dict[str, tuple[pymunk.Body, tuple[float, float], tuple[float, float]]] = {}
         self._pylon_force = (0.0, 0.0)
         self._target_angle = 0.0
-        self._last = self._zero_accumulators()
+        self._last = self._acc = self._zero_accumulators()
         self._unloaded_distance = self._marker_distances()
         self._last_dt = self.physics_step_s
 
@@ -542,6 +542,15 @@ class FootModel:
         """Largest distance between the two anchors of any pivot joint [m]."""
         gaps = [(p.a.local_to_world(p.anchor_a) - p.b.local_to_world(p.anchor_b)).length for p in self.pivots]
         return float(max(gaps)) if gaps else 0.0
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Mass of every dynamic body (the foot, and the pylon unless clamped) [kg]."""
+        return float(sum(b.mass for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC))
+
+    @property
+    def gravity_m_s2(self) -> float:
+        return GRAVITY_M_S2 if self.gravity else 0.0
 
     def kinetic_energy(self) -> float:
         return float(sum(b.kinetic_energy for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC))

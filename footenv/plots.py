@@ -100,3 +100,32 @@ def animate_replay(result, path, fps: int = 20) -> Path:
     anim.save(path, writer=PillowWriter(fps=fps))
     plt.close(fig)
     return path
+
+
+def plot_ros(points, path, mode: str = "contact", synthetic: bool = True) -> Path:
+    """Roll-over shape points and fitted circles, one colour per Young's modulus."""
+    path = _check_target(path, (".png", ".pdf", ".svg"))
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    a = np.linspace(0, 2 * np.pi, 600)
+    lo, hi = [np.inf, np.inf], [-np.inf, -np.inf]
+    for i, p in enumerate(points):
+        pts = np.array(p.points_m) * 1e3
+        cx, cy = np.array(p.center_m) * 1e3
+        r = p.radius_m * 1e3
+        ax.plot(pts[:, 0], pts[:, 1], ".", color=f"C{i}", ms=4)
+        ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", color=f"C{i}", lw=0.8,
+                label=f"E = {p.young_modulus_Pa / 1e9:g} GPa: R = {r / 10:.1f} cm")
+        lo = np.minimum(lo, pts.min(axis=0))
+        hi = np.maximum(hi, pts.max(axis=0))
+    ax.set_xlim(lo[0] - 30, hi[0] + 30)
+    ax.set_ylim(lo[1] - 30, hi[1] + 30)
+    ax.set_aspect("equal")
+    ax.set_xlabel("shank frame x [mm]"), ax.set_ylabel("shank frame y [mm]")
+    data = "SYNTHETIC reference stance" if synthetic else "user stance data"
+    ax.set_title(f"Roll-over shape ({mode} replay, {data})")
+    ax.legend(fontsize=8), ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -99,3 +99,13 @@ def test_replay_command_refuses_a_bad_plot_name_before_simulating(tmp_path):
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2 and "x.txt" in proc.stderr
     assert not (tmp_path / "x.txt").exists()
+
+
+def test_stiffer_foot_rolls_over_a_larger_circle(contact):
+    # thesis §6.2.3: the ROS radius grows with E (44.5-45.9 cm there; our geometry differs)
+    stiff = replay("contact", young_modulus_Pa=75e9)
+    assert stiff.ros["radius_m"] > contact.ros["radius_m"] * 1.05
+
+
+def test_contact_grf_balances_load_plus_foot_weight(contact):
+    assert contact.metrics["grf_vertical_mean_ratio_with_weight"] == pytest.approx(1.0, abs=0.005)

@@ -253,6 +253,10 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
         metrics["grf_vertical_rms_error_N"] = float(np.sqrt(np.mean((grf[mask] - applied[mask]) ** 2)))
         metrics["grf_vertical_rms_error_percent_bw"] = 100 * metrics["grf_vertical_rms_error_N"] / result.body_weight_N
         metrics["grf_vertical_mean_ratio"] = float(np.mean(grf[mask]) / np.mean(applied[mask]))
+        # at quasi-static equilibrium the ground carries the load plus the foot's weight
+        weight = model.total_mass_kg * model.gravity_m_s2
+        metrics["foot_weight_N"] = weight
+        metrics["grf_vertical_mean_ratio_with_weight"] = float(np.mean(grf[mask]) / np.mean(applied[mask] + weight))
     metrics["rocker_effect"] = _rocker(result, data)
     metrics["lamina_contact_fraction"] = float(np.mean(result.lamina_contact))
     metrics["foot_heel_x_m"], metrics["foot_toe_x_m"] = heel_x, toe_x
@@ -277,4 +281,37 @@ def _rocker(result: ReplayResult, data: StanceData) -> dict:
            "fore_front_mean_m": float(front[fore].mean()) if fore.any() else None}
     out["shown"] = bool(heel.any() and fore.any() and out["heel_back_mean_m"] < 0 < out["heel_front_mean_m"]
                         and out["fore_front_mean_m"] < 0 < out["fore_back_mean_m"])
+    return out
+
+
+@dataclass
+class RosPoint:
+    young_modulus_Pa: float
+    radius_m: float
+    center_m: list
+    rms_residual_m: float
+    points_m: list
+    wall_time_s: float
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def ros_vs_modulus(young_moduli_Pa=(55e9, 65e9, 75e9), mode: str = "contact", stance=None,
+                   progress: bool = False, **replay_kwargs) -> list[RosPoint]:
+    """Roll-over shape radius for each Young's modulus (one replay each)."""
+    if not young_moduli_Pa:
+        raise ValueError("young_moduli_Pa: give at least one value")
+    moduli = [v.positive("young_modulus_Pa", e) for e in young_moduli_Pa]
+    iterator = moduli
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(moduli, desc="roll-over vs E", unit="replay")
+    out = []
+    for e in iterator:
+        r = replay(mode, stance, young_modulus_Pa=e, **replay_kwargs)
+        if not r.ros:
+            raise ValueError(f"E = {e:g} Pa: too few loaded samples to fit a roll-over shape")
+        out.append(RosPoint(e, r.ros["radius_m"], r.ros["center_m"], r.ros["rms_residual_m"],
+                            r.ros["points_m"], r.wall_time_s))
     return out

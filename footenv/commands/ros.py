@@ -1,0 +1,36 @@
+"""``footenv ros``: roll-over shape radius against Young's modulus."""
+
+from __future__ import annotations
+
+from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, ros_vs_modulus
+from ._io import write_json
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--young-modulus-gpa", type=float, nargs="+", default=[55.0, 65.0, 75.0],
+                   help="Young's moduli [GPa] (default 55 65 75)")
+    p.add_argument("--mode", choices=MODES, default="contact", help="replay mode (default contact)")
+    p.add_argument("--data", metavar="CSV", help="stance file (default: the embedded SYNTHETIC reference)")
+    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    p.add_argument("--body-weight", type=float, default=DEFAULT_BODY_WEIGHT_N, help="body weight [N]")
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--plot", metavar="PNG", help="write the ROS points and fitted circles")
+
+
+def run(args) -> int:
+    from ..plots import _check_target
+    if args.plot:
+        _check_target(args.plot, (".png", ".pdf", ".svg"))
+    points = ros_vs_modulus([e * 1e9 for e in args.young_modulus_gpa], args.mode, args.data,
+                            design=args.design, body_weight_N=args.body_weight, progress=True)
+    if args.json:
+        write_json(args.json, {"mode": args.mode, "results": [p.to_dict() for p in points]})
+    if args.plot:
+        from ..plots import plot_ros
+        from ..stance import load_stance
+        plot_ros(points, args.plot, args.mode, synthetic=load_stance(args.data).synthetic)
+    print(f"roll-over shape ({args.mode} replay)")
+    print(f"{'E [GPa]':>8}  {'radius [cm]':>11}  {'rms residual [mm]':>17}")
+    for p in points:
+        print(f"{p.young_modulus_Pa / 1e9:>8.1f}  {p.radius_m * 100:>11.1f}  {p.rms_residual_m * 1e3:>17.2f}")
+    return 0
