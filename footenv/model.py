@@ -102,6 +102,11 @@ class FootModel:
         tests only; 0 (default) for dynamics. It biases static deflections by the
         factor e^(λ·dt) (see :meth:`settle`), so keep λ·dt ≪ 0.01.
     divergence_tolerance_m: largest allowed joint separation.
+    contact_samples: how many substeps of each :meth:`step`, evenly spread and
+        ending with the last, have their contact impulses read for the sensors
+        (GRF, COP, plate force); None reads every substep. Reading a contact costs
+        a Python callback, which dominates the cost of a substep; the benchmark
+        measures the accuracy of the default against reading every substep.
     stiffness_scale: joint stiffness factors by group, e.g. ``{"keel": 1.0, "heel": 1.0,
         "junction": 1.0}`` (see :func:`footenv.geometry.build_geometry`); default none.
     """
@@ -112,7 +117,8 @@ class FootModel:
                  physics_step_s: float | None = None, step_safety: float = 0.5, iterations: int = 20,
                  inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
                  divergence_tolerance_m: float | None = None,
-                 stiffness_scale: dict[str, float] | None = None):
+                 stiffness_scale: dict[str, float] | None = None,
+                 contact_samples: int | None = 20):
         self.design = load_design(design) if not isinstance(design, Design) else design
         if young_modulus_Pa is not None:
             v.positive("young_modulus_Pa", young_modulus_Pa)
@@ -142,6 +148,8 @@ class FootModel:
         shortest = min(s.length_m for s in self.geometry.segments)
         self.divergence_tolerance_m = (max(0.05 * shortest, 5e-4) if divergence_tolerance_m is None
                                        else v.positive("divergence_tolerance_m", divergence_tolerance_m))
+        self.contact_samples = (None if contact_samples is None
+                                else v.positive_int("contact_samples", contact_samples))
         self._build(ground, v.finite("ground_height_m", ground_height_m))
         self.time_s = 0.0
         self._loads: dict[str, tuple[pymunk.Body, tuple[float, float], tuple[float, float]]] = {}
@@ -219,11 +227,11 @@ class FootModel:
         self.ground_height_m = ground_height
         self.plate_body = None
         self.plate_shape = None
-        handler = space.on_collision
-        handler(_GROUND, _FOOT, post_solve=self._on_ground)
-        handler(_PLATE, _FOOT, post_solve=self._on_plate)
+        self._contact_handlers = [(_GROUND, _FOOT, self._on_ground), (_PLATE, _FOOT, self._on_plate)]
         if self.design.lamina_contact:
-            handler(_FOOT, _FOOT, post_solve=self._on_lamina)
+            self._contact_handlers.append((_FOOT, _FOOT, self._on_lamina))
+        self._reading_contacts = False
+        self._read_contacts(True)
         self._markers_local = {}
         for name, m in geo.markers.items():
             self._markers_local[name] = (self.bodies[m.body],
@@ -236,8 +244,17 @@ class FootModel:
             self._load_local = self._ankle_local
 
     # ----------------------------------------------------------- contacts
+    def _read_contacts(self, on: bool) -> None:
+        """Switch the contact-reading callbacks on or off (off costs nothing per substep)."""
+        if on == self._reading_contacts:
+            return
+        for a, b, func in self._contact_handlers:
+            self.space.on_collision(a, b, post_solve=func if on else pymunk.empty_callback)
+        self._reading_contacts = on
+
     def _zero_accumulators(self):
-        return {"ground": np.zeros(3), "plate": np.zeros(3), "lamina": 0, "servo": 0.0, "dt": 0.0}
+        return {"ground": np.zeros(3), "plate": np.zeros(3), "lamina": 0, "servo": 0.0, "dt": 0.0,
+                "contact_dt": 0.0}
 
     def _on_ground(self, arbiter, space, data):
         j = arbiter.total_impulse
@@ -367,7 +384,18 @@ class FootModel:
         if servo is not None:
             self.servo_body.angular_velocity = rate
         servo_impulse = 0.0
+        every = 1 if self.contact_samples is None else max(1, n_sub // self.contact_samples)
+        sampled = 0
+        if every > 1:
+            self._read_contacts(False)
         for i in range(n_sub):
+            if every > 1:
+                read = (n_sub - 1 - i) % every == 0 and sampled < self.contact_samples
+                if read != self._reading_contacts:
+                    self._read_contacts(read)
+                sampled += read
+            else:
+                sampled += 1
             if clamped_pylon and rate != 0.0:
                 self._drive_clamped(angle0 + rate * i * dt, rate)
             for body, local, force in loads:
@@ -385,8 +413,10 @@ class FootModel:
                 self._plate_offset = self._plate_target
                 self.plate_body.position = tuple(self._plate_normal * (self._plate_offset - 0.02))
             self._plate_target = None
+        self._read_contacts(True)
         acc["servo"] = servo_impulse
         acc["dt"] = duration
+        acc["contact_dt"] = sampled * dt
         self.time_s += duration
         self._last = acc
         self._last_dt = dt
@@ -479,8 +509,9 @@ class FootModel:
 
     def sensors(self) -> Sensors:
         acc, duration = self._last, max(self._last["dt"], 1e-300)
+        contact_duration = max(acc["contact_dt"], 1e-300)
         g = acc["ground"]
-        fy, fx = g[1] / duration, g[0] / duration
+        fy, fx = g[1] / contact_duration, g[0] / contact_duration
         in_contact = abs(g[1]) > 0.0
         cop = float(g[2] / g[1]) if in_contact else None
         plate = acc["plate"]
@@ -488,7 +519,7 @@ class FootModel:
         if self.plate_body is not None:
             n = self._plate_normal
             normal_impulse = plate[0] * n[0] + plate[1] * n[1]   # on the plate, see _impulse_sign
-            plate_force = float(normal_impulse / duration)
+            plate_force = float(normal_impulse / contact_duration)
             if normal_impulse != 0.0:
                 t = plate[2] / normal_impulse
                 plate_cop = (float(n[0] * self._plate_offset - n[1] * t),
