@@ -388,3 +388,86 @@ def _base(source: str, raw: Any) -> Base:
     return Base("pylon", bottom, top, v.positive(f"{where}.mass_kg", raw["mass_kg"]),
                 v.point(f"{where}.ankle_m", raw["ankle_m"]),
                 v.point(f"{where}.load_point_m", raw["load_point_m"]))
+
+
+def resegmented(design: Design, segments: dict[str, int]) -> Design:
+    """The same silhouette cut into other segment counts (scaling studies, §7.1).
+
+    Segment-level data are mapped by arc position along each lamina: widths and
+    thicknesses by the segment midpoint; rigid and sole segments keep the arc
+    range they covered; shared junction segments keep the keel arc range they
+    covered (rounded to whole segments) and the weld joins the heel root to its
+    keel partner, as in the original. Markers are by arc fraction already.
+    """
+    import numpy as np
+
+    counts = {lam.name: lam.segments for lam in design.laminas}
+    for name, n in segments.items():
+        v.choice("segments lamina", name, list(counts))
+        counts[name] = v.positive_int(f"segments[{name}]", n)
+    old_index, start = {}, 1
+    for lam in design.laminas:
+        old_index[lam.name] = (start, lam.segments)
+        start += lam.segments
+
+    def fraction_range(name: str) -> tuple[str, float, float]:
+        i = int(name[2:])
+        for lam in design.laminas:
+            s0, n = old_index[lam.name]
+            if s0 <= i < s0 + n:
+                return lam.name, (i - s0) / n, (i - s0 + 1) / n
+        raise ValueError(f"segment {name!r} not in design")
+
+    new_start, s = {}, 1
+    for lam in design.laminas:
+        new_start[lam.name] = s
+        s += counts[lam.name]
+
+    def names_covering(lamina: str, lo: float, hi: float) -> list[str]:
+        n = counts[lamina]
+        out = []
+        for k in range(n):
+            mid = (k + 0.5) / n
+            if lo <= mid <= hi:
+                out.append(f"sr{new_start[lamina] + k}")
+        return out
+
+    raw = design.to_dict()
+    for lam_raw, lam in zip(raw["laminas"], design.laminas):
+        n = counts[lam.name]
+        mids = (np.arange(n) + 0.5) / n
+        old = np.minimum((mids * lam.segments).astype(int), lam.segments - 1)
+        lam_raw["segments"] = n
+        lam_raw["width_m"] = [float(lam.width_m[k]) for k in old]
+        lam_raw["thickness_m"] = [float(lam.thickness_m[k]) for k in old]
+
+    def remap(names: tuple[str, ...]) -> list[str]:
+        out = []
+        for name in names:
+            lam, lo, hi = fraction_range(name)
+            out += [x for x in names_covering(lam, lo, hi) if x not in out]
+        return out
+
+    raw["rigid_segments"] = remap(design.rigid_segments)
+    raw["sole_segments"] = remap(design.sole_segments)
+    if design.junction.shared:
+        first, second = design.laminas[0].name, design.laminas[1].name
+        keel_names = [a for a, _ in design.junction.shared]            # distal first
+        _, lo, _ = fraction_range(keel_names[-1])
+        _, _, hi = fraction_range(keel_names[0])
+        k = max(1, int(round((hi - lo) * counts[first])))
+        last = int(round(hi * counts[first]))                          # 1-based within the keel
+        keel_new = [f"sr{new_start[first] + last - 1 - i}" for i in range(k)]
+        heel_new = [f"sr{new_start[second] + i}" for i in range(k)]
+        raw["junction"]["shared"] = [[a, b] for a, b in zip(keel_new, heel_new)]
+        # each original weld keeps the keel arc range it covered
+        welds = []
+        for a, b in design.junction.welds:
+            keel_old = a if fraction_range(a)[0] == first else b
+            _, w_lo, w_hi = fraction_range(keel_old)
+            covered = names_covering(first, w_lo, w_hi)
+            welds += [[hn, kn] for kn, hn in zip(keel_new, heel_new) if kn in covered]
+        if design.junction.welds and not welds:      # too coarse: weld the heel root at least
+            welds = [[heel_new[0], keel_new[0]]]
+        raw["junction"]["welds"] = welds
+    return design_from_dict(raw, source=f"{design.source} resegmented to {counts}")

@@ -99,3 +99,19 @@ def test_unknown_design_lists_the_available_ones(tmp_path):
     bad.write_text("{not json")
     with pytest.raises(ValueError, match="not valid JSON"):
         load_design(str(bad))
+
+
+def test_resegmenting_keeps_the_foot_and_maps_segment_data_by_arc_position():
+    from footenv.design import resegmented
+    d = load_design("variflex")
+    assert resegmented(d, {"keel": 16, "heel": 9}) == d
+    for keel, heel in ((6, 4), (32, 18)):
+        r = resegmented(d, {"keel": keel, "heel": heel})
+        g = build_geometry(r)                       # connected, valid
+        assert [lam.segments for lam in r.laminas] == [keel, heel]
+        # the lamina lengths do not change with the segment count (same silhouette)
+        assert g.lamina_length_m["keel"] == pytest.approx(build_geometry(d).lamina_length_m["keel"], rel=0.02)
+        # the keel's thickest part stays at the pylon and the thinnest at the toe
+        assert r.laminas[0].thickness_m[0] == pytest.approx(8.8e-3)
+        assert r.laminas[0].thickness_m[-1] == min(r.laminas[0].thickness_m) <= 4.1e-3
+        assert r.junction.welds
