@@ -14,6 +14,7 @@ import sys
 COMMANDS = {
     "replay": ("footenv.commands.replay", "replay one stance phase (the main job)"),
     "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
+    "fmu": ("footenv.commands.fmu", "build the FMI 2.0 co-simulation FMU (FootProsthesis.fmu)"),
     "beam": ("footenv.commands.beam", "cantilever validation against beam theory"),
 }
 
