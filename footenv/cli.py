@@ -1,4 +1,4 @@
-"""The ``footenv`` command line: a thin layer over the library.
+"""The footenv command line: a thin layer over the library.
 
 Each sub-command lives with the code it runs and provides
 ``add_arguments(parser)`` and ``run(args) -> int``; this module only wires them.
@@ -13,6 +13,9 @@ import sys
 # name -> (module, help)
 COMMANDS = {
     "replay": ("footenv.commands.replay", "replay one stance phase (the main job)"),
+    "quasistatic": ("footenv.commands.quasistatic",
+                    "quasi-static bench tests (§3.1-3.2): plate contact or the thesis' fixed point"),
+    "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (Nelder-Mead)"),
     "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
     "fmu": ("footenv.commands.fmu", "build the FMI 2.0 co-simulation FMU (FootProsthesis.fmu)"),
     "beam": ("footenv.commands.beam", "cantilever validation against beam theory"),

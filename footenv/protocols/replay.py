@@ -32,6 +32,7 @@ from .. import validation as v
 MODES = ("contact", "prescribed-grf")
 RAMP_FRACTION = 0.7  # §5: a segment's load starts to hand over at 70 % of its dwell time
 DEFAULT_BODY_WEIGHT_N = 80.0 * 9.81
+SOLVER_OPTIONS = {"step_safety", "iterations", "contact_samples"}
 
 
 def pylon_load_N(stance: StanceData, t_s: float, body_weight_N: float,
@@ -164,8 +165,16 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            body_weight_N: float = DEFAULT_BODY_WEIGHT_N, include_ap: bool = True,
            control_step_s: float = 0.01, physics_step_s: float | None = None,
            inertia_scale: float = 1.0, record_poses: bool = False,
-           progress: bool = False) -> ReplayResult:
-    """Replay one stance phase; see the module doc for the two modes."""
+           solver: dict | None = None, progress: bool = False) -> ReplayResult:
+    """Replay one stance phase; see the module doc for the two modes.
+
+    ``solver`` passes numerical settings to the model: any of ``step_safety``,
+    ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
+    """
+    solver = dict(solver or {})
+    unknown = set(solver) - SOLVER_OPTIONS
+    if unknown:
+        raise ValueError(f"solver: unknown option(s) {sorted(unknown)}; allowed: {sorted(SOLVER_OPTIONS)}")
     v.choice("mode", mode, MODES)
     data = stance if isinstance(stance, StanceData) else load_stance(stance)
     bw = validate_body_weight(body_weight_N)
@@ -173,7 +182,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     start = time.perf_counter()
     model = FootModel(design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping_Nms_per_rad,
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
-                      physics_step_s=physics_step_s, inertia_scale=inertia_scale)
+                      physics_step_s=physics_step_s, inertia_scale=inertia_scale, **solver)
     n_steps = max(1, int(round(data.duration_s / dt_c)))
     times = np.linspace(0.0, data.duration_s, n_steps + 1)
     heel_x, toe_x = foot_length_m(model)

@@ -1,0 +1,60 @@
+"""``footenv fit``: joint stiffness scale factors fitted to bench-test curves (Nelder–Mead)."""
+
+from __future__ import annotations
+
+from ..protocols.fit import FIT_METHODS, fit_stiffness, load_curves
+from .. import validation as v
+from ._io import write_json
+from .quasistatic import check_output
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--curves", required=True, metavar="FILE.csv",
+                   help="curves CSV with columns test,force_N,deflection_m")
+    p.add_argument("--method", choices=FIT_METHODS, default="fixed-point",
+                   help="model evaluator: fixed-point (static solver, fast, no contact) or contact "
+                        "(pymunk plate contact, slow) (default: fixed-point)")
+    p.add_argument("--parameters", nargs="+", metavar="GROUP",
+                   help="stiffness groups to fit (default: all of the design's: keel heel junction)")
+    p.add_argument("--initial", nargs="+", default=[], metavar="GROUP=FACTOR",
+                   help="starting stiffness factors, e.g. keel=1.2 (default 1 each)")
+    p.add_argument("--max-iterations", type=int, default=400, help="Nelder-Mead iterations (default 400)")
+    p.add_argument("--young-modulus-GPa", type=float, metavar="E",
+                   help="Young modulus [GPa] (default: the design's)")
+    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    p.add_argument("--progress", action="store_true", help="show a progress bar")
+    p.add_argument("--json", metavar="FILE", help="write the fit result as JSON")
+
+
+def parse_initial(items) -> dict[str, float]:
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name:
+            raise ValueError(f"--initial {item!r}: expected GROUP=FACTOR, e.g. keel=1.2")
+        out[name] = v.positive(f"--initial {name}", value)
+    return out
+
+
+def run(args) -> int:
+    check_output("--json", args.json)
+    curves = load_curves(args.curves)
+    young = (None if args.young_modulus_GPa is None
+             else v.positive("--young-modulus-GPa", args.young_modulus_GPa) * 1e9)
+    result = fit_stiffness(curves, parameters=args.parameters, initial=parse_initial(args.initial),
+                           method=args.method, design=args.design, young_modulus_Pa=young,
+                           max_iterations=args.max_iterations, progress=args.progress)
+    if args.json:
+        write_json(args.json, result.to_dict())
+    print(f"fit ({result.method}) of {', '.join(result.tests)}: {result.points} points, "
+          f"{result.evaluations} evaluations, {result.wall_time_s:.1f} s; {result.message}")
+    for group in result.parameters:
+        print(f"  {group:>10}: {result.initial_stiffness_scale[group]:.4f} -> {result.stiffness_scale[group]:.4f}")
+    if result.at_bound:
+        print(f"  at the search bounds {result.bounds}: {', '.join(result.at_bound)} "
+              "(the model cannot follow these curves by stiffness alone)")
+    print(f"  RMS deflection error: {result.initial_rmse_m * 1e3:.4f} mm -> {result.rmse_m * 1e3:.4f} mm")
+    for test, rmse in result.rmse_by_test_m.items():
+        print(f"  {test:>10}: {rmse * 1e3:.4f} mm")
+    print(f"  ({result.damping_note})")
+    return 0

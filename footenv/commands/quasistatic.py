@@ -1,0 +1,120 @@
+"""``footenv quasistatic``: the bench tests of §3.1–3.2 (plate contact or the thesis' fixed point)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..protocols.quasistatic import BENCH_TESTS, LOADINGS, run_quasistatic
+from .. import validation as v
+from ._io import write_json
+
+METHOD_CHOICES = ("contact", "fixed-point", "both")
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--test", choices=[*BENCH_TESTS, "all"], default="all",
+                   help="bench test (default: all four)")
+    p.add_argument("--method", choices=METHOD_CHOICES, default="contact",
+                   help="contact (a plate presses the foot), fixed-point (the thesis: a load at the "
+                        "lowest point), or both on one plot (default: contact)")
+    p.add_argument("--loading", choices=LOADINGS, default="force",
+                   help="force: load control to the maximum force; displacement: plate travel "
+                        "to --max-travel-mm (contact only) (default: force)")
+    p.add_argument("--max-force", type=float, metavar="N",
+                   help="maximum force [N] (default: 800 at 10°, 400 at 20°, §3.2.1)")
+    p.add_argument("--max-travel-mm", type=float, metavar="MM",
+                   help="plate travel at the last point [mm] (displacement loading)")
+    p.add_argument("--points", type=int, default=10, help="recorded points per curve (default 10)")
+    p.add_argument("--friction", type=float, default=0.0,
+                   help="plate-foot friction coefficient, contact method (default 0)")
+    p.add_argument("--gravity", action="store_true", help="include the foot's weight (default: off)")
+    p.add_argument("--young-modulus-GPa", type=float, metavar="E",
+                   help="Young modulus [GPa] (default: the design's)")
+    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    p.add_argument("--progress", action="store_true", help="show progress bars")
+    p.add_argument("--json", metavar="FILE", help="write the curves as JSON")
+    p.add_argument("--plot", metavar="FILE.png", help="plot force-deflection and contact position")
+    p.add_argument("--csv", metavar="FILE", help="write the curves as a curves CSV (input of footenv fit)")
+
+
+def check_output(flag: str, path) -> None:
+    """Refuse an output path whose folder does not exist, before a long run."""
+    if path is None:
+        return
+    target = Path(path)
+    if target.is_dir():
+        raise ValueError(f"{flag} {path}: is a directory; give a file name")
+    if not (target.parent if str(target.parent) else Path(".")).is_dir():
+        raise ValueError(f"{flag} {path}: folder {target.parent} does not exist")
+
+
+def run(args) -> int:
+    for flag, path in (("--json", args.json), ("--plot", args.plot), ("--csv", args.csv)):
+        check_output(flag, path)
+    if args.csv and args.method == "both":
+        raise ValueError("--csv: the curves CSV holds one curve per test; give --method contact or "
+                         "--method fixed-point")
+    tests = list(BENCH_TESTS) if args.test == "all" else [args.test]
+    methods = ["contact", "fixed-point"] if args.method == "both" else [args.method]
+    options = dict(loading=args.loading, points=args.points, friction=args.friction,
+                   gravity=args.gravity, design=args.design)
+    if args.max_force is not None:
+        options["max_force_N"] = args.max_force
+    if args.max_travel_mm is not None:
+        options["max_travel_m"] = v.positive("--max-travel-mm", args.max_travel_mm) * 1e-3
+    if args.young_modulus_GPa is not None:
+        options["young_modulus_Pa"] = v.positive("--young-modulus-GPa", args.young_modulus_GPa) * 1e9
+    results = []
+    for name in tests:
+        for method in methods:
+            opts = dict(options)
+            if method == "fixed-point":
+                opts.pop("friction")   # no plate
+            results.append(run_quasistatic(name, method=method, progress=args.progress, **opts))
+    if args.json:
+        write_json(args.json, {"tests": [r.to_dict() for r in results]})
+    if args.csv:
+        from ..protocols.fit import write_curves
+        write_curves(args.csv, results)
+    if args.plot:
+        plot_curves(args.plot, results)
+    print(f"{'test':>7}  {'method':>11}  {'F max [N]':>9}  {'δ max [mm]':>10}  {'secant [N/mm]':>13}  "
+          f"{'k90/k20':>8}  {'contact x [mm]':>17}  {'wall [s]':>8}")
+    for r in results:
+        x0, x1 = r.contact_x_m[0] * 1e3, r.contact_x_m[-1] * 1e3
+        print(f"{r.name:>7}  {r.method:>11}  {r.max_force_N:>9.1f}  {r.deflection_m[-1] * 1e3:>10.3f}  "
+              f"{r.secant_stiffness_N_per_m / 1e3:>13.3f}  {r.tangent_stiffness_ratio:>8.3f}  "
+              f"{x0:>7.1f} -> {x1:>6.1f}  {r.wall_time_s:>8.2f}")
+    return 0
+
+
+def plot_curves(path, results) -> None:
+    """Force–deflection (top) and contact position (bottom) per test; methods overlaid."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(dict.fromkeys(r.name for r in results))
+    fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 7.5), squeeze=False)
+    styles = {"contact": dict(ls="-", marker="o"), "fixed-point": dict(ls="--", marker="s")}
+    for col, name in enumerate(names):
+        top, bottom = axes[0][col], axes[1][col]
+        for r in (r for r in results if r.name == name):
+            label = f"{r.method} (k90/k20 = {r.tangent_stiffness_ratio:.2f})"
+            deflection_mm = [d * 1e3 for d in r.deflection_m]
+            top.plot(deflection_mm, r.force_N, ms=4, label=label, **styles[r.method])
+            bottom.plot(r.force_N, [x * 1e3 for x in r.contact_x_m], ms=4, label=r.method,
+                        **styles[r.method])
+        first = next(r for r in results if r.name == name)
+        top.set_title(f"{name}: {first.tilt_deg:g}° {first.touch} touch")
+        top.set_xlabel("deflection along the load axis [mm]")
+        top.set_ylabel("force [N]")
+        top.grid(True, alpha=0.3)
+        top.legend(fontsize=8)
+        bottom.set_xlabel("force [N]")
+        bottom.set_ylabel("contact x from the ankle [mm]")
+        bottom.grid(True, alpha=0.3)
+        bottom.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -1,0 +1,334 @@
+"""Parameter fitting (§3.4): joint stiffness scale factors from force–deflection curves.
+
+Nelder–Mead (``scipy.optimize.minimize``) over the stiffness scale factors of
+the design's joint groups (``FootModel(stiffness_scale=...)``: for the shipped
+foot ``keel``, ``heel`` and ``junction``, the joints next to the welded body),
+minimising the summed squared deflection error over one or several bench-test
+curves at once. The thesis tuned each test separately and averaged the results
+(high spread between tests); fitting all curves together gives one parameter
+set that explains all of them. The search runs on the logarithms of the factors
+(always positive, symmetric in stiffer/softer), from an initial simplex of
+±20 % steps, on the error relative to Σ δ_data² (unit-free tolerances).
+
+What a quasi-static curve can identify
+--------------------------------------
+Every point of a bench curve is an equilibrium, K(q)·q = Q(q): joint damping
+does not enter it, so damping is **not fitted** (the thesis tuned it as well,
+§3.4.2, on dynamically simulated ramps, where it only shaped transients). A
+``"damping"`` parameter is refused. The Young modulus only scales all groups at
+once, so it is not a separate parameter either (fit all groups instead). The
+three groups are told apart because the tests load them differently: toe tests
+load only keel and junction joints, heel tests also the heel lamina.
+
+Evaluators (``method``)
+-----------------------
+``fixed-point`` (default)
+    The thesis' load at the fixed lowest point, evaluated by the static
+    reference solver (:func:`footenv.protocols.quasistatic.static_fixed_point_deflection`):
+    exact for the clamped chain, about 15 ms per curve point, but without any
+    contact, lamina contact included (heel tests of the pymunk foot are stiffer).
+``contact``
+    The pymunk contact bench test (:func:`footenv.protocols.quasistatic.run_quasistatic`)
+    at the data's forces: the model the project is about, but about 1–2 s of
+    wall time per curve per evaluation, so a fit takes minutes to hours.
+
+Curves file (CSV)
+-----------------
+Header ``test,force_N,deflection_m`` (other columns are ignored), one row per
+point: ``test`` one of heel20, heel10, toe10, toe20; ``force_N`` >= 0 along the
+load axis; ``deflection_m`` the plate travel since first contact.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..design import Design, load_design
+from ..geometry import build_geometry, stiffness_group_names
+from .quasistatic import BENCH_TESTS, QuasiStaticResult, run_quasistatic, static_fixed_point_deflection
+from .. import validation as v
+
+COLUMNS = ("test", "force_N", "deflection_m")
+FIT_METHODS = ("fixed-point", "contact")
+INITIAL_STEP = math.log(1.2)   # initial simplex: ±20 % in each factor
+DAMPING_NOTE = ("joint damping is not fitted: every point of a quasi-static curve is an "
+                "equilibrium, which does not depend on damping")
+
+
+@dataclass
+class Curve:
+    """One measured (or simulated) force–deflection curve of a bench test."""
+
+    test: str
+    force_N: np.ndarray
+    deflection_m: np.ndarray
+
+    def __post_init__(self):
+        v.choice("test", self.test, BENCH_TESTS)
+        f = [v.non_negative(f"curve {self.test}: force_N[{i}]", _plain(x)) for i, x in enumerate(self.force_N)]
+        d = [v.finite(f"curve {self.test}: deflection_m[{i}]", _plain(x)) for i, x in enumerate(self.deflection_m)]
+        if len(f) != len(d) or not f:
+            raise ValueError(f"curve {self.test}: force_N ({len(f)}) and deflection_m ({len(d)}) must have "
+                             "the same length >= 1")
+        self.force_N, self.deflection_m = np.array(f), np.array(d)
+
+    @classmethod
+    def from_result(cls, result: QuasiStaticResult) -> "Curve":
+        return cls(result.name, np.array(result.force_N), np.array(result.deflection_m))
+
+
+@dataclass
+class FitResult:
+    """Fitted stiffness scale factors; SI units, JSON via :meth:`to_dict`."""
+
+    method: str
+    design: str
+    young_modulus_Pa: float
+    parameters: list
+    initial_stiffness_scale: dict
+    stiffness_scale: dict
+    tests: list
+    points: int
+    sse_m2: float
+    rmse_m: float
+    initial_rmse_m: float
+    rmse_by_test_m: dict
+    at_bound: list
+    bounds: list
+    evaluations: int
+    iterations: int
+    converged: bool
+    message: str
+    damping_fitted: bool = False
+    damping_note: str = DAMPING_NOTE
+    wall_time_s: float = 0.0
+    history_rmse_m: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {k: (dict(val) if isinstance(val, dict) else list(val) if isinstance(val, list) else val)
+                for k, val in self.__dict__.items()}
+
+
+def _plain(x):
+    """A numpy scalar as a Python number, so error messages show the bare value."""
+    return x.item() if isinstance(x, np.generic) else x
+
+
+# ------------------------------------------------------------------ curves
+def load_curves(path: str | Path) -> list[Curve]:
+    """Read a curves CSV (``test,force_N,deflection_m``); one :class:`Curve` per test,
+    in order of first appearance. Errors name the file, line and column."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"curves file {path}: no such file")
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        header = [h.strip() for h in (reader.fieldnames or [])]
+        missing = [c for c in COLUMNS if c not in header]
+        if missing:
+            raise ValueError(f"{path}: missing column(s) {missing}; required: {', '.join(COLUMNS)} "
+                             f"(found: {', '.join(header) or 'no header'})")
+        reader.fieldnames = header
+        rows: dict[str, list[tuple[float, float]]] = {}
+        for row in reader:
+            line = reader.line_num
+            test = (row["test"] or "").strip()
+            if test not in BENCH_TESTS:
+                raise ValueError(f"{path}: line {line}, column 'test': {test!r} is not a bench test; "
+                                 f"allowed: {', '.join(BENCH_TESTS)}")
+            force = _number(path, line, "force_N", row["force_N"])
+            if force < 0.0:
+                raise ValueError(f"{path}: line {line}, column 'force_N': {force:g} is negative; "
+                                 "forces along the load axis must be >= 0")
+            deflection = _number(path, line, "deflection_m", row["deflection_m"])
+            rows.setdefault(test, []).append((force, deflection))
+    if not rows:
+        raise ValueError(f"{path}: no data rows after the header")
+    return [Curve(test, np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
+            for test, pts in rows.items()]
+
+
+def _number(path, line, column, raw) -> float:
+    try:
+        value = float((raw or "").strip())
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise ValueError(f"{path}: line {line}, column {column!r}: {raw!r} is not a finite number")
+    return value
+
+
+def write_curves(path: str | Path, curves) -> Path:
+    """Write curves (:class:`Curve` or :class:`QuasiStaticResult`) as a curves CSV."""
+    path = Path(path)
+    items = [c if isinstance(c, Curve) else Curve.from_result(c) for c in curves]
+    if not items:
+        raise ValueError("curves: give at least one curve")
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(COLUMNS)
+        for c in items:
+            for f, d in zip(c.force_N, c.deflection_m):
+                writer.writerow([c.test, repr(float(f)), repr(float(d))])
+    return path
+
+
+# --------------------------------------------------------------- evaluation
+def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method: str = "fixed-point",
+                      design: Design | str = "variflex", young_modulus_Pa: float | None = None,
+                      contact_options: dict | None = None) -> np.ndarray:
+    """The model's deflections [m] at the curve's forces, for ``stiffness_scale``."""
+    v.choice("method", method, FIT_METHODS)
+    if method == "fixed-point":
+        geometry = build_geometry(design, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale)
+        return static_fixed_point_deflection(geometry, curve.test, curve.force_N)
+    forces = np.unique(curve.force_N[curve.force_N > 0.0])
+    out = np.zeros(len(curve.force_N))
+    if forces.size == 0:
+        return out
+    result = run_quasistatic(curve.test, method="contact", forces_N=forces, design=design,
+                             young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale,
+                             **(contact_options or {}))
+    # the plate force is within force_tolerance of each target: interpolate on the recorded curve
+    at = np.interp(curve.force_N, result.force_N, result.deflection_m)
+    out[curve.force_N > 0.0] = at[curve.force_N > 0.0]
+    return out
+
+
+def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None = None,
+                  method: str = "fixed-point", design: Design | str = "variflex",
+                  young_modulus_Pa: float | None = None, max_iterations: int = 400,
+                  xatol: float = 1e-4, fatol: float = 1e-12, bounds: tuple[float, float] = (0.01, 100.0),
+                  contact_options: dict | None = None, progress: bool = False) -> FitResult:
+    """Fit joint stiffness scale factors to one or several curves (Nelder–Mead).
+
+    Parameters
+    ----------
+    curves: :class:`Curve` list (e.g. from :func:`load_curves`).
+    parameters: stiffness groups to fit; default every group of the design
+        (keel, heel, junction for the shipped foot). Groups not fitted keep their
+        ``initial`` factor (default 1).
+    initial: starting factors by group (default 1.0 each).
+    method: "fixed-point" (static solver, fast) or "contact" (pymunk, slow).
+    design, young_modulus_Pa: the foot.
+    max_iterations: Nelder–Mead iterations.
+    xatol: convergence tolerance on the log factors (1e-4: 0.01 %).
+    fatol: convergence tolerance on the error relative to Σ δ_data².
+    bounds: (lowest, highest) factor searched; a fitted factor at a bound is listed in
+        ``FitResult.at_bound`` (the data ask for more than the model can give).
+    contact_options: extra options of :func:`run_quasistatic` for the contact method.
+    progress: show a tqdm progress bar of evaluations.
+    """
+    curves = list(curves)
+    if not curves:
+        raise ValueError("curves: give at least one curve")
+    for i, c in enumerate(curves):
+        if not isinstance(c, Curve):
+            raise ValueError(f"curves[{i}]: expected a Curve, got {type(c).__name__}")
+    v.choice("method", method, FIT_METHODS)
+    design_obj = load_design(design) if not isinstance(design, Design) else design
+    groups = stiffness_group_names(design_obj)
+    names = _parameters(parameters, groups)
+    start_scale = {g: 1.0 for g in groups}
+    for g, val in (initial or {}).items():
+        if g not in groups:
+            raise ValueError(f"initial: group {g!r} is unknown for design {design_obj.name!r}; "
+                             f"allowed: {', '.join(groups)}")
+        start_scale[g] = v.positive(f"initial[{g!r}]", val)
+    max_iterations = v.positive_int("max_iterations", max_iterations)
+    xatol, fatol = v.positive("xatol", xatol), v.positive("fatol", fatol)
+    if not isinstance(bounds, (tuple, list)) or len(bounds) != 2:
+        raise ValueError(f"bounds = {bounds!r}: expected (lowest, highest) factors")
+    low, high = v.positive("bounds[0]", bounds[0]), v.positive("bounds[1]", bounds[1])
+    if not low < 1.0 < high:
+        raise ValueError(f"bounds = {bounds!r}: must satisfy lowest < 1 < highest")
+    for g in names:
+        if not low <= start_scale[g] <= high:
+            raise ValueError(f"initial[{g!r}] = {start_scale[g]}: outside bounds [{low}, {high}]")
+    if young_modulus_Pa is not None:
+        v.positive("young_modulus_Pa", young_modulus_Pa)
+    data = np.concatenate([c.deflection_m for c in curves])
+    norm = float(np.sum(data**2))
+    if norm == 0.0:
+        raise ValueError("curves: every deflection is 0; nothing to fit")
+    start = time.perf_counter()
+    history: list[float] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(desc=f"fit ({method})", unit="evaluation", delay=1.0)  # shown after 1 s
+
+    def scales(x):
+        out = dict(start_scale)
+        out.update({g: float(math.exp(xi)) for g, xi in zip(names, x)})
+        return out
+
+    def residuals(scale):
+        return [model_deflections(c, scale, method=method, design=design_obj,
+                                  young_modulus_Pa=young_modulus_Pa, contact_options=contact_options)
+                - c.deflection_m for c in curves]
+
+    def objective(x):
+        sse = float(sum(np.sum(r**2) for r in residuals(scales(x))))
+        history.append(math.sqrt(sse / data.size))
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(rmse_mm=f"{history[-1] * 1e3:.4g}")
+        return sse / norm
+
+    x0 = np.array([math.log(start_scale[g]) for g in names])
+    # step towards the middle of the bounds so the initial simplex stays inside them
+    steps = [INITIAL_STEP if xi + INITIAL_STEP <= math.log(high) else -INITIAL_STEP for xi in x0]
+    simplex = np.vstack([x0] + [x0 + steps[i] * np.eye(len(names))[i] for i in range(len(names))])
+    try:
+        opt = minimize(objective, x0, method="Nelder-Mead",
+                       bounds=[(math.log(low), math.log(high))] * len(names),
+                       options={"initial_simplex": simplex, "maxiter": max_iterations,
+                                "maxfev": 4 * max_iterations, "xatol": xatol, "fatol": fatol})
+    finally:
+        if bar is not None:
+            bar.close()
+    fitted = scales(opt.x)
+    final = residuals(fitted)
+    sse = float(sum(np.sum(r**2) for r in final))
+    by_test = {}
+    for c, r in zip(curves, final):
+        by_test.setdefault(c.test, []).append(r)
+    return FitResult(
+        method=method, design=design_obj.name,
+        young_modulus_Pa=float(design_obj.material.young_modulus_Pa if young_modulus_Pa is None
+                               else young_modulus_Pa),
+        parameters=list(names), initial_stiffness_scale=dict(start_scale), stiffness_scale=fitted,
+        tests=[c.test for c in curves], points=int(data.size), sse_m2=sse,
+        rmse_m=math.sqrt(sse / data.size), initial_rmse_m=history[0],
+        rmse_by_test_m={t: float(np.sqrt(np.mean(np.concatenate(rs) ** 2))) for t, rs in by_test.items()},
+        at_bound=[g for g in names if not low * (1 + 1e-6) < fitted[g] < high / (1 + 1e-6)],
+        bounds=[low, high],
+        evaluations=int(opt.nfev), iterations=int(opt.nit), converged=bool(opt.success),
+        message=str(opt.message), wall_time_s=time.perf_counter() - start, history_rmse_m=history)
+
+
+def _parameters(parameters, groups) -> list[str]:
+    if parameters is None:
+        return list(groups)
+    if isinstance(parameters, str):
+        parameters = [parameters]
+    names = list(parameters)
+    if not names:
+        raise ValueError(f"parameters: give at least one of {', '.join(groups)}")
+    for name in names:
+        if name == "damping":
+            raise ValueError(f"parameters: 'damping' cannot be fitted ({DAMPING_NOTE}); "
+                             f"allowed: {', '.join(groups)}")
+        if name not in groups:
+            raise ValueError(f"parameters: {name!r} is unknown; allowed: {', '.join(groups)}")
+    if len(set(names)) != len(names):
+        raise ValueError(f"parameters = {names}: each group at most once")
+    return names

@@ -1,0 +1,540 @@
+"""Quasi-static bench tests (§3.1, §3.2): the foot pressed by a tilted plate.
+
+The four tests of the thesis, after the Instron 8801 set-up (§3.1.1): the
+pylon is screwed to a crescent support, i.e. clamped, and the foot is tilted
+by the test angle relative to the horizontal loading plate, which moves up
+along the machine's vertical (the load axis).
+
+======== ========== ================= =====================================
+test     tilt [deg] maximum force [N] first contact
+======== ========== ================= =====================================
+heel20   20         400               heel end (toe up, as at heel strike)
+heel10   10         800               heel end
+toe10    10         800               toe end (heel up, as at push-off)
+toe20    20         400               toe end
+======== ========== ================= =====================================
+
+Maximum forces: §3.2.1 (800 N at 10°, 400 N at 20°); ``max_force_N`` or
+``forces_N`` override them.
+
+Frame. The foot is posed with :meth:`FootModel.place`: rotated about the ankle
+by the pylon angle (+tilt for heel tests, −tilt for toe tests) and lowered
+until its lowest point touches y = 0. The plate is the horizontal line
+y = offset under it; x is horizontal (forward), y the load axis (up). Gravity is
+off by default: the machine's load cell is tared with the foot mounted, so the
+curve is the force above the foot's own weight (``gravity=True`` lets the foot
+sag under its weight first and takes first contact there).
+
+Methods
+-------
+``contact`` (default)
+    A rigid, kinematic plate (:meth:`FootModel.add_plate`) presses the foot
+    through pymunk contact: where the foot touches, and so the lever arm of the
+    load, follow from the deformation. Frictionless by default (``friction``):
+    the plate then pushes only along the load axis, as the fixed-point load
+    does, so the two methods differ only by where the load acts.
+``fixed-point`` (the thesis' method, §3.2.1)
+    No plate: a dead load along the load axis at the lowest point of the
+    undeformed, tilted foot, fixed to that material point (``set_load``).
+
+Both run in pymunk with the design's lamina contact. :func:`static_fixed_point_deflection`
+evaluates the fixed-point method with the static reference solver instead
+(exact for the clamped chain, but without any contact, lamina contact included).
+
+Loading
+-------
+``force`` (default): load control, as an Instron in load mode. The targets are
+``points`` equal force steps up to the maximum (or ``forces_N``). The fixed-point
+load is applied directly. For the contact method the plate position is the
+control input: at each target the plate moves to the position predicted from the
+last tangent stiffness, the foot comes to rest, the plate force is read, and the
+position is corrected by secant steps until the force is within
+``force_tolerance`` of the target. The first prediction uses the fixed-point
+stiffness of the static solver.
+``displacement`` (contact only): the plate travels in ``points`` equal steps to
+``max_travel_m`` (required); the force is whatever the foot returns.
+
+Settling. Every recorded point is a state of rest under a uniform velocity
+drag λ (``drag_rate_per_s``, default 600 /s: a damping ratio of about 0.55 for
+the lowest mode of the shipped foot), found with :meth:`FootModel.settle` at
+that constant drag. pymunk applies the drag after the joint-spring impulses, so
+at rest every spring acts as if its stiffness were multiplied by e^(−λ·dt) (the
+bias :meth:`FootModel.settle` describes). The bench model is therefore built
+with every joint stiffness multiplied by e^(λ·dt) (λ·dt ≈ 4e-3), which makes its
+rest state under drag the equilibrium of the intended foot: the fixed-point curve
+matches the static solver to about 1e-5 (tests/test_quasistatic.py). Tapering
+the drag off instead, as :meth:`FootModel.settle` does by default, costs 0.3–1 s
+of simulated time per point for this almost undamped chain. Joint damping plays
+no part at rest.
+
+Outputs: the force–deflection curve (deflection = plate travel along the load
+axis since first contact; for the fixed-point method, the load point's travel
+along it), the secant stiffness F_max/δ_max, tangent stiffnesses at 20 % and
+90 % of the maximum force (chords over ±10 % of it, :func:`tangent_stiffness`)
+and their ratio (1 for a linear curve, > 1 stiffening, < 1 softening), and the
+contact position: x of the plate's centre of pressure (or of the load point)
+relative to the ankle, i.e. the horizontal lever arm of the load about the ankle.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..design import Design
+from ..geometry import FootGeometry, build_geometry
+from ..model import FootModel
+from ..stability import stability_estimate
+from ..statics import StaticSolverError, solve_static
+from .. import validation as v
+
+
+@dataclass(frozen=True)
+class BenchTest:
+    name: str
+    tilt_deg: float          # tilt between foot and plate (magnitude)
+    touch: str               # "heel" or "toe": the end that meets the plate first
+    max_force_N: float       # §3.2.1
+
+    @property
+    def pylon_angle_rad(self) -> float:
+        """Signed pylon angle of :meth:`FootModel.place`: + heel down, − toe down."""
+        sign = 1.0 if self.touch == "heel" else -1.0
+        return sign * math.radians(self.tilt_deg)
+
+
+BENCH_TESTS = {
+    "heel20": BenchTest("heel20", 20.0, "heel", 400.0),   # §3.2.1: 400 N at 20°
+    "heel10": BenchTest("heel10", 10.0, "heel", 800.0),   # §3.2.1: 800 N at 10°
+    "toe10": BenchTest("toe10", 10.0, "toe", 800.0),
+    "toe20": BenchTest("toe20", 20.0, "toe", 400.0),
+}
+METHODS = ("contact", "fixed-point")
+LOADINGS = ("force", "displacement")
+TANGENT_FRACTIONS = (0.2, 0.9)   # tangent stiffness ratio k(90 %) / k(20 %)
+TANGENT_HALF_WIDTH = 0.1         # chord over ±10 % of the maximum force
+MAX_DRAG_RATE_PER_S = 700.0      # FootModel's limit
+
+
+class QuasiStaticError(RuntimeError):
+    """A bench test could not reach a recorded equilibrium (no rest, no force convergence)."""
+
+
+@dataclass
+class QuasiStaticResult:
+    """One force–deflection curve; SI units, JSON via :meth:`to_dict`."""
+
+    name: str
+    tilt_deg: float
+    pylon_angle_deg: float
+    touch: str
+    method: str
+    loading: str
+    max_force_N: float
+    force_N: list = field(default_factory=list)
+    target_force_N: list = field(default_factory=list)     # None for displacement loading
+    deflection_m: list = field(default_factory=list)
+    contact_x_m: list = field(default_factory=list)        # lever arm about the ankle, +forward
+    secant_stiffness_N_per_m: float = 0.0
+    tangent_stiffness_N_per_m: dict = field(default_factory=dict)   # at_20_percent, at_90_percent
+    tangent_stiffness_ratio: float = 0.0
+    corrections: list = field(default_factory=list)        # plate position corrections per point
+    friction: float = 0.0
+    gravity: bool = False
+    design: str = ""
+    young_modulus_Pa: float = 0.0
+    damping_Nms_per_rad: float = 0.0
+    stiffness_scale: dict = field(default_factory=dict)
+    physics_step_s: float = 0.0
+    drag_rate_per_s: float = 0.0
+    simulated_time_s: float = 0.0
+    wall_time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {k: (dict(val) if isinstance(val, dict) else list(val) if isinstance(val, list) else val)
+                for k, val in self.__dict__.items()}
+
+
+def bench_test(name: str) -> BenchTest:
+    """The bench test called ``name`` (heel20, heel10, toe10, toe20)."""
+    return BENCH_TESTS[v.choice("test", name, BENCH_TESTS)]
+
+
+def tangent_stiffness(force_N, deflection_m, at_force_N: float, half_width_N: float) -> float:
+    """Tangent stiffness dF/dδ [N/m] of a curve at force ``at_force_N``.
+
+    The chord of the piecewise-linear curve δ(F) between the forces
+    ``at_force_N ± half_width_N`` (clipped to the curve's range). A chord rather
+    than a spline derivative: contact curves have kinks where a new part of the
+    sole touches, and a chord does not overshoot at them.
+    """
+    f = np.asarray(force_N, dtype=float)
+    d = np.asarray(deflection_m, dtype=float)
+    if f.ndim != 1 or f.shape != d.shape or f.size < 2:
+        raise ValueError(f"force_N ({f.size}) and deflection_m ({d.size}) must be 1-D of the same "
+                         "length >= 2")
+    if not (np.all(np.isfinite(f)) and np.all(np.isfinite(d))):
+        raise ValueError("force_N, deflection_m: NaN or inf values are not allowed")
+    if np.any(np.diff(f) <= 0):
+        raise ValueError("force_N: must be strictly increasing for a tangent stiffness")
+    target = v.finite("at_force_N", at_force_N)
+    half = v.positive("half_width_N", half_width_N)
+    if not f[0] <= target <= f[-1]:
+        raise ValueError(f"at_force_N = {target}: outside the curve's range [{f[0]:.6g}, {f[-1]:.6g}] N")
+    lo, hi = max(f[0], target - half), min(f[-1], target + half)
+    span = float(np.interp(hi, f, d) - np.interp(lo, f, d))
+    if span <= 0.0:
+        raise ValueError(f"deflection_m: does not increase between {lo:.6g} N and {hi:.6g} N")
+    return float((hi - lo) / span)
+
+
+# ------------------------------------------------------------- geometry only
+def _rotation(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def load_axis_design(angle_rad: float) -> np.ndarray:
+    """The machine's vertical (the load axis) in the design frame of a foot placed at ``angle_rad``."""
+    return np.array([math.sin(angle_rad), math.cos(angle_rad)])
+
+
+def fixed_point(geometry: FootGeometry, test: str | BenchTest) -> tuple[str, np.ndarray]:
+    """Segment and design-frame point of the thesis' load: the lowest surface point
+    of the undeformed foot placed in the test orientation (§3.2.1, Fig. 3.2.1)."""
+    spec = _spec(test)
+    if geometry.design.base.kind != "pylon":
+        raise ValueError(f"design {geometry.design.name!r}: the bench tests need a pylon base")
+    angle = spec.pylon_angle_rad
+    rot = _rotation(angle)
+    best = (None, None, math.inf)
+    for seg in geometry.segments:
+        for node in (seg.a, seg.b):
+            height = (rot @ node)[1] - seg.thickness_m / 2
+            if height < best[2] - 1e-12:
+                best = (seg.name, node, height)
+    name, node, _ = best
+    radius = geometry.segment(name).thickness_m / 2
+    # the capsule's lowest point: its end centre minus the radius along the load axis
+    return name, node - radius * load_axis_design(angle)
+
+
+def static_fixed_point_deflection(geometry: FootGeometry, test: str | BenchTest, forces_N) -> np.ndarray:
+    """Fixed-point deflections [m] along the load axis at ``forces_N``, from the static
+    reference solver (:func:`footenv.statics.solve_static`): no pymunk, no contact."""
+    spec = _spec(test)
+    forces = np.asarray([v.non_negative(f"forces_N[{i}]", f.item() if isinstance(f, np.generic) else f)
+                         for i, f in enumerate(forces_N)], dtype=float)
+    segment, point = fixed_point(geometry, spec)
+    axis = load_axis_design(spec.pylon_angle_rad)
+    body = geometry.segment(segment).body
+    out = np.zeros(len(forces))
+    for i, force in enumerate(forces):
+        if force == 0.0:
+            continue
+        loads = [(segment, tuple(point), tuple(force * axis))]
+        try:      # one Newton load step is enough for these curves; load-step if it is not
+            sol = solve_static(geometry, loads, load_steps=1)
+        except StaticSolverError:
+            sol = solve_static(geometry, loads, load_steps=20)
+        out[i] = float((sol.point(body, point) - point) @ axis)
+    return out
+
+
+# --------------------------------------------------------------- the tests
+def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: str = "force",
+                    max_force_N: float | None = None, points: int = 10, forces_N=None,
+                    design: Design | str = "variflex", young_modulus_Pa: float | None = None,
+                    stiffness_scale: dict[str, float] | None = None,
+                    damping_Nms_per_rad: float | None = None, friction: float = 0.0,
+                    gravity: bool = False, force_tolerance: float = 0.005,
+                    max_travel_m: float | None = None, move_time_s: float = 0.005,
+                    drag_rate_per_s: float = 600.0, settle_time_s: float = 1.0,
+                    rest_speed_m_s: float = 1e-4, max_corrections: int = 8,
+                    physics_step_s: float | None = None, progress: bool = False) -> QuasiStaticResult:
+    """Run one bench test and return its force–deflection curve.
+
+    Parameters
+    ----------
+    test: "heel20", "heel10", "toe10", "toe20" (or a :class:`BenchTest`).
+    method: "contact" (plate through contact) or "fixed-point" (thesis: load at a fixed point).
+    loading: "force" (load control) or "displacement" (plate travel; contact only).
+    max_force_N: maximum force [N]; default the test's (§3.2.1).
+    points: recorded equilibria after the unloaded one (equal force or travel steps).
+    forces_N: explicit increasing target forces [N] instead of ``points`` equal steps.
+    design, young_modulus_Pa, stiffness_scale: the foot (see :class:`FootModel`).
+    damping_Nms_per_rad: joint damping; default the design's (0.01 for the shipped foot).
+        It does not change the equilibria, but the rest criterion assumes no slow creep:
+        at b = 0.1 a toe20 point was already 0.4 % off and took 10x longer, at b = 1 the
+        foot did not come to rest (pymunk's damped springs on these light segments).
+    friction: plate-foot friction coefficient (contact method); default 0. With friction
+        the plate also pushes along itself; ``force_N`` stays the load-axis component.
+    gravity: include the foot's weight (default off: a tared load cell).
+    force_tolerance: accepted |F − F_target| / F_target of a recorded point (contact, force loading).
+    max_travel_m: plate travel at the last point [m] (displacement loading, required).
+    move_time_s: simulated time over which the plate (or load) moves to the next point.
+    drag_rate_per_s: uniform drag λ [1/s] while moving and settling (its bias is compensated).
+    settle_time_s: longest simulated time allowed for the foot to come to rest at a point.
+    rest_speed_m_s: the foot is at rest when no body is faster (1e-4 m/s: with the lowest
+        mode near 550 rad/s, a residual vibration of about 0.2 µm).
+    max_corrections: plate position corrections allowed per point before giving up.
+    physics_step_s: override the stability-derived physics step.
+    progress: show a tqdm progress bar (it appears once the run has taken 1 s).
+    """
+    spec = _spec(test)
+    v.choice("method", method, METHODS)
+    v.choice("loading", loading, LOADINGS)
+    if loading == "displacement" and method != "contact":
+        raise ValueError("loading = 'displacement': needs method = 'contact' (the fixed-point "
+                         "method applies a force; it has no plate to move)")
+    targets = _targets(spec, loading, max_force_N, points, forces_N)
+    friction = v.non_negative("friction", friction)
+    if method == "fixed-point" and friction != 0.0:
+        raise ValueError(f"friction = {friction}: only the contact method has a plate")
+    tol = v.positive("force_tolerance", force_tolerance)
+    if tol >= 0.1:
+        raise ValueError(f"force_tolerance = {force_tolerance}: must be < 0.1 (a fraction of the target)")
+    if loading == "displacement":
+        if max_travel_m is None:
+            raise ValueError("max_travel_m: required for loading = 'displacement' (the plate travel "
+                             "at the last point, m)")
+        v.positive("max_travel_m", max_travel_m)
+    elif max_travel_m is not None:
+        raise ValueError("max_travel_m: only with loading = 'displacement'")
+    drag = v.positive("drag_rate_per_s", drag_rate_per_s)
+    if drag > MAX_DRAG_RATE_PER_S:
+        raise ValueError(f"drag_rate_per_s = {drag_rate_per_s}: must be <= {MAX_DRAG_RATE_PER_S:g}")
+    bench = _Bench(spec, v.positive("move_time_s", move_time_s), v.positive("settle_time_s", settle_time_s),
+                   v.positive("rest_speed_m_s", rest_speed_m_s), tol,
+                   v.positive_int("max_corrections", max_corrections))
+    start = time.perf_counter()
+    bench.build(design, young_modulus_Pa, damping_Nms_per_rad, stiffness_scale, bool(gravity),
+                physics_step_s, drag)
+    model = bench.model
+    fmax = float(targets[-1]) if loading == "force" else 0.0   # displacement: the largest force reached
+    result = QuasiStaticResult(spec.name, spec.tilt_deg, math.degrees(spec.pylon_angle_rad), spec.touch,
+                               method, loading, fmax, friction=friction, gravity=bool(gravity),
+                               design=model.design.name, young_modulus_Pa=model.young_modulus_Pa,
+                               damping_Nms_per_rad=model.damping,
+                               stiffness_scale={g: float((stiffness_scale or {}).get(g, 1.0))
+                                                for g in bench.intended.stiffness_groups},
+                               physics_step_s=model.physics_step_s, drag_rate_per_s=drag)
+    steps = range(len(targets))
+    if progress:
+        from tqdm import tqdm
+        steps = tqdm(steps, desc=f"{spec.name} ({method})", unit="point", delay=1.0)  # shown after 1 s
+    if method == "fixed-point":
+        bench.run_fixed_point(result, targets, steps)
+    elif loading == "force":
+        bench.run_force_control(result, targets, steps, friction)
+    else:
+        bench.run_displacement(result, float(max_travel_m) * targets, steps, friction)
+        result.max_force_N = float(max(result.force_N))
+    _summarise(result)
+    result.simulated_time_s = model.time_s
+    result.wall_time_s = time.perf_counter() - start
+    return result
+
+
+def run_all(tests=tuple(BENCH_TESTS), methods=("contact",), progress: bool = False,
+            **options) -> list[QuasiStaticResult]:
+    """Every test in ``tests`` with every method in ``methods``; options as :func:`run_quasistatic`."""
+    tests, methods = list(tests), list(methods)
+    if not tests:
+        raise ValueError("tests: give at least one test")
+    if not methods:
+        raise ValueError("methods: give at least one method")
+    for name in tests:
+        bench_test(name)
+    for m in methods:
+        v.choice("method", m, METHODS)
+    return [run_quasistatic(name, method=m, progress=progress, **options) for name in tests for m in methods]
+
+
+# ------------------------------------------------------------------ internals
+def _spec(test) -> BenchTest:
+    if isinstance(test, BenchTest):
+        return test
+    if not isinstance(test, str):
+        raise ValueError(f"test = {test!r}: unknown; allowed: {', '.join(BENCH_TESTS)}")
+    return bench_test(test)
+
+
+def _targets(spec: BenchTest, loading: str, max_force_N, points, forces_N) -> np.ndarray:
+    """Target forces [N] (force loading) or travel fractions (displacement loading)."""
+    if forces_N is not None:
+        if loading != "force":
+            raise ValueError("forces_N: only with loading = 'force'")
+        if max_force_N is not None:
+            raise ValueError("forces_N and max_force_N: give one of them")
+        forces = np.array([v.positive(f"forces_N[{i}]", f.item() if isinstance(f, np.generic) else f)
+                           for i, f in enumerate(forces_N)], dtype=float)
+        if forces.size == 0:
+            raise ValueError("forces_N: give at least one force")
+        if np.any(np.diff(forces) <= 0):
+            raise ValueError(f"forces_N = {forces.tolist()}: must be strictly increasing")
+        return forces
+    n = v.positive_int("points", points, minimum=2)
+    steps = np.arange(1, n + 1) / n
+    if loading == "displacement":
+        if max_force_N is not None:
+            raise ValueError("max_force_N: not used with loading = 'displacement' (give max_travel_m)")
+        return steps
+    fmax = spec.max_force_N if max_force_N is None else v.positive("max_force_N", max_force_N)
+    return fmax * steps
+
+
+class _Bench:
+    """One bench set-up: the drag-compensated model, the fixed point, the recording."""
+
+    def __init__(self, spec, move_time_s, settle_time_s, rest_speed_m_s, tolerance, max_corrections):
+        self.spec = spec
+        self.move_time_s = move_time_s
+        self.settle_time_s = settle_time_s
+        self.rest_speed_m_s = rest_speed_m_s
+        self.tolerance = tolerance
+        self.max_corrections = max_corrections
+
+    def build(self, design, young_modulus_Pa, damping, stiffness_scale, gravity, physics_step_s, drag):
+        """The model whose rest state under the drag is the intended foot's equilibrium.
+
+        The physics step is the intended foot's (or ``physics_step_s``); every joint
+        stiffness is multiplied by e^(λ·dt) on top of ``stiffness_scale``.
+        """
+        intended = build_geometry(design, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale)
+        if intended.design.base.kind != "pylon":
+            raise ValueError(f"design {intended.design.name!r}: the bench tests need a pylon base")
+        dt = (stability_estimate(intended).default_step_s if physics_step_s is None
+              else v.positive("physics_step_s", physics_step_s))
+        bias = drag * dt
+        if bias > 0.01:
+            raise ValueError(f"drag_rate_per_s = {drag}: λ·dt = {bias:.3g} with the physics step {dt:.3g} s; "
+                             "must be <= 0.01")
+        factor = math.exp(bias)
+        scale = {g: (stiffness_scale or {}).get(g, 1.0) * factor for g in intended.stiffness_groups}
+        model = FootModel(intended.design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping,
+                          pylon="clamped", gravity=gravity, ground=False, physics_step_s=dt,
+                          stiffness_scale=scale, drag_rate_per_s=drag)
+        model.place(self.spec.pylon_angle_rad, 0.0)
+        self.model, self.intended = model, intended
+        if gravity:
+            self.rest("settling under the foot's weight")
+        self.ankle_x = model.sensors().ankle_m[0]
+        self.segment, self.point = fixed_point(intended, self.spec)
+        self.body = model.bodies[intended.segment(self.segment).body]
+        centre = intended.bodies[intended.segment(self.segment).body].centre_m
+        self.local = (self.point[0] - centre[0], self.point[1] - centre[1])   # bodies start at angle 0
+
+    def static_deflection(self, force_N: float) -> float:
+        return float(static_fixed_point_deflection(self.intended, self.spec, [force_N])[0])
+
+    def rest(self, where: str):
+        """Step at the constant (compensated) drag until the foot is at rest."""
+        model = self.model
+        check = max(1, round(0.002 / model.physics_step_s)) * model.physics_step_s  # whole physics steps
+        bias = model.drag_rate_per_s * model.physics_step_s
+        sensors = model.settle(max_time_s=self.settle_time_s, speed_tolerance_m_s=self.rest_speed_m_s,
+                               drag_rate_per_s=model.drag_rate_per_s, bias_tolerance=1.01 * bias,
+                               check_every_s=check)
+        if not sensors.extra["settled"]:
+            raise QuasiStaticError(f"{where}: the foot did not come to rest within {self.settle_time_s} s of "
+                                   f"simulated time (largest speed {sensors.extra['max_speed_m_s']:.3g} m/s); "
+                                   "raise settle_time_s")
+        return sensors
+
+    def _lowest_surface(self) -> tuple[float, float]:
+        """x and height [m] of the lowest point of the foot's contact shapes, now."""
+        best = (0.0, math.inf)
+        for shape in self.model.shapes.values():
+            for end in (shape.a, shape.b):
+                w = shape.body.local_to_world(end)
+                if w.y - shape.radius < best[1]:
+                    best = (w.x, w.y - shape.radius)
+        return best
+
+    def _record(self, result, force, target, deflection, contact_x, corrections):
+        result.force_N.append(float(force))
+        result.target_force_N.append(None if target is None else float(target))
+        result.deflection_m.append(float(deflection))
+        result.contact_x_m.append(float(contact_x))
+        result.corrections.append(int(corrections))
+
+    def _start_plate(self, result, friction):
+        x, y0 = self._lowest_surface()
+        self.model.add_plate((0.0, 1.0), y0, friction=friction)
+        self._record(result, 0.0, 0.0 if result.loading == "force" else None, 0.0, x - self.ankle_x, 0)
+        return y0
+
+    def _press(self, offset_m: float, where: str) -> tuple[float, float]:
+        """Move the plate to ``offset_m``, rest, and read the plate force and contact x."""
+        model = self.model
+        model.move_plate(offset_m)
+        model.step(self.move_time_s)
+        sensors = self.rest(where)
+        if sensors.plate_cop_m is None or sensors.plate_force_N <= 0.0:
+            raise QuasiStaticError(f"{where}: the plate does not touch the foot at rest")
+        return sensors.plate_force_N, sensors.plate_cop_m[0] - self.ankle_x
+
+    def run_force_control(self, result, targets, steps, friction):
+        y0 = self._start_plate(result, friction)
+        travel, force = 0.0, 0.0
+        k = targets[-1] / self.static_deflection(targets[-1])   # first guess: the fixed-point stiffness
+        for i in steps:
+            target = float(targets[i])
+            where = f"{result.name}: point {i + 1} (target {target:.6g} N)"
+            d = travel + (target - force) / k
+            tried = []
+            for corrections in range(self.max_corrections + 1):
+                f, x = self._press(y0 + d, where)
+                tried.append((d, f))
+                if abs(f - target) <= self.tolerance * target:
+                    break
+                (da, fa), (db, fb) = (tried[-2] if len(tried) > 1 else (travel, force)), tried[-1]
+                slope = (fb - fa) / (db - da) if db != da else 0.0
+                if not slope > 0.0:
+                    slope = k      # a contact change between the two tries: use the last tangent
+                d = db + (target - fb) / slope
+            else:
+                raise QuasiStaticError(f"{where}: the plate force {f:.6g} N is not within "
+                                       f"{self.tolerance:.3%} of the target after {self.max_corrections} "
+                                       "corrections")
+            k = (f - force) / (d - travel)
+            travel, force = d, f
+            self._record(result, f, target, d, x, corrections)
+
+    def run_displacement(self, result, travels, steps, friction):
+        y0 = self._start_plate(result, friction)
+        for i in steps:
+            d = float(travels[i])
+            f, x = self._press(y0 + d, f"{result.name}: point {i + 1} (travel {d * 1e3:.4g} mm)")
+            self._record(result, f, None, d, x, 0)
+
+    def run_fixed_point(self, result, targets, steps):
+        model, body, local = self.model, self.body, self.local
+        p0 = body.local_to_world(local)
+        self._record(result, 0.0, 0.0, 0.0, p0.x - self.ankle_x, 0)
+        ramp = 10
+        previous = 0.0
+        for i in steps:
+            target = float(targets[i])
+            for r in range(1, ramp + 1):   # the load rises linearly over move_time_s
+                force = previous + (target - previous) * r / ramp
+                model.set_load("bench", self.segment, tuple(self.point), (0.0, force))
+                model.step(self.move_time_s / ramp)
+            self.rest(f"{result.name}: point {i + 1} (load {target:.6g} N)")
+            p = body.local_to_world(local)
+            self._record(result, target, target, p.y - p0.y, p.x - self.ankle_x, 0)
+            previous = target
+
+
+def _summarise(result: QuasiStaticResult) -> None:
+    f = np.array(result.force_N)
+    d = np.array(result.deflection_m)
+    fmax = float(f.max())
+    result.secant_stiffness_N_per_m = float(fmax / d[np.argmax(f)])
+    lo, hi = (tangent_stiffness(f, d, frac * fmax, TANGENT_HALF_WIDTH * fmax) for frac in TANGENT_FRACTIONS)
+    result.tangent_stiffness_N_per_m = {"at_20_percent": lo, "at_90_percent": hi}
+    result.tangent_stiffness_ratio = float(hi / lo)
