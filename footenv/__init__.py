@@ -5,3 +5,7 @@ stiffness comes from an analytic beam law, simulated in pymunk with ground conta
 """
 
 __version__ = "0.1.0"
+
+from .envs import register_envs
+
+register_envs()

@@ -136,7 +136,8 @@ class FootModel:
                                  else float(young_modulus_Pa))
         self.damping = (self.design.material.damping_Nms_per_rad if damping_Nms_per_rad is None
                         else float(damping_Nms_per_rad))
-        self.stability = stability_estimate(self.geometry, safety=step_safety)
+        self.stability = stability_estimate(self.geometry, safety=step_safety,
+                                            damping_Nms_per_rad=self.damping)
         self.physics_step_s = (self.stability.default_step_s if physics_step_s is None
                                else v.positive("physics_step_s", physics_step_s))
         self.iterations = v.positive_int("iterations", iterations)

@@ -13,6 +13,19 @@ segment masses and inertias), and take the default step as
 so the stiffest mode is resolved with about 6 steps per period. A free pylon
 (dynamic base) changes the lowest modes, not the highest ones, which are
 local to the light distal segments.
+
+Damping sets a second limit. pymunk damps each joint on its own, removing the
+fraction 1 − exp(−b·dt·(1/I_a + 1/I_b)) of the two bodies' relative angular
+velocity per solver pass, without regard to the pivot constraints; when
+b·dt·(1/I_a + 1/I_b) is much above 1 the iterative solver lets the pivots drift
+apart (measured on the Vari-Flex stance: b = 0.1 N·m·s/rad at dt = 7 µs drifts
+1.1 mm in 0.15 s; at 0.7 µs, 0.4 µm). So the step is also kept below
+
+    dt_damping = DAMPING_NUMBER / (b · max_joints(1/I_a + 1/I_b)),
+
+with I the bodies' moments about their centres and DAMPING_NUMBER = 1.5.
+High damping therefore costs simulation time, as it did in the thesis
+(b = 0.1 took 6× longer than b = 0.01 there).
 """
 
 from __future__ import annotations
@@ -27,13 +40,17 @@ from .kinematics import ChainKinematics
 from .validation import positive
 
 
+DAMPING_NUMBER = 1.5
+
+
 @dataclass(frozen=True)
 class StabilityEstimate:
     omega_max_rad_s: float
     frequency_max_Hz: float
     omega_min_rad_s: float
     stable_step_limit_s: float   # 2 / ω_max
-    default_step_s: float
+    default_step_s: float        # min(safety · 2 / ω_max, damping_step_limit_s)
+    damping_step_limit_s: float = float("inf")
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -48,8 +65,23 @@ def natural_frequencies(geometry: FootGeometry) -> np.ndarray:
     return np.sqrt(np.clip(values, 0.0, None))
 
 
-def stability_estimate(geometry: FootGeometry, safety: float = 0.5) -> StabilityEstimate:
-    """Highest joint frequency and the default physics step derived from it."""
+def damping_step_limit(geometry: FootGeometry, damping_Nms_per_rad: float) -> float:
+    """Longest step [s] at which pymunk's joint damping keeps the pivots together."""
+    b = float(damping_Nms_per_rad)
+    if b < 0 or not np.isfinite(b):
+        raise ValueError(f"damping_Nms_per_rad = {damping_Nms_per_rad!r}: must be a finite number >= 0")
+    if b == 0.0:
+        return float("inf")
+    inv = [1.0 / body.moment_kg_m2 if body.moment_kg_m2 > 0 else 0.0 for body in geometry.bodies]
+    worst = max((0.0 if geometry.bodies[j.parent].moment_kg_m2 == 0 else inv[j.parent]) + inv[j.child]
+                for j in geometry.joints)
+    return DAMPING_NUMBER / (b * worst)
+
+
+def stability_estimate(geometry: FootGeometry, safety: float = 0.5,
+                       damping_Nms_per_rad: float = 0.0) -> StabilityEstimate:
+    """Highest joint frequency and the default physics step derived from it and
+    from the joint damping (see the module doc)."""
     positive("safety", safety)
     if safety >= 1.0:
         raise ValueError(f"safety = {safety}: must be < 1 (1 is the stability limit itself)")
@@ -57,8 +89,9 @@ def stability_estimate(geometry: FootGeometry, safety: float = 0.5) -> Stability
     if len(omega) == 0:
         raise ValueError("the geometry has no joints: nothing to estimate")
     limit = 2.0 / omega[-1]
+    damping_limit = damping_step_limit(geometry, damping_Nms_per_rad)
     return StabilityEstimate(float(omega[-1]), float(omega[-1] / (2 * np.pi)), float(omega[0]),
-                             float(limit), float(safety * limit))
+                             float(limit), float(min(safety * limit, damping_limit)), float(damping_limit))
 
 
 def settling_damping(geometry: FootGeometry, damping_ratio: float = 0.7) -> float:

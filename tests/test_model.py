@@ -153,3 +153,16 @@ def test_bad_loads_and_steps():
         model.set_load("x", "sr99", (0, 0), (0, 1))
     with pytest.raises(ValueError, match="angle_rad = inf"):
         model.set_pylon_angle(float("inf"))
+
+
+def test_high_damping_shortens_the_step_and_keeps_the_joints_together():
+    # pymunk's per-joint damping lets the pivots drift when b·dt·(1/I_a + 1/I_b) >> 1;
+    # the default step shrinks with b so that a heavily damped foot still holds together
+    light = FootModel("variflex", pylon="servo")
+    heavy = FootModel("variflex", pylon="servo", damping_Nms_per_rad=0.1)
+    assert heavy.physics_step_s < light.physics_step_s / 5
+    heavy.place(0.3)
+    for i in range(1, 11):
+        heavy.set_pylon_force((0.0, -700.0 * i / 10))
+        heavy.step(0.005)
+    assert heavy.joint_separation_max_m() < 1e-4

@@ -1,0 +1,728 @@
+"""``footenv/FootStance-v0``: roll the prosthetic foot over like the reference stance.
+
+The environment is a thin face on :class:`footenv.model.FootModel` and on the
+stance replay protocol (:mod:`footenv.protocols.replay`): each step sets the
+pylon angle and the body load exactly as ``replay(mode="contact")`` does and
+reads the model's sensors. It adds only the agent's interface: action scaling,
+observation, reward and episode end.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from ..design import Design, load_design
+from ..model import FootModel, Sensors, SimulationDiverged
+from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, cop_in_foot_frame, foot_length_m, pylon_load_N
+from ..stance import StanceData, load_stance, validate_body_weight
+from .. import validation as v
+
+# Defaults that make RL affordable; their accuracy cost is measured in the class doc.
+DEFAULT_INERTIA_SCALE = 3.0
+DEFAULT_PHYSICS_STEP_SAFETY = 0.8
+DEFAULT_MAX_PYLON_RATE_RAD_S = 2.0
+
+# Domain-randomisation ranges used when ``domain_randomization=True``.
+YOUNG_MODULUS_RANGE_PA = (55e9, 75e9)          # FEA study of the same foot (thesis 2.5)
+DAMPING_RANGE_NMS_PER_RAD = (0.002, 0.02)      # see the class doc: the solver limits b
+BODY_WEIGHT_RANGE_N = (60.0 * 9.81, 100.0 * 9.81)
+
+DEFLECTION_SCALE_M = 0.02      # normalisation of the marker deflections
+ANGLE_SCALE_RAD = 0.5          # normalisation of the pylon angle
+NORMALISED_LIMIT = 10.0        # normalised observations are clipped to +-this
+
+
+@dataclass(frozen=True)
+class _Channel:
+    name: str
+    unit: str
+    si_low: float
+    si_high: float
+
+
+# Order of the observation vector (normalised or SI); see the class doc for the meaning.
+OBSERVATION_CHANNELS = (
+    _Channel("pylon_angle", "rad", -math.pi, math.pi),
+    _Channel("pylon_angular_rate", "rad/s", -100.0, 100.0),
+    _Channel("grf_vertical", "N", -2e4, 2e4),
+    _Channel("grf_ap", "N", -2e4, 2e4),
+    _Channel("cop", "m", -1.0, 1.0),
+    _Channel("in_contact", "-", 0.0, 1.0),
+    _Channel("deflection_back", "m", -0.5, 0.5),
+    _Channel("deflection_mid", "m", -0.5, 0.5),
+    _Channel("deflection_front", "m", -0.5, 0.5),
+    _Channel("stance_phase", "-", 0.0, 1.0),
+    _Channel("reference_cop", "m", -1.0, 1.0),
+    _Channel("reference_grf_vertical", "N", -2e4, 2e4),
+    _Channel("load_scale", "-", 0.0, 10.0),
+)
+OBSERVATION_NAMES = tuple(c.name for c in OBSERVATION_CHANNELS)
+OBSERVATION_UNITS = tuple(c.unit for c in OBSERVATION_CHANNELS)   # of the SI values
+
+RESET_OPTIONS = ("design", "young_modulus_Pa", "damping_Nms_per_rad", "body_weight_N", "stance",
+                 "domain_randomization", "young_modulus_range_Pa", "damping_range_Nms_per_rad",
+                 "body_weight_range_N")
+TERMINATION_REASONS = ("liftoff", "pylon_angle_out_of_range", "diverged")
+
+
+class FootStanceEnv(gymnasium.Env):
+    r"""One stance phase of a passive prosthetic foot; the agent drives the pylon angle.
+
+    ## Description
+
+    A 2D lumped-parameter model of a carbon-fibre prosthetic foot (the shipped
+    ``variflex`` design: keel and heel laminas, 25 segments joined by damped
+    rotary springs) stands on a flat ground. The body load of the reference
+    stance (its vertical and antero-posterior GRF times the body weight) pushes
+    on the top of the pylon, as in ``footenv.protocols.replay.replay(mode="contact")``;
+    the ground reaction force (GRF) and the centre of pressure (COP) come out of
+    the contact simulation. The agent rotates the pylon. The task is the
+    reference roll-over: make the COP progress from heel to toe and the vertical
+    GRF follow the reference stance.
+
+    One episode is one stance phase (1.23 s for the shipped reference) at a
+    control rate of 100 Hz (``control_step_s = 0.01``, the thesis' sampling
+    rate): the stance is split into ``n = round(T / control_step_s)`` equal
+    steps, and the physics is substepped inside each.
+
+    ## Action Space
+
+    ``Box(-1, 1, (1,), float32)``, or ``(2,)`` with ``load_scale_action=True``.
+
+    | Num | Action                     | Control min | Control max | Scaled to                                    | Unit  |
+    |-----|----------------------------|-------------|-------------|----------------------------------------------|-------|
+    | 0   | pylon angular velocity     | -1          | 1           | a0 · ``max_pylon_rate_rad_s`` (2 rad/s)      | rad/s |
+    | 1   | vertical load scale (opt.) | -1          | 1           | linear onto ``load_scale_range`` (0.5..1.5)  | -     |
+
+    Action 0 is integrated into the commanded pylon angle,
+    θ_cmd ← θ_cmd + a0 · ω_max · Δt, which the model's angle servo reaches
+    linearly over the step (the pylon turns at a0 · ω_max; the servo
+    constraint lags it by well under 1 %). The
+    reference stance needs at most 0.73 rad/s (|a0| ≤ 0.37). Action 1 multiplies
+    the vertical body load (not the AP load); a1 = 0 is the reference load.
+
+    Bad actions: a wrong shape (anything but ``action_space.shape``) or a NaN or
+    infinite entry raises ``ValueError``; finite values outside [-1, 1] are
+    clipped to [-1, 1] (the clipped action is what acts and what the control
+    cost sees). Actions are used in float64, whatever their dtype.
+
+    ## Observation Space
+
+    ``Box(float32)`` of 13 values. With ``normalize_observation=True`` (default)
+    each value is (SI value − offset) / scale and clipped to ±10 (phase, contact
+    and load scale are already dimensionless); with ``False`` the SI values
+    themselves, clipped to the SI bounds below. The unclipped SI vector is
+    always in ``info["observation_si"]`` (float64, same order, names in
+    ``OBSERVATION_NAMES``). BW is the episode's body weight [N]; heel and L are
+    the heel-end x and the length of the undeformed sole in the foot frame.
+
+    | Num | Observation                                   | SI unit | SI bounds   | Normalised as         |
+    |-----|-----------------------------------------------|---------|-------------|-----------------------|
+    | 0   | pylon angle from the design pose (+ = foot ahead) | rad | ±π          | / 0.5 rad             |
+    | 1   | pylon angular rate                            | rad/s   | ±100        | / ``max_pylon_rate``  |
+    | 2   | vertical GRF on the foot (mean over the step) | N       | ±2e4        | / BW                  |
+    | 3   | antero-posterior GRF, + forward (mean)        | N       | ±2e4        | / BW                  |
+    | 4   | COP x in the foot frame (mean over the step)  | m       | ±1          | (x − heel) / L        |
+    | 5   | ground contact during the step (0 or 1)       | -       | 0..1        | as is                 |
+    | 6   | deflection of FootBack                        | m       | ±0.5        | / 0.02 m              |
+    | 7   | deflection of FootMid                         | m       | ±0.5        | / 0.02 m              |
+    | 8   | deflection of FootFront                       | m       | ±0.5        | / 0.02 m              |
+    | 9   | stance phase t / T after the step             | -       | 0..1        | as is                 |
+    | 10  | reference COP x for the next step (foot frame)| m       | ±1          | (x − heel) / L        |
+    | 11  | reference vertical GRF for the next step      | N       | ±2e4        | / BW                  |
+    | 12  | vertical load scale applied in the step       | -       | 0..10       | as is                 |
+
+    The foot frame is the undeformed design frame attached to the pylon
+    (``footenv.protocols.replay.cop_in_foot_frame``). A deflection is the
+    marker's distance to TibiaUpFront minus its unloaded value (the thesis'
+    definition). The COP holds its last value while the foot is off the ground
+    (the heel end before the first contact), and channel 5 says so. The
+    "reference ... for the next step" values are those the next step's reward
+    is scored against; after the last step they repeat the last step's. At
+    reset nothing has been simulated yet: GRF 0, contact 0, deflections 0.
+
+    ## Rewards
+
+    With e_cop = (COP − COP_ref) / L (1 when the foot is off the ground),
+    e_grf = (F_y − F_y,ref) / BW and
+    e_smooth = ((F_y − F_y,prev) − (F_y,ref − F_y,ref,prev)) / BW (0 on the first step),
+    the references taken at the middle of the step (the sensors are step means):
+
+        reward = healthy_reward
+                 − cop_tracking_weight    · e_cop²
+                 − grf_tracking_weight    · e_grf²
+                 − ctrl_cost_weight       · Σ a_i²          (clipped action)
+                 − grf_smoothness_weight  · e_smooth²
+
+    The healthy term is paid on every step that does not terminate, so ending
+    the episode early forfeits it. The default weights keep a healthy step's
+    reward positive (e_cop² ≤ about 0.75 on the sole), so that ending early
+    never pays; raise the tracking weights together with ``healthy_reward``.
+    For scale, one episode of the shipped reference at the defaults returns
+    about 121 with the scripted reference policy (``reference_action()``),
+    96 with the zero action (pylon held at heel strike: COP stays under the
+    heel) and 73–77 with uniform random actions.
+
+    ``info`` holds each term as the signed amount added to the reward: ``reward_healthy``, ``reward_cop_tracking``,
+    ``reward_grf_tracking``, ``reward_ctrl``, ``reward_grf_smoothness`` (they sum
+    to the reward), and the errors ``cop_error_foot_length``,
+    ``grf_vertical_error_bw``, ``grf_smoothness_error_bw``. A diverged step
+    returns reward 0 and every term 0.
+
+    ## Starting State
+
+    The undeformed foot at rest, turned to the reference's first pylon angle,
+    its lowest sole point on the ground (``FootModel.place``). Without domain
+    randomisation the start is the same for every seed; with it, E, damping and
+    body weight are drawn from ``self.np_random`` at reset, so a seed fixes the
+    episode.
+
+    ## Episode End
+
+    * Truncation: after the last step of the stance.
+    * Termination (``terminated=True``, ``info["termination_reason"]`` and
+      ``info["termination_message"]`` set):
+
+      - ``"liftoff"``: no ground contact during a whole step while the vertical
+        body load exceeds ``liftoff_load_threshold_bw`` · BW;
+      - ``"pylon_angle_out_of_range"``: the pylon angle leaves
+        ``pylon_angle_range_rad`` (default −0.8..0.8 rad; the reference spans
+        −0.35..0.35 rad);
+      - ``"diverged"``: the model raised ``SimulationDiverged`` (or a sensor
+        came out non-finite). The observation is then the last valid one, never
+        NaN.
+
+      Stepping again after the episode ended raises ``RuntimeError``.
+
+    ## Rendering
+
+    ``render_mode="rgb_array"``: :meth:`render` returns a ``(height, width, 3)``
+    uint8 frame (matplotlib Agg, no display needed) of the foot (laminas as
+    capsules of their thickness), the pylon, the markers, the ground, the GRF
+    as an arrow (0.25 m per body weight) from the COP, and the time.
+    ``"human"``: the same frames in a matplotlib window, drawn on every reset
+    and step, where a display exists (on Linux: ``DISPLAY`` or
+    ``WAYLAND_DISPLAY`` set); without one it does nothing.
+    ``metadata["render_fps"]`` is the control rate (100).
+
+    ## Arguments
+
+    ``gymnasium.make("footenv/FootStance-v0", **kwargs)``; unknown keyword
+    arguments raise ``TypeError`` listing the accepted ones.
+
+    | Parameter                   | Type        | Default            | Description |
+    |-----------------------------|-------------|--------------------|-------------|
+    | ``design``                  | str, Design | ``"variflex"``     | shipped design name, design file path or ``Design`` (needs a pylon and the four markers) |
+    | ``young_modulus_Pa``        | float, None | None               | E [Pa]; None = the design's (variflex: 55 GPa) |
+    | ``damping_Nms_per_rad``     | float, None | None               | joint damping [N·m·s/rad]; None = the design's (0.01) |
+    | ``body_weight_N``           | float       | 784.8 (80 kg)      | body weight [N] scaling the stance's GRF |
+    | ``stance``                  | StanceData, path, None | None    | reference stance; None = shipped (synthetic) reference |
+    | ``include_ap_load``         | bool        | True               | apply the AP body load too (as ``replay(include_ap=...)``) |
+    | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz) |
+    | ``physics_step_s``          | float, None | None               | physics substep [s] for every episode; None = ``physics_step_safety`` × the stability limit 2/ω_max of each episode's model (follows a randomised E) |
+    | ``physics_step_safety``     | float       | 0.8                | fraction (< 1) of the stability limit used when ``physics_step_s`` is None |
+    | ``inertia_scale``           | float       | 3.0                | segment mass and inertia multiplier (``FootModel``); speeds the physics, costs accuracy |
+    | ``max_pylon_rate_rad_s``    | float       | 2.0                | pylon angular velocity at action 1 [rad/s] |
+    | ``load_scale_action``       | bool        | False              | add action 1, the vertical load scale |
+    | ``load_scale_range``        | (float, float) | (0.5, 1.5)      | load scale at action 1 = −1 and +1 |
+    | ``pylon_angle_range_rad``   | (float, float) | (−0.8, 0.8)     | allowed pylon angle [rad] |
+    | ``liftoff_load_threshold_bw`` | float     | 0.1                | body load [BW] above which losing contact terminates |
+    | ``healthy_reward``          | float       | 1.0                | reward per non-terminating step |
+    | ``cop_tracking_weight``     | float       | 1.0                | weight of e_cop² |
+    | ``grf_tracking_weight``     | float       | 1.0                | weight of e_grf² |
+    | ``ctrl_cost_weight``        | float       | 0.05               | weight of Σ a_i² |
+    | ``grf_smoothness_weight``   | float       | 10.0               | weight of e_smooth² |
+    | ``normalize_observation``   | bool        | True               | normalised (True) or SI (False) observations |
+    | ``domain_randomization``    | bool        | False              | draw E, damping, body weight at each reset |
+    | ``young_modulus_range_Pa``  | (float, float) | (55e9, 75e9)    | E range, uniform |
+    | ``damping_range_Nms_per_rad`` | (float, float) | (0.002, 0.02) | damping range, log-uniform (see below) |
+    | ``body_weight_range_N``     | (float, float) | (588.6, 981)    | body weight range (60–100 kg), uniform |
+    | ``render_mode``             | str, None   | None               | ``"rgb_array"`` or ``"human"`` |
+    | ``width``, ``height``       | int         | 480, 360           | frame size [px] |
+
+    ``reset(options=...)`` accepts, for that episode only, ``design``,
+    ``young_modulus_Pa``, ``damping_Nms_per_rad``, ``body_weight_N``,
+    ``stance``, ``domain_randomization`` and the three ranges. Without
+    randomisation each parameter comes from the options, else from the
+    constructor; with randomisation from the options, else it is drawn from its
+    range (E and body weight uniform, damping log-uniform) with
+    ``self.np_random``.
+
+    ## Speed and accuracy of the defaults
+
+    At the model's own defaults (``inertia_scale=1``, step 0.5 × the stability
+    limit, about 7e-6 s) the env runs about 40 steps/s with random actions on
+    one core (25 ms per 10 ms step). The env defaults (``inertia_scale=3``,
+    ``physics_step_safety=0.8``, about 1.9e-5 s) run about 100 steps/s. On the
+    scripted reference episode they differ from the full-accuracy run by (RMS
+    over the stance): vertical GRF 1.6 % BW, AP GRF 0.6 % BW, COP 1.1 mm,
+    marker deflections 0.34 / 0.30 / 0.74 mm (back / mid / front, of up to
+    38 mm), roll-over radius −1.1 %. Nearly all of it is the inertia scale
+    (gravity acts on the scaled segment masses: the foot weighs 1.2 kg instead
+    of 0.67 kg); the step fraction costs < 0.1 % BW. ``inertia_scale=10``
+    would run about 1.7 times faster again but costs 4.8 % BW and lets random
+    actions bounce the foot off the ground in most randomised episodes.
+
+    ## Known limits
+
+    * Joint damping above about 0.03 N·m·s/rad makes the model's pivot joints
+      at the heel end stretch under stance load until ``SimulationDiverged``
+      (b = 0.05 at 100 kg, b = 0.1 at 80 kg, at t ≈ 0.15 s, also at the model's
+      own default step and in ``replay``): the damping range is therefore
+      0.002–0.02, not the thesis' 0.01–100. A diverging episode terminates
+      cleanly.
+    * The body load is a force on a light pylon (no body mass): abrupt changes
+      of the load scale (action 1) or of the pylon rate can bounce the foot off
+      the ground, which ends the episode as ``"liftoff"``. At the defaults
+      random actions did so in 2 of 36 episodes (both near the end of stance,
+      under 0.14 BW); with random load-scale actions in about half.
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
+
+    def __init__(self, *, design: Design | str = "variflex", young_modulus_Pa: float | None = None,
+                 damping_Nms_per_rad: float | None = None,
+                 body_weight_N: float = DEFAULT_BODY_WEIGHT_N,
+                 stance: StanceData | str | Path | None = None, include_ap_load: bool = True,
+                 control_step_s: float = 0.01, physics_step_s: float | None = None,
+                 physics_step_safety: float = DEFAULT_PHYSICS_STEP_SAFETY,
+                 inertia_scale: float = DEFAULT_INERTIA_SCALE,
+                 max_pylon_rate_rad_s: float = DEFAULT_MAX_PYLON_RATE_RAD_S,
+                 load_scale_action: bool = False, load_scale_range: tuple[float, float] = (0.5, 1.5),
+                 pylon_angle_range_rad: tuple[float, float] = (-0.8, 0.8),
+                 liftoff_load_threshold_bw: float = 0.1,
+                 healthy_reward: float = 1.0, cop_tracking_weight: float = 1.0,
+                 grf_tracking_weight: float = 1.0, ctrl_cost_weight: float = 0.05,
+                 grf_smoothness_weight: float = 10.0, normalize_observation: bool = True,
+                 domain_randomization: bool = False,
+                 young_modulus_range_Pa: tuple[float, float] = YOUNG_MODULUS_RANGE_PA,
+                 damping_range_Nms_per_rad: tuple[float, float] = DAMPING_RANGE_NMS_PER_RAD,
+                 body_weight_range_N: tuple[float, float] = BODY_WEIGHT_RANGE_N,
+                 render_mode: str | None = None, width: int = 480, height: int = 360,
+                 **unknown):
+        if unknown:
+            raise TypeError(f"FootStanceEnv: unknown keyword argument(s) {', '.join(sorted(unknown))}; "
+                            f"accepted: {', '.join(accepted_arguments())}")
+        super().__init__()
+        # -- episode parameters (defaults for every reset; options override per episode)
+        self._design = design
+        self._young_modulus_Pa = None if young_modulus_Pa is None else v.positive("young_modulus_Pa", young_modulus_Pa)
+        self._damping = (None if damping_Nms_per_rad is None
+                         else v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad))
+        self._body_weight_N = validate_body_weight(body_weight_N)
+        self._stance = _stance(stance)
+        self._domain_randomization = _flag("domain_randomization", domain_randomization)
+        self._ranges = {
+            "young_modulus_range_Pa": _range("young_modulus_range_Pa", young_modulus_range_Pa, positive=True),
+            "damping_range_Nms_per_rad": _range("damping_range_Nms_per_rad", damping_range_Nms_per_rad,
+                                                positive=True),
+            "body_weight_range_N": _range("body_weight_range_N", body_weight_range_N, positive=True),
+        }
+        # -- simulation settings (fixed for the env's life)
+        self.include_ap_load = _flag("include_ap_load", include_ap_load)
+        self.control_step_s = v.positive("control_step_s", control_step_s)
+        self.physics_step_s = None if physics_step_s is None else v.positive("physics_step_s", physics_step_s)
+        self.physics_step_safety = v.positive("physics_step_safety", physics_step_safety)
+        if self.physics_step_safety >= 1.0:
+            raise ValueError(f"physics_step_safety = {physics_step_safety!r}: must be < 1 "
+                             "(1 is the stability limit itself)")
+        self.inertia_scale = v.positive("inertia_scale", inertia_scale)
+        # -- agent interface
+        self.max_pylon_rate_rad_s = v.positive("max_pylon_rate_rad_s", max_pylon_rate_rad_s)
+        self.load_scale_action = _flag("load_scale_action", load_scale_action)
+        self.load_scale_range = _range("load_scale_range", load_scale_range, positive=False)
+        if self.load_scale_range[0] < 0 or self.load_scale_range[1] > 10:
+            raise ValueError(f"load_scale_range = {load_scale_range!r}: the load scale must be within 0..10")
+        self.pylon_angle_range_rad = _range("pylon_angle_range_rad", pylon_angle_range_rad, positive=False)
+        self.liftoff_load_threshold_bw = v.non_negative("liftoff_load_threshold_bw", liftoff_load_threshold_bw)
+        self.healthy_reward = v.finite("healthy_reward", healthy_reward)
+        self.cop_tracking_weight = v.non_negative("cop_tracking_weight", cop_tracking_weight)
+        self.grf_tracking_weight = v.non_negative("grf_tracking_weight", grf_tracking_weight)
+        self.ctrl_cost_weight = v.non_negative("ctrl_cost_weight", ctrl_cost_weight)
+        self.grf_smoothness_weight = v.non_negative("grf_smoothness_weight", grf_smoothness_weight)
+        self.normalize_observation = _flag("normalize_observation", normalize_observation)
+        # -- rendering
+        if render_mode is not None:
+            v.choice("render_mode", render_mode, self.metadata["render_modes"])
+        self.render_mode = render_mode
+        self.width = v.positive_int("width", width, minimum=16)
+        self.height = v.positive_int("height", height, minimum=16)
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_step_s))}
+        self._renderer = None
+
+        n_act = 2 if self.load_scale_action else 1
+        self.action_space = spaces.Box(-1.0, 1.0, (n_act,), dtype=np.float32)
+        si_low = np.array([c.si_low for c in OBSERVATION_CHANNELS])
+        si_high = np.array([c.si_high for c in OBSERVATION_CHANNELS])
+        if self.normalize_observation:
+            low = np.full(len(OBSERVATION_CHANNELS), -NORMALISED_LIMIT)
+            high = np.full(len(OBSERVATION_CHANNELS), NORMALISED_LIMIT)
+            for name in ("in_contact", "stance_phase", "load_scale"):
+                i = OBSERVATION_NAMES.index(name)
+                low[i], high[i] = si_low[i], si_high[i]
+        else:
+            low, high = si_low, si_high
+        self._obs_low, self._obs_high = low, high
+        self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
+
+        # Build the first episode now, so that bad arguments fail at construction.
+        self.model: FootModel | None = None
+        self._episode = self._episode_parameters({}, randomize=False)
+        self._start_episode()
+        self._ended = True   # reset() is still required before step()
+
+    # ================================================================ episode set-up
+    def _episode_parameters(self, options: dict, randomize: bool) -> dict:
+        """Design, material, body weight and stance of the next episode (see :meth:`reset`)."""
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"reset options {unknown}: unknown; allowed: {', '.join(RESET_OPTIONS)}")
+        dr = _flag("options['domain_randomization']", options.get("domain_randomization",
+                                                                self._domain_randomization))
+        ranges = dict(self._ranges)
+        for key in ranges:
+            if key in options:
+                ranges[key] = _range(f"options[{key!r}]", options[key], positive=True)
+        young = options.get("young_modulus_Pa", self._young_modulus_Pa)
+        damping = options.get("damping_Nms_per_rad", self._damping)
+        body_weight = options.get("body_weight_N", self._body_weight_N)
+        if randomize and dr:
+            rng = self.np_random
+            lo, hi = ranges["young_modulus_range_Pa"]
+            drawn_young = float(rng.uniform(lo, hi))
+            lo, hi = ranges["damping_range_Nms_per_rad"]
+            drawn_damping = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+            lo, hi = ranges["body_weight_range_N"]
+            drawn_bw = float(rng.uniform(lo, hi))
+            # An explicit per-episode option beats the draw; constructor values do not.
+            young = options.get("young_modulus_Pa", drawn_young)
+            damping = options.get("damping_Nms_per_rad", drawn_damping)
+            body_weight = options.get("body_weight_N", drawn_bw)
+        if young is not None:
+            young = v.positive("young_modulus_Pa", young)
+        if damping is not None:
+            damping = v.non_negative("damping_Nms_per_rad", damping)
+        stance = _stance(options["stance"]) if "stance" in options else self._stance
+        return {"design": options.get("design", self._design), "young_modulus_Pa": young,
+                "damping_Nms_per_rad": damping, "body_weight_N": validate_body_weight(body_weight),
+                "stance": stance, "domain_randomization": dr}
+
+    def _start_episode(self) -> None:
+        p = self._episode
+        design = p["design"] if isinstance(p["design"], Design) else load_design(p["design"])
+        _check_design(design)
+        model = FootModel(design, young_modulus_Pa=p["young_modulus_Pa"],
+                          damping_Nms_per_rad=p["damping_Nms_per_rad"], pylon="servo", ground=True,
+                          physics_step_s=self.physics_step_s, step_safety=self.physics_step_safety,
+                          inertia_scale=self.inertia_scale)
+        stance: StanceData = p["stance"]
+        angle0 = float(stance.pylon_angle_rad[0])
+        lo, hi = self.pylon_angle_range_rad
+        if not lo <= angle0 <= hi:
+            raise ValueError(f"stance starts at pylon angle {angle0!r} rad, outside "
+                             f"pylon_angle_range_rad = {self.pylon_angle_range_rad}")
+        model.place(angle0)
+        self.model = model
+        self.stance = stance
+        self.body_weight_N = p["body_weight_N"]
+        self.heel_x_m, self.toe_x_m = foot_length_m(model)
+        self.foot_length_m = self.toe_x_m - self.heel_x_m
+        n = max(1, int(round(stance.duration_s / self.control_step_s)))
+        self._times = np.linspace(0.0, stance.duration_s, n + 1)   # as replay() does
+        self.n_steps = n
+        self._k = 0
+        self.pylon_angle_command_rad = angle0
+        self._load_scale = 1.0
+        self._cop_last = self.heel_x_m
+        self._fy_prev = None
+        self._fy_ref_prev = None
+        self._ended = False
+        self._last_sensors = model.sensors()
+        self._last_applied = (0.0, 0.0)
+        offset = np.zeros(len(OBSERVATION_CHANNELS))
+        scale = np.ones(len(OBSERVATION_CHANNELS))
+        for name, off, sc in (("pylon_angle", 0.0, ANGLE_SCALE_RAD),
+                              ("pylon_angular_rate", 0.0, self.max_pylon_rate_rad_s),
+                              ("grf_vertical", 0.0, self.body_weight_N),
+                              ("grf_ap", 0.0, self.body_weight_N),
+                              ("cop", self.heel_x_m, self.foot_length_m),
+                              ("deflection_back", 0.0, DEFLECTION_SCALE_M),
+                              ("deflection_mid", 0.0, DEFLECTION_SCALE_M),
+                              ("deflection_front", 0.0, DEFLECTION_SCALE_M),
+                              ("reference_cop", self.heel_x_m, self.foot_length_m),
+                              ("reference_grf_vertical", 0.0, self.body_weight_N)):
+            i = OBSERVATION_NAMES.index(name)
+            offset[i], scale[i] = off, sc
+        self._norm_offset, self._norm_scale = offset, scale
+
+    # ================================================================ Gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start a stance phase.
+
+        ``options`` (all optional, this episode only): ``design``,
+        ``young_modulus_Pa``, ``damping_Nms_per_rad``, ``body_weight_N``,
+        ``stance``, ``domain_randomization`` (bool) and the ranges
+        ``young_modulus_range_Pa``, ``damping_range_Nms_per_rad``,
+        ``body_weight_range_N``. Without randomisation a parameter comes from
+        the options, else from the constructor. With randomisation it comes
+        from the options, else it is drawn from its range with
+        ``self.np_random`` (so the seed fixes it).
+        """
+        super().reset(seed=seed)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"options = {options!r}: expected a dict or None")
+        self._episode = self._episode_parameters(options or {}, randomize=True)
+        self._start_episode()
+        obs_si = self._observation_si(self._last_sensors)
+        info = self._episode_info()
+        info["observation_si"] = obs_si
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(obs_si), info
+
+    def step(self, action):
+        if self._ended:
+            raise RuntimeError("FootStanceEnv.step: the episode has ended (or reset() was never "
+                               "called); call reset() first")
+        a = self._checked_action(action)
+        model, stance, bw = self.model, self.stance, self.body_weight_N
+        k = self._k
+        t0, t1 = float(self._times[k]), float(self._times[k + 1])
+        dt, t_mid = t1 - t0, 0.5 * (t0 + t1)
+        rate = float(a[0]) * self.max_pylon_rate_rad_s
+        self.pylon_angle_command_rad += rate * dt
+        load_scale = 1.0
+        if self.load_scale_action:
+            lo, hi = self.load_scale_range
+            load_scale = lo + 0.5 * (float(a[1]) + 1.0) * (hi - lo)
+        fx, fy = pylon_load_N(stance, t_mid, bw, self.include_ap_load)
+        if load_scale != 1.0:
+            fy = pylon_load_N(stance, t_mid, bw, self.include_ap_load, load_scale=load_scale)[1]
+        model.set_pylon_angle(self.pylon_angle_command_rad)
+        model.set_pylon_force((fx, fy))
+        self._load_scale = load_scale
+        self._k = k + 1
+        truncated = self._k >= self.n_steps
+        try:
+            sensors = model.step(dt)
+            obs_si = self._observation_si(sensors)
+            if not np.all(np.isfinite(obs_si)):
+                raise SimulationDiverged(f"t = {model.time_s:.6f} s: a sensor is not finite")
+        except SimulationDiverged as exc:
+            self._ended = True
+            obs_si = self._observation_si(self._last_sensors, diverged=True)
+            info = self._step_info(None, 0.0, {}, a, load_scale, (fx, fy))
+            info.update(termination_reason="diverged", termination_message=str(exc),
+                        observation_si=obs_si)
+            return self._observation(obs_si), 0.0, True, False, info
+        self._last_sensors = sensors
+        self._last_applied = (fx, fy)
+        reason, message = self._termination(sensors, fy)
+        reward, terms = self._reward(sensors, a, t_mid, healthy=reason is None)
+        info = self._step_info(sensors, reward, terms, a, load_scale, (fx, fy))
+        info.update(termination_reason=reason, termination_message=message, observation_si=obs_si)
+        terminated = reason is not None
+        self._ended = terminated or truncated
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(obs_si), reward, terminated, truncated and not terminated, info
+
+    def reference_action(self) -> np.ndarray:
+        """The action of the scripted reference policy for the next step (float64).
+
+        Its first channel turns the pylon to the reference stance's angle at the
+        end of the next step (what ``replay(mode="contact")`` prescribes); the load
+        channel, if any, asks for the reference load (scale 1). Stepping the env
+        with it reproduces ``replay(mode="contact")`` with the same settings.
+        """
+        if self._ended:
+            raise RuntimeError("FootStanceEnv.reference_action: the episode has ended; call reset() first")
+        t0, t1 = float(self._times[self._k]), float(self._times[self._k + 1])
+        target = self.stance.interpolate(t1)["pylon_angle_rad"]
+        rate = (target - self.pylon_angle_command_rad) / (t1 - t0)
+        action = [rate / self.max_pylon_rate_rad_s]
+        if self.load_scale_action:
+            lo, hi = self.load_scale_range
+            action.append(2.0 * (1.0 - lo) / (hi - lo) - 1.0)
+        return np.array(action, dtype=np.float64)
+
+    def render(self):
+        if self.render_mode is None:
+            gymnasium.logger.warn("FootStanceEnv.render: no render_mode was given at construction "
+                                  "(use render_mode='rgb_array' or 'human')")
+            return None
+        from .render import FootRenderer, display_available
+        if self.render_mode == "human" and not display_available():
+            return None   # documented: no window without a display, and no frame to draw
+        if self._renderer is None:
+            self._renderer = FootRenderer(self.width, self.height, human=self.render_mode == "human",
+                                          fps=self.metadata["render_fps"])
+        frame = self._renderer.draw(self._render_scene())
+        if self.render_mode == "rgb_array":
+            return frame
+        self._renderer.show(frame)
+        return None
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ================================================================ pieces
+    def _checked_action(self, action) -> np.ndarray:
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action = {action!r}: expected an array of shape {self.action_space.shape}") from None
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action has shape {a.shape}: expected {self.action_space.shape} "
+                             f"({'pylon rate, load scale' if self.load_scale_action else 'pylon rate'})")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action = {a.tolist()}: NaN and inf are not allowed")
+        return np.clip(a, -1.0, 1.0)
+
+    def _reference(self, t_s: float) -> tuple[float, float]:
+        """Reference COP x [m, foot frame] and vertical GRF [N] at time ``t_s``."""
+        ref = self.stance.interpolate(min(max(t_s, 0.0), self.stance.duration_s))
+        return (self.heel_x_m + ref["cop_fraction"] * self.foot_length_m,
+                ref["grf_vertical_bw"] * self.body_weight_N)
+
+    def _observation_si(self, s: Sensors, diverged: bool = False) -> np.ndarray:
+        cop = cop_in_foot_frame(self.model, s.cop_x_m) if not diverged else None
+        if cop is not None and math.isfinite(cop):
+            self._cop_last = cop
+        k = min(self._k, self.n_steps - 1)
+        cop_ref, fy_ref = self._reference(0.5 * (self._times[k] + self._times[k + 1]))
+        d = s.deflection_m
+        return np.array([s.pylon_angle_rad, s.pylon_angular_rate_rad_s, s.grf_vertical_N,
+                         s.grf_horizontal_N, self._cop_last, float(s.in_contact), d["back"], d["mid"],
+                         d["front"], self._times[self._k] / self.stance.duration_s, cop_ref, fy_ref,
+                         self._load_scale], dtype=np.float64)
+
+    def _observation(self, obs_si: np.ndarray) -> np.ndarray:
+        obs = (obs_si - self._norm_offset) / self._norm_scale if self.normalize_observation else obs_si
+        return np.clip(obs, self._obs_low, self._obs_high).astype(np.float32)
+
+    def _termination(self, s: Sensors, fy_applied: float) -> tuple[str | None, str | None]:
+        lo, hi = self.pylon_angle_range_rad
+        if not lo <= s.pylon_angle_rad <= hi:
+            return ("pylon_angle_out_of_range",
+                    f"pylon angle {s.pylon_angle_rad:.4f} rad left pylon_angle_range_rad = [{lo}, {hi}]")
+        threshold = self.liftoff_load_threshold_bw * self.body_weight_N
+        if not s.in_contact and -fy_applied > threshold:
+            return ("liftoff", f"no ground contact at t = {s.time_s:.3f} s under a body load of "
+                               f"{-fy_applied:.1f} N (threshold {threshold:.1f} N)")
+        return None, None
+
+    def _reward(self, s: Sensors, a: np.ndarray, t_mid: float, healthy: bool) -> tuple[float, dict]:
+        bw = self.body_weight_N
+        cop_ref, fy_ref = self._reference(t_mid)
+        cop = cop_in_foot_frame(self.model, s.cop_x_m)
+        e_cop = (cop - cop_ref) / self.foot_length_m if cop is not None else 1.0
+        e_grf = (s.grf_vertical_N - fy_ref) / bw
+        e_smooth = 0.0
+        if self._fy_prev is not None:
+            e_smooth = ((s.grf_vertical_N - self._fy_prev) - (fy_ref - self._fy_ref_prev)) / bw
+        self._fy_prev, self._fy_ref_prev = s.grf_vertical_N, fy_ref
+        terms = {
+            "reward_healthy": self.healthy_reward if healthy else 0.0,
+            "reward_cop_tracking": -self.cop_tracking_weight * e_cop**2,
+            "reward_grf_tracking": -self.grf_tracking_weight * e_grf**2,
+            "reward_ctrl": -self.ctrl_cost_weight * float(np.sum(a**2)),
+            "reward_grf_smoothness": -self.grf_smoothness_weight * e_smooth**2,
+        }
+        errors = {"cop_error_foot_length": float(e_cop), "grf_vertical_error_bw": float(e_grf),
+                  "grf_smoothness_error_bw": float(e_smooth), "reference_cop_m": cop_ref,
+                  "reference_grf_vertical_N": fy_ref}
+        return float(sum(terms.values())), {**terms, **errors}
+
+    def _episode_info(self) -> dict:
+        p = self._episode
+        return {"young_modulus_Pa": self.model.young_modulus_Pa, "damping_Nms_per_rad": self.model.damping,
+                "body_weight_N": self.body_weight_N, "design": self.model.design.name,
+                "physics_step_s": self.model.physics_step_s, "n_steps": self.n_steps,
+                "domain_randomization": p["domain_randomization"], "time_s": 0.0}
+
+    def _step_info(self, s: Sensors | None, reward: float, terms: dict, a: np.ndarray,
+                   load_scale: float, applied: tuple[float, float]) -> dict:
+        info = {name: 0.0 for name in ("reward_healthy", "reward_cop_tracking", "reward_grf_tracking",
+                                       "reward_ctrl", "reward_grf_smoothness", "cop_error_foot_length",
+                                       "grf_vertical_error_bw", "grf_smoothness_error_bw",
+                                       "reference_cop_m", "reference_grf_vertical_N")}
+        info.update(terms)
+        info.update(time_s=float(self._times[self._k]), step=self._k,
+                    pylon_angle_command_rad=self.pylon_angle_command_rad, load_scale=load_scale,
+                    pylon_load_N=np.array(applied, dtype=np.float64), action_applied=a.copy())
+        return info
+
+    def _render_scene(self) -> dict:
+        """World-frame drawing data read from the model (no computation of its own)."""
+        m = self.model
+        segments = []
+        for seg in m.geometry.segments:
+            shape = m.shapes[seg.name]
+            pa, pb = shape.body.local_to_world(shape.a), shape.body.local_to_world(shape.b)
+            segments.append(((pa.x, pa.y), (pb.x, pb.y), 2 * shape.radius, seg.lamina))
+        base = m.design.base
+        c0 = m.geometry.bodies[0].centre_m
+        pylon = [tuple(m.base.local_to_world((p[0] - c0[0], p[1] - c0[1]))) for p in
+                 (base.axis_bottom_m, base.axis_top_m)]
+        s = self._last_sensors
+        return {"segments": segments, "pylon": pylon, "ground_y": m.ground_height_m,
+                "cop_x": s.cop_x_m, "grf": (s.grf_horizontal_N, s.grf_vertical_N),
+                "body_weight_N": self.body_weight_N, "time_s": m.time_s,
+                "phase": self._times[self._k] / self.stance.duration_s,
+                "markers": dict(s.markers_m)}
+
+
+# ==================================================================== helpers
+def accepted_arguments() -> list[str]:
+    """Keyword arguments accepted by :class:`FootStanceEnv` (and ``gymnasium.make``)."""
+    params = inspect.signature(FootStanceEnv.__init__).parameters
+    return [n for n, p in params.items() if p.kind == p.KEYWORD_ONLY]
+
+
+def _flag(name: str, value) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} = {value!r}: expected True or False")
+    return bool(value)
+
+
+def _range(name: str, value, positive: bool) -> tuple[float, float]:
+    if not isinstance(value, (tuple, list, np.ndarray)) or len(value) != 2:
+        raise ValueError(f"{name} = {value!r}: expected (low, high)")
+    check = v.positive if positive else v.finite
+    lo, hi = check(f"{name}[0]", value[0]), check(f"{name}[1]", value[1])
+    if lo > hi:
+        raise ValueError(f"{name} = {value!r}: low must be <= high")
+    return lo, hi
+
+
+def _stance(value) -> StanceData:
+    if isinstance(value, StanceData):
+        return value
+    if value is None or isinstance(value, (str, Path)):
+        return load_stance(value)
+    raise ValueError(f"stance = {value!r}: expected a StanceData, a stance CSV path or None")
+
+
+def _check_design(design: Design) -> None:
+    if design.base.kind != "pylon":
+        raise ValueError(f"design = {design.name!r}: FootStanceEnv needs a design with a pylon base, "
+                         f"not {design.base.kind!r}")
+    names = {m.name for m in design.markers}
+    missing = [n for n in ("TibiaUpFront", "FootBack", "FootMid", "FootFront") if n not in names]
+    if missing:
+        raise ValueError(f"design = {design.name!r}: FootStanceEnv needs the markers {missing} "
+                         "for the deflections")
