@@ -68,10 +68,16 @@ class LearningCurve(BaseCallback):
         self._returns = []
 
 
+# Faster physics for training: inertia scaling (x3) and a longer step (0.8 of the
+# stability limit) run about 2.5 times faster than the env's accurate defaults,
+# at a measured cost in dynamic accuracy (see the env docstring, BENCHMARKS.md).
+TRAINING_SETTINGS = {"inertia_scale": 3.0, "physics_step_safety": 0.8}
+
+
 def make_env() -> gym.Env:
     """One environment; registers first, so that it also works in a fresh worker process."""
     register_envs()
-    return gym.make(FOOT_STANCE_ID)
+    return gym.make(FOOT_STANCE_ID, **TRAINING_SETTINGS)
 
 
 def evaluate(env: gym.Env, policy, episodes: int, seed: int) -> list[float]:
@@ -135,7 +141,7 @@ def main(argv=None) -> int:
     model.save(args.out / "ppo_footstance")
     save_curve(curve.rows, args.out)
 
-    env = gym.make(FOOT_STANCE_ID)
+    env = gym.make(FOOT_STANCE_ID, **TRAINING_SETTINGS)
     rng = np.random.default_rng(args.seed)
     low, high = env.action_space.low, env.action_space.high
     policies = {

@@ -77,3 +77,215 @@ def replay_error(result, reference) -> SignalError:
     c0 = np.array([np.nan if x is None else x for x in reference.cop_foot_m])
     cop = float(np.nanmax(np.abs(c - c0)[loaded]) * 1e3)
     return SignalError(grf, defl, cop)
+
+
+def truncated_stance(stance, duration_s: float):
+    """The first ``duration_s`` of a stance (for quick runs and scaling studies)."""
+    from .stance import StanceData
+    keep = stance.time_s <= v.positive("duration_s", duration_s) + 1e-12
+    if keep.sum() < 10:
+        raise ValueError(f"duration_s = {duration_s}: keeps fewer than 10 samples")
+    return StanceData(*(getattr(stance, f)[keep] for f in
+                        ("time_s", "pylon_angle_rad", "grf_vertical_bw", "grf_ap_bw", "cop_fraction")),
+                      synthetic=stance.synthetic, source=f"{stance.source} (first {duration_s} s)")
+
+
+def bench_replay(mode: str, repeats: int, stance=None) -> dict:
+    out = timed(lambda: replay(mode, stance), repeats)
+    return out
+
+
+def bench_quasistatic(repeats: int) -> dict:
+    from .protocols.quasistatic import BENCH_TESTS, run_quasistatic
+    per_test = {name: timed(lambda name=name: run_quasistatic(name, method="contact"), repeats)
+                for name in BENCH_TESTS}
+    slowest = max(per_test, key=lambda n: per_test[n]["median_s"])
+    return {"per_test": per_test, "slowest": slowest, "max_median_s": per_test[slowest]["median_s"]}
+
+
+def bench_env(steps: int, repeats: int, seed: int = 0) -> dict:
+    """Environment steps per second with random actions, default settings."""
+    import gymnasium as gym
+    rates = []
+    for r in range(v.positive_int("repeats", repeats)):
+        env = gym.make("footenv/FootStance-v0")
+        env.reset(seed=seed + r)
+        env.action_space.seed(seed + r)
+        done, n = 0, 0
+        start = time.perf_counter()
+        while n < steps:
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            n += 1
+            if terminated or truncated:
+                env.reset()
+        rates.append(n / (time.perf_counter() - start))
+        env.close()
+    return {"median_steps_per_s": statistics.median(rates), "min_steps_per_s": min(rates),
+            "max_steps_per_s": max(rates), "steps": steps, "repeats": len(rates)}
+
+
+def bench_fmu(steps: int, repeats: int) -> dict:
+    """Cost of an FMU doStep at 10 ms against the same model step taken directly.
+
+    The two are interleaved step by step on the same stance input so that
+    machine load affects both alike.
+    """
+    import tempfile
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmu.build import build_fmu
+    from .model import FootModel
+    from .protocols.replay import pylon_load_N, DEFAULT_BODY_WEIGHT_N
+    from .stance import load_stance
+
+    stance = load_stance()
+    comm = 0.01
+    with tempfile.TemporaryDirectory() as tmp:
+        path = build_fmu(f"{tmp}/FootProsthesis.fmu")
+        md = read_model_description(path)
+        folder = extract(path, unzipdir=f"{tmp}/unzipped")
+        vr = {var.name: var.valueReference for var in md.modelVariables}
+        ratios, fmu_ms, direct_ms = [], [], []
+        for _ in range(v.positive_int("repeats", repeats)):
+            fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder,
+                            modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
+            fmu.instantiate()
+            fmu.setupExperiment(startTime=0.0)
+            fmu.setReal([vr["pylon_angle"]], [float(stance.pylon_angle_rad[0])])
+            fmu.enterInitializationMode()
+            fmu.exitInitializationMode()
+            model = FootModel("variflex", pylon="servo")
+            model.place(float(stance.pylon_angle_rad[0]))
+            t_fmu = t_direct = 0.0
+            for k in range(steps):
+                t1 = (k + 1) * comm
+                angle = stance.interpolate(t1)["pylon_angle_rad"]
+                fx, fy = pylon_load_N(stance, t1 - comm / 2, DEFAULT_BODY_WEIGHT_N)
+                start = time.perf_counter()
+                fmu.setReal([vr["pylon_angle"], vr["vertical_load"], vr["horizontal_load"]], [angle, -fy, -fx])
+                fmu.doStep(currentCommunicationPoint=k * comm, communicationStepSize=comm)
+                fmu.getReal([vr[n] for n in ("grf_vertical", "grf_horizontal", "cop_x", "deflection_back",
+                                             "deflection_mid", "deflection_front", "pylon_moment",
+                                             "ankle_x", "ankle_y")])
+                t_fmu += time.perf_counter() - start
+                start = time.perf_counter()
+                model.set_pylon_angle(angle)
+                model.set_pylon_force((fx, fy))
+                model.step(comm)
+                t_direct += time.perf_counter() - start
+            fmu.terminate()
+            fmu.freeInstance()
+            fmu_ms.append(t_fmu / steps * 1e3)
+            direct_ms.append(t_direct / steps * 1e3)
+            ratios.append(t_fmu / t_direct)
+    return {"median_ratio": statistics.median(ratios), "fmu_do_step_ms": statistics.median(fmu_ms),
+            "direct_step_ms": statistics.median(direct_ms), "steps": steps, "repeats": len(ratios)}
+
+
+def bench_accuracy(stance=None) -> dict:
+    """Default settings against the reference configuration, contact replay."""
+    solver = {k: REFERENCE[k] for k in ("step_safety", "iterations", "contact_samples")}
+    ref = replay("contact", stance, solver=solver, inertia_scale=REFERENCE["inertia_scale"])
+    default = replay("contact", stance)
+    err = replay_error(default, ref)
+    return {**err.to_dict(), "reference": dict(REFERENCE), "reference_wall_time_s": ref.wall_time_s,
+            "stance_duration_s": default.time_s[-1]}
+
+
+def run_bench(quick: bool = False, progress: bool = True) -> dict:
+    """Every row of the benchmark table (see BENCHMARKS.md)."""
+    from .stance import load_stance
+    repeats = 1 if quick else 3
+    stance = load_stance()
+    accuracy_stance = truncated_stance(stance, 0.4) if quick else stance
+    rows = [
+        ("replay_contact", lambda: bench_replay("contact", repeats)),
+        ("replay_prescribed_grf", lambda: bench_replay("prescribed-grf", repeats)),
+        ("quasistatic", lambda: bench_quasistatic(repeats)),
+        ("env", lambda: bench_env(100 if quick else 500, repeats)),
+        ("fmu", lambda: bench_fmu(20 if quick else 100, repeats)),
+        ("accuracy", lambda: bench_accuracy(accuracy_stance)),
+    ]
+    detail = {}
+    iterator = rows
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(rows, desc="bench", unit="row")
+    for name, fn in iterator:
+        detail[name] = fn()
+    results = {
+        "replay_contact_s": detail["replay_contact"]["median_s"],
+        "replay_prescribed_grf_s": detail["replay_prescribed_grf"]["median_s"],
+        "quasistatic_max_s": detail["quasistatic"]["max_median_s"],
+        "env_steps_per_s": detail["env"]["median_steps_per_s"],
+        "fmu_overhead_ratio": detail["fmu"]["median_ratio"],
+        "deflection_error_percent": detail["accuracy"]["deflection_error_percent"],
+        "grf_error_percent": detail["accuracy"]["grf_error_percent"],
+    }
+    return {"machine": machine_info(), "quick": quick, "results": results, "detail": detail}
+
+
+SCALING_COUNTS = ((6, 4), (16, 9), (32, 18), (64, 36))   # about 10, 25, 50, 100 segments
+
+
+def _beam_static_error(n: int, law: str) -> float:
+    """Tip-deflection error [%] of the n-segment beam from the static solver (exact
+    statics of the lumped chain, which pymunk reproduces within 0.05 % for n <= 20)."""
+    import dataclasses
+    from .design import load_design
+    from .geometry import build_geometry
+    from .statics import solve_static
+    from .stiffness import second_moment_of_area
+    d = load_design("beam")
+    d = dataclasses.replace(d.with_changes(segments={d.laminas[0].name: n}), stiffness_law=law)
+    g = build_geometry(d)
+    tip = g.segment(f"sr{n}").b
+    load = 1000.0
+    sol = solve_static(g, [(f"sr{n}", tuple(tip), (0.0, -load))], load_steps=1)
+    deflection = -(sol.point(g.segment(f"sr{n}").body, tip)[1] - tip[1])
+    lam = d.laminas[0]
+    theory = load / (3 * d.material.young_modulus_Pa * second_moment_of_area(lam.width_m[0], lam.thickness_m[0]))
+    return float(100 * (deflection - theory) / theory)
+
+
+def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.1, progress: bool = True) -> list[dict]:
+    """Cost and accuracy against the number of segments, re-segmenting the same silhouette."""
+    from .design import load_design, resegmented
+    from .geometry import build_geometry
+    from .protocols.quasistatic import run_quasistatic
+    from .stance import load_stance
+    from .statics import solve_static
+    from .stability import stability_estimate
+
+    base = load_design("variflex")
+    window = truncated_stance(load_stance(), replay_window_s)
+    rows = []
+    iterator = counts
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(counts, desc="scaling", unit="N")
+    for keel, heel in iterator:
+        d = resegmented(base, {"keel": keel, "heel": heel})
+        g = build_geometry(d)
+        est = stability_estimate(g, damping_Nms_per_rad=d.material.damping_Nms_per_rad)
+        r = replay("contact", window, design=d)
+        qs = run_quasistatic("toe20", method="contact", design=d)
+        toe = g.segment(f"sr{keel}")
+        heel_end = g.segment(f"sr{keel + heel}")
+        toe_sol = solve_static(g, [(toe.name, tuple(toe.b), (0.0, 300.0))])
+        heel_sol = solve_static(g, [(heel_end.name, tuple(heel_end.b), (0.0, 150.0))])
+        n = keel + heel
+        rows.append({
+            "segments": n, "keel_segments": keel, "heel_segments": heel,
+            "physics_step_s": est.default_step_s,
+            "replay_wall_per_simulated_s": r.wall_time_s / window.duration_s,
+            "replay_stance_estimate_s": r.wall_time_s / window.duration_s * load_stance().duration_s,
+            "quasistatic_toe20_s": qs.wall_time_s,
+            "toe20_deflection_at_max_m": float(qs.deflection_m[-1]),
+            "toe_300N_deflection_m": float(np.linalg.norm(toe_sol.point(toe.body, toe.b) - toe.b)),
+            "heel_150N_deflection_m": float(np.linalg.norm(heel_sol.point(heel_end.body, heel_end.b)
+                                                           - heel_end.b)),
+            "beam_error_percent_analytic": _beam_static_error(n, "analytic"),
+            "beam_error_percent_fey_miller": _beam_static_error(n, "fey-miller"),
+        })
+    return rows

@@ -18,6 +18,7 @@ COMMANDS = {
     "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (Nelder-Mead)"),
     "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
     "fmu": ("footenv.commands.fmu", "build the FMI 2.0 co-simulation FMU (FootProsthesis.fmu)"),
+    "bench": ("footenv.commands.bench", "benchmarks: wall times and accuracy of the defaults"),
     "beam": ("footenv.commands.beam", "cantilever validation against beam theory"),
 }
 

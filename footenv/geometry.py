@@ -205,7 +205,8 @@ def build_geometry(design: Design | str = "variflex", *, young_modulus_Pa: float
     """Assemble the segment chain of a design.
 
     ``young_modulus_Pa`` overrides the design's material; ``density_scale``
-    multiplies every segment mass and moment (inertia scaling, see the model).
+    multiplies every segment mass and moment, not the pylon's (inertia
+    scaling, see the model).
     ``stiffness_scale`` multiplies joint stiffnesses by group (parameter fitting):
     ``{"keel": 1.0, "heel": 1.0, "junction": 1.0}``. A joint belongs to
     ``"junction"`` if its parent or child body carries segments of more than one
@@ -289,14 +290,15 @@ def build_geometry(design: Design | str = "variflex", *, young_modulus_Pa: float
         k *= scale.get(group, 1.0)
         joints.append(Joint(f"j{seg.index + 1}", seg.name, parent, seg.body, seg.a.copy(), k, group))
 
-    bodies = _rigid_bodies(design, segments, len(root_to_body))
+    bodies = _rigid_bodies(design, segments, len(root_to_body), density_scale)
     geometry = FootGeometry(design, segments, bodies, joints, {}, list(design.sole_segments), lamina_nodes)
     _check_connected(geometry)
     geometry.markers = _place_markers(design, geometry)
     return geometry
 
 
-def _rigid_bodies(design: Design, segments: list[Segment], n_bodies: int) -> list[RigidBody]:
+def _rigid_bodies(design: Design, segments: list[Segment], n_bodies: int,
+                  density_scale: float) -> list[RigidBody]:
     bodies = []
     for b in range(n_bodies):
         parts = []  # (mass, centre, moment about own centre)

@@ -22,9 +22,11 @@ Modelling choices
   ``"free"``. A wall base is always clamped.
 * The physics step is fixed; :meth:`step` takes equal substeps no longer than
   it. The default step is from :mod:`footenv.stability`.
-* ``inertia_scale`` multiplies the segment masses and moments (not the
-  pylon). Statics do not depend on it; it raises the stable step by its square
-  root at a cost in dynamic accuracy that the benchmark measures.
+* ``inertia_scale`` s multiplies the segment masses and moments (the pylon
+  keeps its own); gravity on the segments is divided by s, so weights and
+  statics are unchanged while the stable step grows by √s. The segments'
+  inertial forces grow by s, a cost in dynamic accuracy that the benchmark
+  measures.
 
 Sign conventions: x forward, y up, angles counter-clockwise positive. The pylon
 angle is the rotation of the pylon from its design pose (vertical for the
@@ -96,8 +98,13 @@ class FootModel:
     ground: add the flat ground (y = ``ground_height_m``) with ``ground_friction``.
     physics_step_s: fixed physics step; default from the stability estimate.
     step_safety: fraction of the stability limit 2/ω_max for the default step.
+
+    ``step_safety``, ``iterations`` and ``contact_samples`` default to
+    :attr:`SOLVER_DEFAULTS` (0.5, 10 and 20), chosen with ``footenv bench``:
+    against the most accurate configuration they keep the stance replay's
+    GRF within 1 % and marker deflections within 2 % (BENCHMARKS.md).
     iterations: pymunk solver iterations per step.
-    inertia_scale: multiplies segment masses and moments (>= 1 speeds up).
+    inertia_scale: multiplies segment masses and moments, keeping their weight (>= 1 speeds up).
     drag_rate_per_s: uniform velocity drag λ [1/s] (v ← v·e^(−λ·dt)), for quasi-static
         tests only; 0 (default) for dynamics. It biases static deflections by the
         factor e^(λ·dt) (see :meth:`settle`), so keep λ·dt ≪ 0.01.
@@ -111,15 +118,23 @@ class FootModel:
         "junction": 1.0}`` (see :func:`footenv.geometry.build_geometry`); default none.
     """
 
+    # numerical defaults, in one place (the benchmark measures their accuracy)
+    SOLVER_DEFAULTS = {"step_safety": 0.5, "iterations": 10, "contact_samples": 20}
+
     def __init__(self, design: Design | str = "variflex", *, young_modulus_Pa: float | None = None,
                  damping_Nms_per_rad: float | None = None, pylon: str = "clamped", gravity: bool = True,
                  ground: bool = True, ground_height_m: float = 0.0, ground_friction: float = 0.8,
-                 physics_step_s: float | None = None, step_safety: float = 0.5, iterations: int = 20,
+                 physics_step_s: float | None = None, step_safety: float | None = None,
+                 iterations: int | None = None,
                  inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
                  divergence_tolerance_m: float | None = None,
                  stiffness_scale: dict[str, float] | None = None,
-                 contact_samples: int | None = 20):
+                 contact_samples: int | None | str = "default"):
         self.design = load_design(design) if not isinstance(design, Design) else design
+        defaults = type(self).SOLVER_DEFAULTS
+        step_safety = defaults["step_safety"] if step_safety is None else step_safety
+        iterations = defaults["iterations"] if iterations is None else iterations
+        contact_samples = defaults["contact_samples"] if contact_samples == "default" else contact_samples
         if young_modulus_Pa is not None:
             v.positive("young_modulus_Pa", young_modulus_Pa)
         if damping_Nms_per_rad is not None:
@@ -164,7 +179,9 @@ class FootModel:
     def _build(self, ground: bool, ground_height: float) -> None:
         space = pymunk.Space()
         space.iterations = self.iterations
-        space.gravity = (0.0, -GRAVITY_M_S2 if self.gravity else 0.0)
+        # segment weights stay real under inertia scaling: s·m · g/s = m·g; the pylon,
+        # not scaled, gets the rest of its weight as a force in step()
+        space.gravity = (0.0, -GRAVITY_M_S2 / self.inertia_scale if self.gravity else 0.0)
         space.damping = math.exp(-self.drag_rate_per_s)
         self.space = space
         geo = self.geometry
@@ -216,6 +233,11 @@ class FootModel:
             self.servo_body.position = self.base.position
             self.servo = pymunk.GearJoint(self.servo_body, self.base, 0.0, 1.0)
             space.add(self.servo_body, self.servo)
+        self._pylon_extra_weight = (0.0, 0.0)
+        if (self.gravity and self.inertia_scale != 1.0 and self.design.base.kind == "pylon"
+                and self.base.body_type == pymunk.Body.DYNAMIC):
+            self._pylon_extra_weight = (0.0, -self.design.base.mass_kg * GRAVITY_M_S2
+                                        * (1.0 - 1.0 / self.inertia_scale))
         self.ground_shape = None
         if ground:
             thick = 0.05  # a thick slab: nothing tunnels through it
@@ -372,6 +394,7 @@ class FootModel:
         loads = list(self._loads.values())
         pylon_force = self._pylon_force
         load_local = self._load_local
+        extra_weight = self._pylon_extra_weight
         clamped_pylon = self.pylon_mode == "clamped" and self.design.base.kind == "pylon"
         servo = self.servo
         angle0 = base.angle if self.servo is None else self.servo_body.angle
@@ -403,6 +426,8 @@ class FootModel:
                 body.apply_force_at_world_point(force, body.local_to_world(local))
             if pylon_force[0] or pylon_force[1]:
                 base.apply_force_at_world_point(pylon_force, base.local_to_world(load_local))
+            if extra_weight[1]:
+                base.apply_force_at_world_point(extra_weight, base.position)  # at the centre: no torque
             space.step(dt)
             if servo is not None:
                 servo_impulse += servo.impulse
@@ -577,8 +602,14 @@ class FootModel:
 
     @property
     def total_mass_kg(self) -> float:
-        """Mass of every dynamic body (the foot, and the pylon unless clamped) [kg]."""
-        return float(sum(b.mass for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC))
+        """Real mass of every dynamic body (the foot, and the pylon unless clamped) [kg],
+        without inertia scaling."""
+        total = 0.0
+        for rb, body in zip(self.geometry.bodies, self.bodies):
+            if body.body_type == pymunk.Body.DYNAMIC:
+                pylon = self.design.base.mass_kg if rb.is_base and self.design.base.kind == "pylon" else 0.0
+                total += (rb.mass_kg - pylon) / self.inertia_scale + pylon
+        return float(total)
 
     @property
     def gravity_m_s2(self) -> float:

@@ -129,3 +129,33 @@ def plot_ros(points, path, mode: str = "contact", synthetic: bool = True) -> Pat
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_scaling(rows, path) -> Path:
+    """Cost and accuracy against the number of segments."""
+    path = _check_target(path, (".png", ".pdf", ".svg"))
+    plt = _pyplot()
+    n = np.array([r["segments"] for r in rows])
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7))
+    ax = axes[0, 0]
+    ax.loglog(n, [r["replay_stance_estimate_s"] for r in rows], "o-", label="stance replay (estimated from 0.1 s)")
+    ax.loglog(n, [r["quasistatic_toe20_s"] for r in rows], "s-", label="quasi-static toe20")
+    ax.set_xlabel("segments N"), ax.set_ylabel("wall time [s]"), ax.legend(fontsize=8), ax.grid(alpha=0.3)
+    ax = axes[0, 1]
+    ax.loglog(n, [r["physics_step_s"] for r in rows], "o-")
+    ax.set_xlabel("segments N"), ax.set_ylabel("physics step [s]"), ax.grid(alpha=0.3)
+    ax = axes[1, 0]
+    ax.semilogx(n, [r["beam_error_percent_fey_miller"] for r in rows], "o-", label="Fey/Miller law")
+    ax.semilogx(n, [r["beam_error_percent_analytic"] for r in rows], "s-", label="thesis law")
+    ax.set_xlabel("segments N"), ax.set_ylabel("beam tip deflection error [%]"), ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax = axes[1, 1]
+    ax.semilogx(n, [r["toe_300N_deflection_m"] * 1e3 for r in rows], "o-", label="toe, 300 N (static)")
+    ax.semilogx(n, [r["heel_150N_deflection_m"] * 1e3 for r in rows], "s-", label="heel, 150 N (static)")
+    ax.semilogx(n, [r["toe20_deflection_at_max_m"] * 1e3 for r in rows], "^-", label="toe20 test at 400 N")
+    ax.set_xlabel("segments N"), ax.set_ylabel("Vari-Flex deflection [mm]"), ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

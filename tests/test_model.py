@@ -84,7 +84,7 @@ def standing():
 
 def test_standing_grf_balances_the_load(standing):
     model, s = standing
-    weight = sum(b.mass for b in model.bodies if b.body_type == b.DYNAMIC) * 9.81
+    weight = model.total_mass_kg * 9.81
     assert s.extra["settled"]
     assert s.in_contact
     assert s.grf_vertical_N == pytest.approx(800.0 + weight, rel=0.01)
@@ -166,3 +166,21 @@ def test_high_damping_shortens_the_step_and_keeps_the_joints_together():
         heavy.set_pylon_force((0.0, -700.0 * i / 10))
         heavy.step(0.005)
     assert heavy.joint_separation_max_m() < 1e-4
+
+
+def test_inertia_scaling_keeps_weights_and_statics():
+    # s·m with gravity g/s: the standing foot carries the same load at the same shape
+    def stand(scale):
+        model = FootModel("variflex", pylon="servo", inertia_scale=scale)
+        model.place(0.0)
+        model.set_drag_rate(1e-3 / model.physics_step_s)
+        for i in range(1, 21):
+            model.set_pylon_force((0.0, -600.0 * i / 20))
+            model.step(0.005)
+        return model, model.settle(max_time_s=1.0)
+    (m1, s1), (m4, s4) = stand(1.0), stand(4.0)
+    assert m4.physics_step_s == pytest.approx(2 * m1.physics_step_s)
+    assert m4.total_mass_kg == pytest.approx(m1.total_mass_kg)
+    assert s4.grf_vertical_N == pytest.approx(s1.grf_vertical_N, rel=1e-3)
+    for key in ("back", "mid", "front"):
+        assert s4.deflection_m[key] == pytest.approx(s1.deflection_m[key], rel=0.01, abs=2e-5)

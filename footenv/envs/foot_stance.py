@@ -25,8 +25,8 @@ from ..stance import StanceData, load_stance, validate_body_weight
 from .. import validation as v
 
 # Defaults that make RL affordable; their accuracy cost is measured in the class doc.
-DEFAULT_INERTIA_SCALE = 3.0
-DEFAULT_PHYSICS_STEP_SAFETY = 0.8
+DEFAULT_INERTIA_SCALE = 1.0
+DEFAULT_PHYSICS_STEP_SAFETY = 0.5
 DEFAULT_MAX_PYLON_RATE_RAD_S = 2.0
 
 # Domain-randomisation ranges used when ``domain_randomization=True``.
@@ -227,8 +227,8 @@ class FootStanceEnv(gymnasium.Env):
     | ``include_ap_load``         | bool        | True               | apply the AP body load too (as ``replay(include_ap=...)``) |
     | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz) |
     | ``physics_step_s``          | float, None | None               | physics substep [s] for every episode; None = ``physics_step_safety`` × the stability limit 2/ω_max of each episode's model (follows a randomised E) |
-    | ``physics_step_safety``     | float       | 0.8                | fraction (< 1) of the stability limit used when ``physics_step_s`` is None |
-    | ``inertia_scale``           | float       | 3.0                | segment mass and inertia multiplier (``FootModel``); speeds the physics, costs accuracy |
+    | ``physics_step_safety``     | float       | 0.5                | fraction (< 1) of the stability limit used when ``physics_step_s`` is None |
+    | ``inertia_scale``           | float       | 1.0                | segment mass and inertia multiplier (``FootModel``); speeds the physics, costs accuracy |
     | ``max_pylon_rate_rad_s``    | float       | 2.0                | pylon angular velocity at action 1 [rad/s] |
     | ``load_scale_action``       | bool        | False              | add action 1, the vertical load scale |
     | ``load_scale_range``        | (float, float) | (0.5, 1.5)      | load scale at action 1 = −1 and +1 |
@@ -257,27 +257,24 @@ class FootStanceEnv(gymnasium.Env):
 
     ## Speed and accuracy of the defaults
 
-    At the model's own defaults (``inertia_scale=1``, step 0.5 × the stability
-    limit, about 7e-6 s) the env runs about 40 steps/s with random actions on
-    one core (25 ms per 10 ms step). The env defaults (``inertia_scale=3``,
-    ``physics_step_safety=0.8``, about 1.9e-5 s) run about 100 steps/s. On the
-    scripted reference episode they differ from the full-accuracy run by (RMS
-    over the stance): vertical GRF 1.6 % BW, AP GRF 0.6 % BW, COP 1.1 mm,
-    marker deflections 0.34 / 0.30 / 0.74 mm (back / mid / front, of up to
-    38 mm), roll-over radius −1.1 %. Nearly all of it is the inertia scale
-    (gravity acts on the scaled segment masses: the foot weighs 1.2 kg instead
-    of 0.67 kg); the step fraction costs < 0.1 % BW. ``inertia_scale=10``
-    would run about 1.7 times faster again but costs 4.8 % BW and lets random
-    actions bounce the foot off the ground in most randomised episodes.
+    The defaults are the model's own (``inertia_scale=1``, step 0.5 × the
+    stability limit, about 7e-6 s), whose accuracy the benchmark checks (GRF
+    within 1 %, marker deflections within 2 % of the most accurate
+    configuration); ``footenv bench`` reports their steps per second
+    (BENCHMARKS.md). For faster, less accurate training, ``inertia_scale=3,
+    physics_step_safety=0.8`` (``examples/train_ppo.py`` uses them) runs about
+    2.5 times faster; inertia scaling keeps weights and statics but not the
+    dynamics: on the contact replay it costs up to 5 % of the peak GRF and 9 %
+    of the peak marker deflection (1.3 % BW RMS), measured by
+    ``footenv.bench.replay_error``.
 
     ## Known limits
 
-    * Joint damping above about 0.03 N·m·s/rad makes the model's pivot joints
-      at the heel end stretch under stance load until ``SimulationDiverged``
-      (b = 0.05 at 100 kg, b = 0.1 at 80 kg, at t ≈ 0.15 s, also at the model's
-      own default step and in ``replay``): the damping range is therefore
-      0.002–0.02, not the thesis' 0.01–100. A diverging episode terminates
-      cleanly.
+    * Joint damping shortens the model's physics step (pymunk's per-joint
+      damping lets the pivots drift unless b·dt·(1/I_a + 1/I_b) stays near 1,
+      see ``footenv.stability``): b = 0.1 N·m·s/rad needs a step 10 times
+      shorter than b = 0.01. The randomisation range is therefore
+      0.002–0.02 by default. A diverging episode terminates cleanly.
     * The body load is a force on a light pylon (no body mass): abrupt changes
       of the load scale (action 1) or of the pylon rate can bounce the foot off
       the ground, which ends the episode as ``"liftoff"``. At the defaults

@@ -1,0 +1,50 @@
+"""``footenv bench``: wall times and accuracy of the defaults (see BENCHMARKS.md)."""
+
+from __future__ import annotations
+
+from ._io import write_json
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--quick", action="store_true",
+                   help="one repeat each and a short accuracy check (about a minute)")
+    p.add_argument("--scaling", action="store_true",
+                   help="also the study against the number of segments (several minutes)")
+    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
+    p.add_argument("--plot", metavar="PNG", help="with --scaling: plot cost and accuracy against N")
+
+
+def run(args) -> int:
+    from ..bench import run_bench, scaling_study
+    if args.plot:
+        from ..plots import _check_target
+        _check_target(args.plot, (".png", ".pdf", ".svg"))
+        if not args.scaling:
+            raise ValueError("--plot: needs --scaling (the plot is of the scaling study)")
+    out = run_bench(quick=args.quick)
+    if args.scaling:
+        out["scaling"] = scaling_study()
+        if args.plot:
+            from ..plots import plot_scaling
+            plot_scaling(out["scaling"], args.plot)
+    if args.json:
+        write_json(args.json, out)
+    m, r = out["machine"], out["results"]
+    print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, pymunk {m['pymunk']}")
+    rows = [("stance replay, contact [s]", r["replay_contact_s"], "<= 1.0"),
+            ("stance replay, prescribed-grf [s]", r["replay_prescribed_grf_s"], "<= 1.0"),
+            ("quasi-static test, slowest [s]", r["quasistatic_max_s"], "<= 0.5"),
+            ("environment [steps/s]", r["env_steps_per_s"], ">= 1000"),
+            ("FMU doStep / direct step", r["fmu_overhead_ratio"], "<= 1.2"),
+            ("marker deflection error [%]", r["deflection_error_percent"], "<= 2"),
+            ("GRF error [%]", r["grf_error_percent"], "<= 1")]
+    for label, value, target in rows:
+        print(f"  {label:<36} {value:>10.3f}   target {target}")
+    if args.scaling:
+        print(f"  {'N':>4} {'step [s]':>10} {'replay/sim s':>12} {'toe20 [s]':>9} "
+              f"{'toe 300N [mm]':>13} {'beam analytic %':>15} {'beam Fey %':>10}")
+        for row in out["scaling"]:
+            print(f"  {row['segments']:>4} {row['physics_step_s']:>10.2e} {row['replay_wall_per_simulated_s']:>12.1f} "
+                  f"{row['quasistatic_toe20_s']:>9.2f} {row['toe_300N_deflection_m'] * 1e3:>13.2f} "
+                  f"{row['beam_error_percent_analytic']:>15.4f} {row['beam_error_percent_fey_miller']:>10.2f}")
+    return 0
