@@ -192,8 +192,47 @@ def bench_accuracy(stance=None) -> dict:
             "stance_duration_s": default.time_s[-1]}
 
 
-def run_bench(quick: bool = False, progress: bool = True) -> dict:
-    """Every row of the benchmark table (see BENCHMARKS.md)."""
+# the model's numerical settings before the performance work, for before/after tables
+BASELINE_SOLVER = {"step_safety": 0.5, "iterations": 20, "contact_samples": None}
+
+
+class solver_defaults:
+    """Temporarily replace :attr:`FootModel.SOLVER_DEFAULTS` (every face uses them)."""
+
+    def __init__(self, settings: dict):
+        from .model import FootModel
+        unknown = set(settings) - set(FootModel.SOLVER_DEFAULTS)
+        if unknown:
+            raise ValueError(f"solver defaults: unknown {sorted(unknown)}; "
+                             f"allowed: {sorted(FootModel.SOLVER_DEFAULTS)}")
+        self.settings = settings
+
+    def __enter__(self):
+        from .model import FootModel
+        self.saved = dict(FootModel.SOLVER_DEFAULTS)
+        FootModel.SOLVER_DEFAULTS = {**self.saved, **self.settings}
+        return self
+
+    def __exit__(self, *exc):
+        from .model import FootModel
+        FootModel.SOLVER_DEFAULTS = self.saved
+        return False
+
+
+def run_bench(quick: bool = False, progress: bool = True, baseline: bool = False) -> dict:
+    """Every row of the benchmark table (see BENCHMARKS.md); with ``baseline``
+    also the same rows with :data:`BASELINE_SOLVER`, in the same run."""
+    out = _run_rows(quick, progress)
+    if baseline:
+        from .model import FootModel
+        with solver_defaults(BASELINE_SOLVER):
+            out["baseline"] = _run_rows(quick, progress, accuracy=True)
+            out["baseline"]["solver_defaults"] = dict(FootModel.SOLVER_DEFAULTS)
+    return out
+
+
+def _run_rows(quick: bool, progress: bool, accuracy: bool = True) -> dict:
+    from .model import FootModel
     from .stance import load_stance
     repeats = 1 if quick else 3
     stance = load_stance()
@@ -222,7 +261,8 @@ def run_bench(quick: bool = False, progress: bool = True) -> dict:
         "deflection_error_percent": detail["accuracy"]["deflection_error_percent"],
         "grf_error_percent": detail["accuracy"]["grf_error_percent"],
     }
-    return {"machine": machine_info(), "quick": quick, "results": results, "detail": detail}
+    return {"machine": machine_info(), "quick": quick, "solver_defaults": dict(FootModel.SOLVER_DEFAULTS),
+            "results": results, "detail": detail}
 
 
 SCALING_COUNTS = ((6, 4), (16, 9), (32, 18), (64, 36))   # about 10, 25, 50, 100 segments

@@ -327,6 +327,10 @@ class FootModel:
         local = (px - rb.centre_m[0], py - rb.centre_m[1])  # bodies start at angle 0
         self._loads[name] = (body, local, (fx, fy))
 
+    def remove_load(self, name: str) -> None:
+        """Remove the load called ``name`` (nothing happens if there is none)."""
+        self._loads.pop(name, None)
+
     def clear_loads(self) -> None:
         self._loads.clear()
         if self.design.base.kind == "pylon":
@@ -412,6 +416,9 @@ class FootModel:
         sampled = 0
         if every > 1:
             self._read_contacts(False)
+        if clamped_pylon and rate != 0.0:
+            # velocities for the whole step at its mid angle; the pose is set exactly at the end
+            self._drive_clamped(angle0 + 0.5 * rate * duration, rate, pose=False)
         for i in range(n_sub):
             if every > 1:
                 read = (n_sub - 1 - i) % every == 0 and sampled < self.contact_samples
@@ -420,8 +427,6 @@ class FootModel:
                 sampled += read
             else:
                 sampled += 1
-            if clamped_pylon and rate != 0.0:
-                self._drive_clamped(angle0 + rate * i * dt, rate)
             for body, local, force in loads:
                 body.apply_force_at_world_point(force, body.local_to_world(local))
             if pylon_force[0] or pylon_force[1]:
@@ -449,15 +454,17 @@ class FootModel:
         self._check_divergence()
         return self.sensors()
 
-    def _drive_clamped(self, angle: float, rate: float) -> None:
-        """Pose and velocity of a kinematic pylon rotating about the ankle point."""
+    def _drive_clamped(self, angle: float, rate: float, pose: bool = True) -> None:
+        """Velocity (and, with ``pose``, the pose) of a kinematic pylon rotating about
+        the ankle point at ``rate`` through ``angle``."""
         base = self.base
         ankle = self._ankle_world0
         c, s = math.cos(angle), math.sin(angle)
         r = self._base_centre0 - ankle
         rx, ry = c * r[0] - s * r[1], s * r[0] + c * r[1]
-        base.angle = angle
-        base.position = (ankle[0] + rx, ankle[1] + ry)
+        if pose:
+            base.angle = angle
+            base.position = (ankle[0] + rx, ankle[1] + ry)
         base.angular_velocity = rate
         base.velocity = (-rate * ry, rate * rx)
 

@@ -10,6 +10,8 @@ def add_arguments(p) -> None:
                    help="one repeat each and a short accuracy check (about a minute)")
     p.add_argument("--scaling", action="store_true",
                    help="also the study against the number of segments (several minutes)")
+    p.add_argument("--baseline", action="store_true",
+                   help="also run every row with the solver settings before the performance work")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.add_argument("--plot", metavar="PNG", help="with --scaling: plot cost and accuracy against N")
 
@@ -21,7 +23,7 @@ def run(args) -> int:
         _check_target(args.plot, (".png", ".pdf", ".svg"))
         if not args.scaling:
             raise ValueError("--plot: needs --scaling (the plot is of the scaling study)")
-    out = run_bench(quick=args.quick)
+    out = run_bench(quick=args.quick, baseline=args.baseline)
     if args.scaling:
         out["scaling"] = scaling_study()
         if args.plot:
@@ -38,8 +40,13 @@ def run(args) -> int:
             ("FMU doStep / direct step", r["fmu_overhead_ratio"], "<= 1.2"),
             ("marker deflection error [%]", r["deflection_error_percent"], "<= 2"),
             ("GRF error [%]", r["grf_error_percent"], "<= 1")]
-    for label, value, target in rows:
-        print(f"  {label:<36} {value:>10.3f}   target {target}")
+    base = out.get("baseline", {}).get("results")
+    print(f"  {'':<36} {'now':>10} {'baseline' if base else '':>10}   target")
+    keys = ["replay_contact_s", "replay_prescribed_grf_s", "quasistatic_max_s", "env_steps_per_s",
+            "fmu_overhead_ratio", "deflection_error_percent", "grf_error_percent"]
+    for (label, value, target), key in zip(rows, keys):
+        before = f"{base[key]:>10.3f}" if base else f"{'':>10}"
+        print(f"  {label:<36} {value:>10.3f} {before}   {target}")
     if args.scaling:
         print(f"  {'N':>4} {'step [s]':>10} {'replay/sim s':>12} {'toe20 [s]':>9} "
               f"{'toe 300N [mm]':>13} {'beam analytic %':>15} {'beam Fey %':>10}")

@@ -209,8 +209,11 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
             fx = mid["grf_ap_bw"] * bw if include_ap else 0.0
             w = 0.5 * (weights[k - 1] + weights[k])
             for name, share in zip(sole, w):
-                seg = model.geometry.segment(name)
-                model.set_load(name, name, tuple(seg.midpoint), (fx * share, fy * share))
+                if share > 0.0:      # at most two segments share the load at a time
+                    seg = model.geometry.segment(name)
+                    model.set_load(name, name, tuple(seg.midpoint), (fx * share, fy * share))
+                else:
+                    model.remove_load(name)
             grf_applied = (fx, fy)
         s = model.step(t1 - t0)
         if mode == "prescribed-grf":
