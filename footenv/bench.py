@@ -288,7 +288,7 @@ def _beam_static_error(n: int, law: str) -> float:
     return float(100 * (deflection - theory) / theory)
 
 
-def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.1, progress: bool = True) -> list[dict]:
+def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.15, progress: bool = True) -> list[dict]:
     """Cost and accuracy against the number of segments, re-segmenting the same silhouette."""
     from .design import load_design, resegmented
     from .geometry import build_geometry
@@ -309,7 +309,9 @@ def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.1, progress:
         g = build_geometry(d)
         est = stability_estimate(g, damping_Nms_per_rad=d.material.damping_Nms_per_rad)
         r = replay("contact", window, design=d)
-        qs = run_quasistatic("toe20", method="contact", design=d)
+        # the bench test's drag must keep λ·dt small; coarse chains take long steps
+        qs = run_quasistatic("toe20", method="contact", design=d,
+                             drag_rate_per_s=min(600.0, 0.005 / est.default_step_s))
         toe = g.segment(f"sr{keel}")
         heel_end = g.segment(f"sr{keel + heel}")
         toe_sol = solve_static(g, [(toe.name, tuple(toe.b), (0.0, 300.0))])

@@ -138,7 +138,7 @@ def plot_scaling(rows, path) -> Path:
     n = np.array([r["segments"] for r in rows])
     fig, axes = plt.subplots(2, 2, figsize=(10, 7))
     ax = axes[0, 0]
-    ax.loglog(n, [r["replay_stance_estimate_s"] for r in rows], "o-", label="stance replay (estimated from 0.1 s)")
+    ax.loglog(n, [r["replay_stance_estimate_s"] for r in rows], "o-", label="stance replay (estimated from its first 0.15 s)")
     ax.loglog(n, [r["quasistatic_toe20_s"] for r in rows], "s-", label="quasi-static toe20")
     ax.set_xlabel("segments N"), ax.set_ylabel("wall time [s]"), ax.legend(fontsize=8), ax.grid(alpha=0.3)
     ax = axes[0, 1]

@@ -24,6 +24,8 @@ def run(args) -> int:
         if not args.scaling:
             raise ValueError("--plot: needs --scaling (the plot is of the scaling study)")
     out = run_bench(quick=args.quick, baseline=args.baseline)
+    if args.json:
+        write_json(args.json, out)          # the main table is kept even if the study fails
     if args.scaling:
         out["scaling"] = scaling_study()
         if args.plot:

@@ -407,8 +407,10 @@ class _Bench:
         intended = build_geometry(design, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale)
         if intended.design.base.kind != "pylon":
             raise ValueError(f"design {intended.design.name!r}: the bench tests need a pylon base")
-        dt = (stability_estimate(intended).default_step_s if physics_step_s is None
-              else v.positive("physics_step_s", physics_step_s))
+        b = intended.design.material.damping_Nms_per_rad if damping is None else damping
+        dt = (stability_estimate(intended, safety=FootModel.SOLVER_DEFAULTS["step_safety"],
+                                 damping_Nms_per_rad=b).default_step_s
+              if physics_step_s is None else v.positive("physics_step_s", physics_step_s))
         bias = drag * dt
         if bias > 0.01:
             raise ValueError(f"drag_rate_per_s = {drag}: λ·dt = {bias:.3g} with the physics step {dt:.3g} s; "
