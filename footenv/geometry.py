@@ -252,6 +252,27 @@ def build_geometry(design: Design | str = "variflex", *, young_modulus_Pa: float
     for a, b in design.junction.welds:
         uf.union(pos[a], pos[b])
 
+    # Two pivots between the same two bodies lock them together (e.g. a Double
+    # weld, or a weld spanning several segments): merge such pairs, so that the
+    # joint structure stays a tree of real hinges.
+    while True:
+        links: dict[tuple[int, int], int] = {}
+        for i, name in enumerate(names):
+            if name == first_root:
+                a, b = uf.find(0), uf.find(pos[name])
+            elif name in roots:
+                continue
+            else:
+                a, b = uf.find(pos[names[i - 1]]), uf.find(pos[name])
+            if a != b:
+                key = (min(a, b), max(a, b))
+                links[key] = links.get(key, 0) + 1
+        locked = [key for key, count in links.items() if count > 1]
+        if not locked:
+            break
+        for a, b in locked:
+            uf.union(a, b)
+
     # Body indices: base first, then in order of first segment.
     root_to_body = {uf.find(0): BASE}
     for name in names:

@@ -115,3 +115,15 @@ def test_resegmenting_keeps_the_foot_and_maps_segment_data_by_arc_position():
         assert r.laminas[0].thickness_m[0] == pytest.approx(8.8e-3)
         assert r.laminas[0].thickness_m[-1] == min(r.laminas[0].thickness_m) <= 4.1e-3
         assert r.junction.welds
+
+
+def test_a_double_weld_locks_the_two_welded_pairs_into_one_body():
+    # two pivots between the same two bodies cannot turn: they are merged (thesis "Double")
+    import dataclasses
+    d = load_design("variflex")
+    double = dataclasses.replace(d, junction=dataclasses.replace(
+        d.junction, welds=(("sr17", "sr12"), ("sr18", "sr11"))))
+    g = build_geometry(double)
+    assert g.segment("sr11").body == g.segment("sr12").body == g.segment("sr18").body
+    g.tree_order()                       # still a tree of hinges
+    assert len(g.joints) == len(build_geometry(d).joints) - 2
