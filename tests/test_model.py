@@ -69,17 +69,22 @@ def test_spring_energy_equals_work_of_slow_load():
     assert sensors.spring_energy_J == pytest.approx(work, rel=0.03)
 
 
-@pytest.fixture(scope="module")
-def standing():
-    """The foot on flat ground, pylon angle held at 0, 800 N down on the pylon."""
-    model = FootModel("variflex", pylon="servo", gravity=True)
+def _stand(load_N: float, ramp_steps: int, **model_options):
+    """The foot on flat ground, pylon angle held at 0, ``load_N`` ramped onto the
+    pylon and held until the foot is at rest; returns (model, sensors)."""
+    model = FootModel("variflex", pylon="servo", gravity=True, **model_options)
     model.place(0.0)
     model.set_drag_rate(1e-3 / model.physics_step_s)
-    for i in range(1, 41):
-        model.set_pylon_force((0.0, -800.0 * i / 40))
+    for i in range(1, ramp_steps + 1):
+        model.set_pylon_force((0.0, -load_N * i / ramp_steps))
         model.step(0.005)
-    sensors = model.settle(max_time_s=1.0)
-    return model, sensors
+    return model, model.settle(max_time_s=1.0)
+
+
+@pytest.fixture(scope="module")
+def standing():
+    """800 N down on the pylon of the standing foot."""
+    return _stand(800.0, 40)
 
 
 def test_standing_grf_balances_the_load(standing):
@@ -170,15 +175,7 @@ def test_high_damping_shortens_the_step_and_keeps_the_joints_together():
 
 def test_inertia_scaling_keeps_weights_and_statics():
     # s·m with gravity g/s: the standing foot carries the same load at the same shape
-    def stand(scale):
-        model = FootModel("variflex", pylon="servo", inertia_scale=scale)
-        model.place(0.0)
-        model.set_drag_rate(1e-3 / model.physics_step_s)
-        for i in range(1, 21):
-            model.set_pylon_force((0.0, -600.0 * i / 20))
-            model.step(0.005)
-        return model, model.settle(max_time_s=1.0)
-    (m1, s1), (m4, s4) = stand(1.0), stand(4.0)
+    (m1, s1), (m4, s4) = _stand(600.0, 20, inertia_scale=1.0), _stand(600.0, 20, inertia_scale=4.0)
     assert m4.physics_step_s == pytest.approx(2 * m1.physics_step_s)
     assert m4.total_mass_kg == pytest.approx(m1.total_mass_kg)
     assert s4.grf_vertical_N == pytest.approx(s1.grf_vertical_N, rel=1e-3)
