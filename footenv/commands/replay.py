@@ -48,7 +48,8 @@ def run(args) -> int:
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")
     if "grf_vertical_mean_ratio" in m:
-        print(f"  vertical GRF / applied load: mean ratio {m['grf_vertical_mean_ratio']:.4f}, "
+        print(f"  vertical GRF / applied load: mean ratio {m['grf_vertical_mean_ratio']:.4f} "
+              f"({m['grf_vertical_mean_ratio_with_weight']:.4f} counting the foot's {m['foot_weight_N']:.1f} N weight), "
               f"RMS difference {m['grf_vertical_rms_error_N']:.1f} N ({m['grf_vertical_rms_error_percent_bw']:.2f} % BW)")
     if "cop_rmse_percent_foot" in m:
         print(f"  COP RMSE against the reference: {m['cop_rmse_percent_foot']:.2f} % of foot length")
