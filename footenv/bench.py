@@ -236,7 +236,7 @@ def _run_rows(quick: bool, progress: bool, accuracy: bool = True) -> dict:
     from .stance import load_stance
     repeats = 1 if quick else 3
     stance = load_stance()
-    accuracy_stance = truncated_stance(stance, 0.4) if quick else stance
+    accuracy_stance = stance           # the accuracy row is defined over the whole stance
     rows = [
         ("replay_contact", lambda: bench_replay("contact", repeats)),
         ("replay_prescribed_grf", lambda: bench_replay("prescribed-grf", repeats)),

@@ -17,8 +17,9 @@ Modelling choices
   tests and (``lamina_contact``) with each other, never within one lamina.
 * The pylon (the design's base) is ``"clamped"`` (kinematic: pose prescribed,
   rotating about the ankle point by :meth:`set_pylon_angle`), ``"servo"``
-  (dynamic in translation; its angle is held to the prescribed one by a gear
-  joint to a kinematic reference body, whose reaction is the pylon moment), or
+  (dynamic in translation; its angle is held to the prescribed one by a stiff,
+  critically damped rotary spring to a kinematic reference body, whose torque
+  is the pylon moment), or
   ``"free"``. A wall base is always clamped.
 * The physics step is fixed; :meth:`step` takes equal substeps no longer than
   it. The default step is from :mod:`footenv.stability`.
@@ -48,6 +49,7 @@ from .stability import stability_estimate
 from . import validation as v
 
 GRAVITY_M_S2 = 9.81
+SERVO_STEP_NUMBER = 0.4   # servo natural frequency times the stability limit of the step
 PYLON_MODES = ("clamped", "servo", "free")
 
 # collision types and categories
@@ -64,7 +66,11 @@ class SimulationDiverged(RuntimeError):
 class Sensors:
     """What the model measures, in SI units, at the end of the last :meth:`FootModel.step`.
 
-    Forces and the COP are averages over that step, from the contact impulses.
+    Forces and the COP are averages over that step, from the contact impulses
+    read on the model's ``contact_samples`` substeps (the last substep always);
+    ``in_contact`` and ``lamina_contact`` say whether a contact was seen on those.
+    ``pylon_moment_Nm`` is the servo's torque on the pylon (counter-clockwise
+    positive), 0 without a servo (``clamped`` and ``free`` pylons).
     """
 
     time_s: float
@@ -172,6 +178,7 @@ class FootModel:
         self._pylon_force = (0.0, 0.0)
         self._target_angle = 0.0
         self._last = self._acc = self._zero_accumulators()
+        self._last_rate = None
         self._unloaded_distance = self._marker_distances()
         self._last_dt = self.physics_step_s
 
@@ -229,9 +236,20 @@ class FootModel:
         self.servo_body = None
         self.servo = None
         if self.pylon_mode == "servo":
+            # A stiff, critically damped rotary spring to a kinematic reference body:
+            # its signed impulse is the servo moment (pymunk reports a gear joint's
+            # impulse without sign). Its natural frequency, 0.4 / (the stability
+            # limit of the step), does not depend on the chosen step, so runs at
+            # different steps model the same servo, and stays well inside the
+            # explicit-spring limit; the angle lags by moment / stiffness
+            # (about 6e-6 rad at 16 N·m).
             self.servo_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
             self.servo_body.position = self.base.position
-            self.servo = pymunk.GearJoint(self.servo_body, self.base, 0.0, 1.0)
+            inertia = self.geometry.bodies[BASE].moment_kg_m2
+            omega = SERVO_STEP_NUMBER / self.stability.stable_step_limit_s
+            self.servo_stiffness_Nm_per_rad = inertia * omega**2
+            self.servo = pymunk.DampedRotarySpring(self.servo_body, self.base, 0.0,
+                                                   self.servo_stiffness_Nm_per_rad, 2.0 * inertia * omega)
             space.add(self.servo_body, self.servo)
         self._pylon_extra_weight = (0.0, 0.0)
         if (self.gravity and self.inertia_scale != 1.0 and self.design.base.kind == "pylon"
@@ -421,7 +439,8 @@ class FootModel:
             self._drive_clamped(angle0 + 0.5 * rate * duration, rate, pose=False)
         for i in range(n_sub):
             if every > 1:
-                read = (n_sub - 1 - i) % every == 0 and sampled < self.contact_samples
+                back = n_sub - 1 - i       # substeps before the end: the last one is read
+                read = back % every == 0 and back // every < self.contact_samples
                 if read != self._reading_contacts:
                     self._read_contacts(read)
                 sampled += read
@@ -438,6 +457,7 @@ class FootModel:
                 servo_impulse += servo.impulse
         if clamped_pylon and rate != 0.0:
             self._drive_clamped(self._target_angle, 0.0)
+        self._last_rate = rate if clamped_pylon else None
         if self.plate_body is not None:
             self.plate_body.velocity = (0.0, 0.0)
             if plate_rate:
@@ -498,6 +518,8 @@ class FootModel:
         self._ankle_world0 = ankle + shift
         self._target_angle = angle
         self.time_s = 0.0
+        self._last = self._acc = self._zero_accumulators()   # no reading from before the placing
+        self._last_rate = None
         for body in self.bodies:
             self.space.reindex_shapes_for_body(body)
 
@@ -568,7 +590,8 @@ class FootModel:
             cop_x_m=cop,
             in_contact=in_contact,
             pylon_angle_rad=float(angle),
-            pylon_angular_rate_rad_s=float(self.base.angular_velocity),
+            pylon_angular_rate_rad_s=float(self.base.angular_velocity if self._last_rate is None
+                                           else self._last_rate),
             pylon_moment_Nm=float(acc["servo"] / duration),
             ankle_m=(ankle.x, ankle.y),
             markers_m={name: self.marker(name) for name in self._markers_local},
@@ -650,7 +673,9 @@ class FootModel:
         v.positive("speed_tolerance_m_s", speed_tolerance_m_s)
         v.positive("bias_tolerance", bias_tolerance)
         before = self.drag_rate_per_s
-        rate = min(v.non_negative("drag_rate_per_s", drag_rate_per_s), 700.0)
+        rate = v.non_negative("drag_rate_per_s", drag_rate_per_s)
+        if rate > 700.0:
+            raise ValueError(f"drag_rate_per_s = {drag_rate_per_s}: must be <= 700")
         elapsed, settled = 0.0, False
         self.set_drag_rate(rate)
         try:

@@ -12,24 +12,21 @@ from footenv.protocols.replay import replay
 from footenv.stance import load_stance
 
 
-@pytest.fixture(scope="module")
-def heel_loading():
-    # heel strike to full load and onto the junction: the most dynamic part of stance
-    return truncated_stance(load_stance(), 0.45)
-
-
 @pytest.mark.slow
-def test_default_settings_are_within_the_accuracy_row(heel_loading):
+def test_default_settings_are_within_the_accuracy_row():
+    # the whole reference stance, as in the benchmark's accuracy row
+    stance = load_stance()
     solver = {k: REFERENCE[k] for k in ("step_safety", "iterations", "contact_samples")}
-    reference = replay("contact", heel_loading, solver=solver)
-    default = replay("contact", heel_loading)
+    reference = replay("contact", stance, solver=solver)
+    default = replay("contact", stance)
     assert default.physics_step_s > reference.physics_step_s      # they really differ
     err = replay_error(default, reference)
     assert err.grf_error_percent < 1.0
     assert err.deflection_error_percent < 2.0
     # and the error measure itself sees a coarser configuration
-    coarse = replay("contact", heel_loading, solver={"iterations": 2, "step_safety": 0.95})
-    assert replay_error(coarse, reference).deflection_error_percent > err.deflection_error_percent
+    coarse = replay("contact", truncated_stance(stance, 0.3), solver={"iterations": 2, "step_safety": 0.95})
+    short_reference = replay("contact", truncated_stance(stance, 0.3), solver=solver)
+    assert replay_error(coarse, short_reference).deflection_error_percent > err.deflection_error_percent
 
 
 def test_solver_defaults_live_in_one_place():

@@ -102,7 +102,7 @@ def test_standing_cop_is_under_the_sole_and_joints_hold(standing):
                                                           model.geometry.segment(name).b[0])]
     assert min(sole_x) < s.cop_x_m < max(sole_x)
     assert model.joint_separation_max_m() < 1e-5      # no joint drift under 800 N
-    assert abs(s.pylon_angle_rad) < 1e-6               # the servo holds the angle
+    assert abs(s.pylon_angle_rad) < 1e-4               # the servo holds the angle (lag = M / k_servo)
     # the foot is compressed: the heel marker moves towards the pylon
     assert s.deflection_m["back"] < -1e-3
 
@@ -181,3 +181,33 @@ def test_inertia_scaling_keeps_weights_and_statics():
     assert s4.grf_vertical_N == pytest.approx(s1.grf_vertical_N, rel=1e-3)
     for key in ("back", "mid", "front"):
         assert s4.deflection_m[key] == pytest.approx(s1.deflection_m[key], rel=0.01, abs=2e-5)
+
+
+def test_servo_moment_has_a_sign_and_clamped_rate_is_reported():
+    moments = []
+    for fx in (50.0, -50.0):
+        model = FootModel("variflex", pylon="servo", gravity=False, ground=False)
+        model.set_pylon_force((fx, 0.0))
+        for _ in range(3):
+            s = model.step(0.01)
+        moments.append(s.pylon_moment_Nm)
+        assert abs(s.pylon_angle_rad) < 1e-4          # the servo holds the angle
+    # a forward push above the centre of mass tips the pylon clockwise: the servo pushes back
+    assert moments[0] > 1.0
+    assert moments[1] == pytest.approx(-moments[0], rel=0.01)
+    clamped = FootModel("variflex", pylon="clamped")
+    clamped.place(0.0)
+    clamped.set_pylon_angle(0.05)
+    s = clamped.step(0.01)
+    assert s.pylon_angle_rad == pytest.approx(0.05)
+    assert s.pylon_angular_rate_rad_s == pytest.approx(5.0)
+
+
+def test_placing_clears_the_previous_readings(standing):
+    model = FootModel("variflex", pylon="servo")
+    model.place(0.0)
+    model.set_pylon_force((0.0, -300.0))
+    assert model.step(0.01).in_contact
+    model.place(0.0, clearance_m=0.05)
+    s = model.sensors()
+    assert not s.in_contact and s.grf_vertical_N == 0.0 and s.time_s == 0.0

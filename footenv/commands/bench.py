@@ -7,7 +7,7 @@ from ._io import write_json
 
 def add_arguments(p) -> None:
     p.add_argument("--quick", action="store_true",
-                   help="one repeat each and a short accuracy check (about a minute)")
+                   help="one repeat each and fewer environment and FMU steps (about a minute)")
     p.add_argument("--scaling", action="store_true",
                    help="also the study against the number of segments (several minutes)")
     p.add_argument("--baseline", action="store_true",

@@ -14,7 +14,9 @@ Two modes:
     30 % of its dwell time while the next segment's ramps up, total unchanged.
 
 Both record, every control step: GRF, COP, the three marker deflections, joint
-angles and the pylon moment; the roll-over shape is fitted afterwards.
+angles and the pylon moment (the servo's torque in ``contact`` mode; 0 in
+``prescribed-grf`` mode, whose kinematic pylon has no servo); the roll-over
+shape is fitted afterwards.
 """
 
 from __future__ import annotations
