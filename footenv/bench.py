@@ -90,11 +90,6 @@ def truncated_stance(stance, duration_s: float):
                       synthetic=stance.synthetic, source=f"{stance.source} (first {duration_s} s)")
 
 
-def bench_replay(mode: str, repeats: int, stance=None) -> dict:
-    out = timed(lambda: replay(mode, stance), repeats)
-    return out
-
-
 def bench_quasistatic(repeats: int) -> dict:
     from .protocols.quasistatic import BENCH_TESTS, run_quasistatic
     per_test = {name: timed(lambda name=name: run_quasistatic(name, method="contact"), repeats)
@@ -238,8 +233,8 @@ def _run_rows(quick: bool, progress: bool, accuracy: bool = True) -> dict:
     stance = load_stance()
     accuracy_stance = stance           # the accuracy row is defined over the whole stance
     rows = [
-        ("replay_contact", lambda: bench_replay("contact", repeats)),
-        ("replay_prescribed_grf", lambda: bench_replay("prescribed-grf", repeats)),
+        ("replay_contact", lambda: timed(lambda: replay("contact"), repeats)),
+        ("replay_prescribed_grf", lambda: timed(lambda: replay("prescribed-grf"), repeats)),
         ("quasistatic", lambda: bench_quasistatic(repeats)),
         ("env", lambda: bench_env(100 if quick else 500, repeats)),
         ("fmu", lambda: bench_fmu(20 if quick else 100, repeats)),

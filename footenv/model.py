@@ -513,7 +513,6 @@ class FootModel:
         if self.servo_body is not None:
             self.servo_body.angle = angle
             self.servo_body.angular_velocity = 0.0
-        self._place_shift = shift
         self._base_centre0 = np.array(self.geometry.bodies[BASE].centre_m) + shift
         self._ankle_world0 = ankle + shift
         self._target_angle = angle
