@@ -645,7 +645,17 @@ class FootModel:
         return GRAVITY_M_S2 if self.gravity else 0.0
 
     def kinetic_energy(self) -> float:
-        return float(sum(b.kinetic_energy for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC))
+        """Kinetic energy of the dynamic bodies [J]: the sum of ½·m·v² + ½·I·ω² over
+        the bodies as simulated (with ``inertia_scale``, the scaled masses and moments).
+
+        pymunk's ``Body.kinetic_energy`` is m·v² + I·ω² (no halves), so it is not used.
+        """
+        total = 0.0
+        for b in self.bodies:
+            if b.body_type == pymunk.Body.DYNAMIC:
+                vx, vy = b.velocity
+                total += 0.5 * b.mass * (vx * vx + vy * vy) + 0.5 * b.moment * b.angular_velocity**2
+        return float(total)
 
     def set_drag_rate(self, drag_rate_per_s: float) -> None:
         """Change the uniform velocity drag λ [1/s] (see the class doc)."""

@@ -211,3 +211,22 @@ def test_placing_clears_the_previous_readings(standing):
     model.place(0.0, clearance_m=0.05)
     s = model.sensors()
     assert not s.in_contact and s.grf_vertical_N == 0.0 and s.time_s == 0.0
+
+
+def test_kinetic_energy_is_half_m_v2_plus_half_i_omega2():
+    """Free pylon, no gravity: give every body a velocity and spin; the model's kinetic
+    energy equals the sum of ½·m·v² + ½·I·ω² over the dynamic bodies."""
+    model = FootModel("variflex", pylon="free", gravity=False, ground=False)
+    rng = np.random.default_rng(3)
+    expected = 0.0
+    for body in model.bodies:
+        vx, vy, w = rng.normal(size=3)
+        body.velocity, body.angular_velocity = (vx, vy), w
+        expected += 0.5 * body.mass * (vx * vx + vy * vy) + 0.5 * body.moment * w * w
+    assert expected > 0.0
+    assert model.kinetic_energy() == pytest.approx(expected, rel=1e-12)
+    # one body moving in pure translation: exactly ½·m·v²
+    for body in model.bodies:
+        body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
+    model.bodies[1].velocity = (2.0, 0.0)
+    assert model.kinetic_energy() == pytest.approx(0.5 * model.bodies[1].mass * 4.0, rel=1e-12)
