@@ -33,7 +33,11 @@ masses kilograms, stiffness-related values SI. Fields:
     ``{name: {"on": "base", "position_m": [x, y]}}`` or
     ``{name: {"on": lamina_name, "arc_fraction": f}}`` (0 = proximal end, 1 = distal).
 ``lamina_contact``
-    Whether different laminas collide with each other.
+    Whether different laminas collide with each other (default false: the
+    thesis' Single model has no keel–heel contact; see :mod:`footenv.contact`).
+``lamina_friction``
+    Friction coefficient of a keel–heel contact (default 0.3, see
+    :mod:`footenv.contact`); used only with ``lamina_contact``.
 """
 
 from __future__ import annotations
@@ -46,11 +50,13 @@ from pathlib import Path
 from typing import Any
 
 from . import validation as v
+from .contact import LAMINA_FRICTION_DEFAULT
 from .stiffness import LAWS
 
 FORMAT = "footenv-design/1"
 _TOP_KEYS = {"format", "name", "description", "stiffness_law", "material", "laminas",
-             "rigid_segments", "junction", "sole_segments", "base", "markers", "lamina_contact"}
+             "rigid_segments", "junction", "sole_segments", "base", "markers", "lamina_contact",
+             "lamina_friction"}
 _REQUIRED = {"name", "material", "laminas", "base"}
 _MATERIAL_KEYS = {"young_modulus_Pa", "density_kg_m3", "damping_Nms_per_rad"}
 _LAMINA_KEYS = {"name", "polyline_m", "segments", "width_m", "thickness_m"}
@@ -115,6 +121,7 @@ class Design:
     markers: tuple[Marker, ...]
     lamina_contact: bool
     source: str = field(default="", compare=False)
+    lamina_friction: float = LAMINA_FRICTION_DEFAULT
 
     @property
     def segment_names(self) -> list[str]:
@@ -173,6 +180,7 @@ class Design:
                                  else {"on": m.on, "arc_fraction": m.arc_fraction})
                         for m in self.markers},
             "lamina_contact": self.lamina_contact,
+            "lamina_friction": self.lamina_friction,
         }
 
 
@@ -335,11 +343,13 @@ def design_from_dict(raw: dict, source: str = "design") -> Design:
     contact = raw.get("lamina_contact", False)
     if not isinstance(contact, bool):
         raise ValueError(f"{source}: lamina_contact = {contact!r}: expected true or false")
+    lamina_friction = v.non_negative(f"{source}: lamina_friction",
+                                     raw.get("lamina_friction", LAMINA_FRICTION_DEFAULT))
     desc = raw.get("description", "")
     if not isinstance(desc, str):
         raise ValueError(f"{source}: description: expected a string")
     return Design(name, desc, law, material, tuple(laminas), rigid, junction, sole, base,
-                  tuple(markers), contact, source)
+                  tuple(markers), contact, source, lamina_friction)
 
 
 def _list(source: str, raw: dict, key: str) -> list:

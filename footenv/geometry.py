@@ -13,12 +13,13 @@ drift under load and removes the stiffest, most expensive degrees of freedom.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .design import Design, load_design
-from .segmentation import offset_nodes, resample_equal_arc, segment_with_shared_start
+from .segmentation import resample_equal_arc, segment_with_shared_start
 from .stiffness import lamina_joint_stiffness
 from . import validation as v
 
@@ -150,22 +151,112 @@ def _lamina_nodes(design: Design) -> dict[str, np.ndarray]:
         if not shared:
             nodes[lam.name] = resample_equal_arc(lam.polyline_m, lam.segments)
             continue
-        # Keel segments sr_k ... (running back); the heel's nodes sit under the
-        # keel's nodes, offset by half of both thicknesses plus the clearance.
-        keel_idx = [int(a[2:]) - 1 for a, _ in shared]          # 0-based keel segments
-        heel_idx = [int(b[2:]) - 1 - first.segments for _, b in shared]
-        keel_nodes = nodes[first.name]
-        chain = keel_nodes[keel_idx[-1]:keel_idx[0] + 2]         # proximal -> distal keel nodes
-        gaps = [(first.thickness_m[k] + lam.thickness_m[h]) / 2 + design.junction.clearance_m
-                for k, h in zip(keel_idx, heel_idx)]             # per shared segment, distal first
-        gap_per_node = np.empty(len(chain))
-        seg_gaps = gaps[::-1]                                    # proximal keel segment first
-        gap_per_node[0], gap_per_node[-1] = seg_gaps[0], seg_gaps[-1]
-        for i in range(1, len(chain) - 1):
-            gap_per_node[i] = 0.5 * (seg_gaps[i - 1] + seg_gaps[i])
-        under = np.array([offset_nodes(chain, g)[i] for i, g in enumerate(gap_per_node)])
+        keel_idx = [int(a[2:]) - 1 for a, _ in shared]          # 0-based keel segments, distal first
+        n_shared = len(shared)
+        under = np.array(_heel_shared_nodes(tuple(map(tuple, nodes[first.name])), first.thickness_m,
+                                            lam.thickness_m, keel_idx[-1], keel_idx[0], n_shared,
+                                            design.junction.clearance_m))
         nodes[lam.name] = segment_with_shared_start(lam.polyline_m, lam.segments, under[::-1])
     return nodes
+
+
+def _point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip(np.dot(p - a, ab) / np.dot(ab, ab), 0.0, 1.0))
+    return float(np.linalg.norm(a + t * ab - p))
+
+
+def segment_distance(a1, b1, a2, b2) -> float:
+    """Smallest distance [m] between the segments a1-b1 and a2-b2 (0 if they cross)."""
+    a1, b1, a2, b2 = (np.asarray(x, float) for x in (a1, b1, a2, b2))
+
+    def side(p, q, r):
+        return (r[1] - p[1]) * (q[0] - p[0]) - (q[1] - p[1]) * (r[0] - p[0])
+    if side(a1, b1, a2) * side(a1, b1, b2) < 0 and side(a2, b2, a1) * side(a2, b2, b1) < 0:
+        return 0.0
+    return min(_point_segment_distance(a1, a2, b2), _point_segment_distance(b1, a2, b2),
+               _point_segment_distance(a2, a1, b1), _point_segment_distance(b2, a1, b1))
+
+
+@functools.lru_cache(maxsize=64)
+def _heel_shared_nodes(keel_nodes: tuple, keel_h: tuple, heel_h: tuple, k_first: int, k_last: int,
+                       n_shared: int, clearance: float) -> np.ndarray:
+    """Nodes of the heel's shared segments, under the keel's segments ``k_first`` ..
+    ``k_last`` (0-based, proximal to distal), proximal keel node first.
+
+    Contact shapes are capsules of radius H/2 on the mid-lines, so a lamina's
+    surface is its capsules' outline, with a step where the thickness changes.
+    Each heel node lies under its keel node on the bisector of the keel normals,
+    at the smallest distance for which every keel capsule meeting at the keel node
+    (a thicker non-shared neighbour included) is at least ``clearance`` from every
+    heel capsule meeting at the heel node. So the smallest surface gap between the
+    laminas is exactly the clearance and nowhere are they closer. (Offsetting the
+    mid-line by the mean half-thickness instead leaves the thicker capsule of a
+    thickness step overlapping, or nearer than the clearance.)
+    """
+    keel_nodes = np.array(keel_nodes)
+    chain = keel_nodes[k_first:k_last + 2]                     # proximal -> distal keel nodes
+    tangents = np.diff(chain, axis=0)
+    tangents /= np.linalg.norm(tangents, axis=1)[:, None]
+    normals = np.column_stack([tangents[:, 1], -tangents[:, 0]])   # below a chain running in +x
+    bisectors = np.vstack([normals[:1], normals[:-1] + normals[1:], normals[-1:]])
+    bisectors /= np.linalg.norm(bisectors, axis=1)[:, None]
+    n_keel, n_nodes = len(keel_nodes) - 1, len(chain)
+    # heel segment h (0 = its root, under the distal keel segment) runs from heel node
+    # n_shared - h (proximal chain order) to n_shared - h - 1; beyond the shared part the
+    # heel continues from chain node 0 along its own polyline, drawn here by its first
+    # segment's direction only through the capsule radius at that node.
+    pairs_at = []
+    for i in range(n_nodes):
+        keel_segs = [k for k in (k_first + i - 1, k_first + i) if 0 <= k < n_keel]
+        heel_segs = [h for h in (n_shared - i - 1, n_shared - i) if 0 <= h < n_shared]
+        pairs_at.append([(k, h) for k in keel_segs for h in heel_segs])
+    r_k = np.asarray(keel_h, float) / 2
+    r_h = np.asarray(heel_h, float) / 2
+    # a heel segment past the shared part meets chain node 0 with its own radius
+    extra = r_h[n_shared] if n_shared < len(r_h) else 0.0
+
+    def heel_segment(h, d):
+        i0, i1 = n_shared - h, n_shared - h - 1                # proximal-order node indices
+        return chain[i0] + d[i0] * bisectors[i0], chain[i1] + d[i1] * bisectors[i1]
+
+    def worst_gap(i, d):
+        gap = np.inf
+        for k, h in pairs_at[i]:
+            ha, hb = heel_segment(h, d)
+            dist = segment_distance(keel_nodes[k], keel_nodes[k + 1], ha, hb)
+            gap = min(gap, dist - r_k[k] - r_h[h])
+        if i == 0 and extra:                                   # the first non-shared heel capsule
+            p = chain[0] + d[0] * bisectors[0]
+            for k in (k_first - 1, k_first):
+                if 0 <= k < n_keel:
+                    dist = _point_segment_distance(p, keel_nodes[k], keel_nodes[k + 1])
+                    gap = min(gap, dist - r_k[k] - extra)
+        return gap
+
+    d = np.full(n_nodes, 2.0 * max(r_k.max(), r_h.max()) + clearance)
+    width = 2.0 * d[0]
+    for _ in range(50):                                        # Gauss-Seidel over the nodes
+        before = d.copy()
+        for i in range(n_nodes):
+            # smallest d[i] with the worst gap at the clearance (the gap grows with d[i])
+            lo, hi = max(0.0, d[i] - width), d[i] + width
+            d[i] = hi
+            while worst_gap(i, d) < clearance:
+                d[i] = hi = hi + width
+            while hi - lo > 1e-10:
+                d[i] = 0.5 * (lo + hi)
+                if worst_gap(i, d) < clearance:
+                    lo = d[i]
+                else:
+                    hi = d[i]
+            d[i] = hi
+        change = float(np.max(np.abs(d - before)))
+        if change < 1e-9:
+            break
+        width = max(4.0 * change, 1e-8)
+    # the result is cached (a fit builds the same geometry many times): hand out tuples
+    return tuple(map(tuple, chain + d[:, None] * bisectors))
 
 
 JUNCTION_GROUP = "junction"

@@ -14,7 +14,9 @@ Modelling choices
 * Contact shapes are capsules (pymunk segments) on the lamina mid-lines with a
   radius of half the local thickness, so the sole surface is where the lamina
   surface is. Laminas collide with the ground, with the plate of the bench
-  tests and (``lamina_contact``) with each other, never within one lamina.
+  tests and (``lamina_contact``, off by default) with each other, never within
+  one lamina. Collision slop and bias are set in metres and seconds, keel–heel
+  friction is the design's ``lamina_friction`` (:mod:`footenv.contact`).
 * The pylon (the design's base) is ``"clamped"`` (kinematic: pose prescribed,
   rotating about the ankle point by :meth:`set_pylon_angle`), ``"servo"``
   (dynamic in translation; its angle is held to the prescribed one by a stiff,
@@ -37,12 +39,14 @@ the shank, as at heel strike.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import pymunk
 
+from .contact import COLLISION_SLOP_M, collision_bias
 from .design import Design, load_design
 from .geometry import BASE, FootGeometry, build_geometry
 from .stability import stability_estimate
@@ -120,6 +124,8 @@ class FootModel:
         (GRF, COP, plate force); None reads every substep. Reading a contact costs
         a Python callback, which dominates the cost of a substep; the benchmark
         measures the accuracy of the default against reading every substep.
+    lamina_contact: keel-heel contact on or off; default the design's ``lamina_contact``
+        (off for the shipped foot, as the thesis' Single model; :mod:`footenv.contact`).
     stiffness_scale: joint stiffness factors by group, e.g. ``{"keel": 1.0, "heel": 1.0,
         "junction": 1.0}`` (see :func:`footenv.geometry.build_geometry`); default none.
     """
@@ -135,8 +141,12 @@ class FootModel:
                  inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
                  divergence_tolerance_m: float | None = None,
                  stiffness_scale: dict[str, float] | None = None,
-                 contact_samples: int | None | str = "default"):
+                 contact_samples: int | None | str = "default", lamina_contact: bool | None = None):
         self.design = load_design(design) if not isinstance(design, Design) else design
+        if lamina_contact is not None:
+            if not isinstance(lamina_contact, bool):
+                raise ValueError(f"lamina_contact = {lamina_contact!r}: expected True, False or None")
+            self.design = dataclasses.replace(self.design, lamina_contact=lamina_contact)
         defaults = type(self).SOLVER_DEFAULTS
         step_safety = defaults["step_safety"] if step_safety is None else step_safety
         iterations = defaults["iterations"] if iterations is None else iterations
@@ -190,6 +200,8 @@ class FootModel:
         # not scaled, gets the rest of its weight as a force in step()
         space.gravity = (0.0, -GRAVITY_M_S2 / self.inertia_scale if self.gravity else 0.0)
         space.damping = math.exp(-self.drag_rate_per_s)
+        space.collision_slop = COLLISION_SLOP_M       # metres (footenv.contact)
+        space.collision_bias = collision_bias()
         self.space = space
         geo = self.geometry
         self.bodies: list[pymunk.Body] = []
@@ -271,6 +283,7 @@ class FootModel:
         self._contact_handlers = [(_GROUND, _FOOT, self._on_ground), (_PLATE, _FOOT, self._on_plate)]
         if self.design.lamina_contact:
             self._contact_handlers.append((_FOOT, _FOOT, self._on_lamina))
+            space.on_collision(_FOOT, _FOOT, pre_solve=self._lamina_friction)
         self._reading_contacts = False
         self._read_contacts(True)
         self._markers_local = {}
@@ -321,6 +334,10 @@ class FootModel:
             y = sum(p.point_a.y + p.point_b.y for p in pts) / (2 * len(pts))
             # tangent coordinate t = (-n_y, n_x)·point, weighted by the normal impulse
             acc[2] += (-n[1] * x + n[0] * y) * (j.x * n[0] + j.y * n[1])
+
+    def _lamina_friction(self, arbiter, space, data):
+        # pymunk multiplies the shapes' frictions (ground_friction² here): set the design's
+        arbiter.friction = self.design.lamina_friction
 
     def _on_lamina(self, arbiter, space, data):
         self._acc["lamina"] += 1

@@ -8,6 +8,10 @@ coordinates q (base clamped, dead loads, optional gravity),
 is minimised with Newton's method (exact gradient, Hessian by central
 differences of the gradient) under load stepping. Valid at large deflection:
 the kinematics are exact; only the springs are linear, as in the model.
+
+There is no contact of any kind: a design with keel–heel contact switched on
+(``lamina_contact``) is refused, so that the solver is never compared with a
+model whose physics it does not have.
 """
 
 from __future__ import annotations
@@ -44,6 +48,9 @@ def solve_static(geometry: FootGeometry, loads, *, gravity: bool = False, load_s
 
     ``loads``: list of (segment name or "base", reference point [m], force [N]).
     """
+    if geometry.design.lamina_contact:
+        raise ValueError(f"design {geometry.design.name!r}: has lamina contact switched on; the static "
+                         "solver has no contact (use lamina_contact=False, or the pymunk model)")
     kin = ChainKinematics(geometry)
     positive_int("load_steps", load_steps)
     parsed = []

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from footenv.design import load_design
+from footenv.geometry import build_geometry
 from footenv.model import FootModel, SimulationDiverged
 from footenv.statics import solve_static
 
@@ -44,7 +45,8 @@ def _clamped_point_load(segment: str, force, ramp_steps: int = 20, lamina_contac
 def test_clamped_foot_agrees_with_static_solver(segment, force, contact):
     model, sensors, point, tip, _ = _clamped_point_load(segment, force, lamina_contact=contact)
     assert not sensors.lamina_contact          # the solver has no contact: stay where it is valid
-    ref = solve_static(model.geometry, [(segment, point, force)])
+    plain = build_geometry(dataclasses.replace(model.design, lamina_contact=False))  # same chain
+    ref = solve_static(plain, [(segment, point, force)])
     ref_tip = ref.point(model.geometry.segment(segment).body, point)
     d_sim, d_ref = tip - np.array(point), ref_tip - np.array(point)
     assert np.linalg.norm(d_ref) > 5e-3        # a deflection of several millimetres
@@ -78,7 +80,7 @@ def _stand(load_N: float, ramp_steps: int, **model_options):
     for i in range(1, ramp_steps + 1):
         model.set_pylon_force((0.0, -load_N * i / ramp_steps))
         model.step(0.005)
-    return model, model.settle(max_time_s=1.0)
+    return model, model.settle(max_time_s=2.0)
 
 
 @pytest.fixture(scope="module")

@@ -41,9 +41,6 @@ def geometry():
     return build_geometry("variflex")
 
 
-def _no_lamina_contact():
-    return dataclasses.replace(load_design("variflex"), lamina_contact=False)
-
 
 # ------------------------------------------------------------------ plate API
 def test_plate_force_is_positive_when_pressing_and_its_cop_lies_on_the_plate():
@@ -130,11 +127,19 @@ def test_at_10_degrees_the_contact_walks_toward_the_ankle_and_the_curve_stiffens
     assert r.secant_stiffness_N_per_m > 1.5 * f.secant_stiffness_N_per_m
 
 
-@pytest.mark.parametrize("name", ["heel20", "toe20"])
+def test_heel20_without_lamina_contact_flattens_onto_the_plate(contact, fixed):
+    # no keel-heel contact (the default): the free heel lamina bends until more of its
+    # sole meets the plate, so the contact moves toward the ankle and the curve stiffens,
+    # while the fixed point's curve softens
+    r, f = contact["heel20"], fixed["heel20"]
+    assert abs(r.contact_x_m[-1]) < abs(r.contact_x_m[0])
+    assert r.tangent_stiffness_ratio > 1.2 and f.tangent_stiffness_ratio < 0.95
+
+
+@pytest.mark.parametrize("name", ["toe20"])
 def test_at_20_degrees_only_the_tip_touches_and_contact_matches_the_fixed_point(contact, fixed, name):
     r, f = contact[name], fixed[name]
-    # the lever arm grows as the loaded tip moves outward: both curves soften
-    assert abs(r.contact_x_m[-1]) > abs(r.contact_x_m[0]) + 0.004
+    # the loaded tip moves with the lamina's bending, the lever arm with it: both curves soften
     assert r.tangent_stiffness_ratio < 0.95 and f.tangent_stiffness_ratio < 0.95
     # the contact stays on the tip's end cap, a few mm from the thesis' fixed point
     forces = np.array(f.force_N[1:])
@@ -152,14 +157,18 @@ def test_fixed_point_in_pymunk_equals_the_static_solver_for_toe_tests(fixed, geo
 
 
 @pytest.mark.parametrize("name", ["heel20", "heel10"])
-def test_heel_fixed_point_equals_the_static_solver_only_without_lamina_contact(fixed, name):
-    plain = _no_lamina_contact()
-    r = run_quasistatic(name, method="fixed-point", points=3, design=plain)
-    ref = static_fixed_point_deflection(build_geometry(plain), name, r.force_N)
+def test_heel_fixed_point_equals_the_static_solver_only_without_lamina_contact(fixed, geometry, name):
+    # default (the thesis' Single model): no keel-heel contact, as the static solver
+    r = fixed[name]
+    ref = static_fixed_point_deflection(geometry, name, r.force_N)
     assert np.allclose(r.deflection_m[1:], ref[1:], rtol=5e-4)
     # with lamina contact the heel lamina bears on the keel above it: > 20 % stiffer
-    with_contact = np.interp(r.force_N[-1], fixed[name].force_N, fixed[name].deflection_m)
-    assert with_contact < 0.8 * ref[-1]
+    touching = run_quasistatic(name, method="fixed-point", points=3, lamina_contact=True)
+    assert touching.deflection_m[-1] < 0.8 * ref[-1]
+    # the static solver has no contact: it refuses a foot with lamina contact
+    with pytest.raises(ValueError, match="lamina contact"):
+        static_fixed_point_deflection(build_geometry(dataclasses.replace(
+            load_design("variflex"), lamina_contact=True)), name, r.force_N)
 
 
 def test_fixed_point_curve_is_linear_in_the_small_load_limit(fixed):

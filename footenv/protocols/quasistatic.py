@@ -37,9 +37,12 @@ Methods
     No plate: a dead load along the load axis at the lowest point of the
     undeformed, tilted foot, fixed to that material point (``set_load``).
 
-Both run in pymunk with the design's lamina contact. :func:`static_fixed_point_deflection`
-evaluates the fixed-point method with the static reference solver instead
-(exact for the clamped chain, but without any contact, lamina contact included).
+Both run in pymunk with the design's keel–heel contact setting (``lamina_contact``,
+off for the shipped foot as in the thesis' Single model; ``lamina_contact=True``
+switches it on). :func:`static_fixed_point_deflection` evaluates the fixed-point
+method with the static reference solver instead: the same physics when lamina
+contact is off (the pymunk curve matches it to about 1e-5), and it refuses a
+foot with lamina contact on, which it cannot model.
 
 Loading
 -------
@@ -78,13 +81,14 @@ relative to the ankle, i.e. the horizontal lever arm of the load about the ankle
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..design import Design
+from ..design import Design, load_design
 from ..geometry import FootGeometry, build_geometry
 from ..model import FootModel
 from ..stability import stability_estimate
@@ -148,6 +152,7 @@ class QuasiStaticResult:
     young_modulus_Pa: float = 0.0
     damping_Nms_per_rad: float = 0.0
     stiffness_scale: dict = field(default_factory=dict)
+    lamina_contact: bool = False
     physics_step_s: float = 0.0
     drag_rate_per_s: float = 0.0
     simulated_time_s: float = 0.0
@@ -189,6 +194,17 @@ def tangent_stiffness(force_N, deflection_m, at_force_N: float, half_width_N: fl
     if span <= 0.0:
         raise ValueError(f"deflection_m: does not increase between {lo:.6g} N and {hi:.6g} N")
     return float((hi - lo) / span)
+
+
+def with_lamina_contact(design: Design | str, lamina_contact: bool | None) -> Design:
+    """The design (loaded if a name or path), with its keel-heel contact switched
+    on or off if ``lamina_contact`` is not None."""
+    design = load_design(design)
+    if lamina_contact is None:
+        return design
+    if not isinstance(lamina_contact, bool):
+        raise ValueError(f"lamina_contact = {lamina_contact!r}: expected True, False or None")
+    return dataclasses.replace(design, lamina_contact=lamina_contact)
 
 
 # ------------------------------------------------------------- geometry only
@@ -254,7 +270,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     max_travel_m: float | None = None, move_time_s: float = 0.005,
                     drag_rate_per_s: float = 600.0, settle_time_s: float = 1.0,
                     rest_speed_m_s: float = 1e-4, max_corrections: int = 8,
-                    physics_step_s: float | None = None, progress: bool = False) -> QuasiStaticResult:
+                    physics_step_s: float | None = None, lamina_contact: bool | None = None,
+                    progress: bool = False) -> QuasiStaticResult:
     """Run one bench test and return its force–deflection curve.
 
     Parameters
@@ -282,9 +299,11 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
         mode near 550 rad/s, a residual vibration of about 0.2 µm).
     max_corrections: plate position corrections allowed per point before giving up.
     physics_step_s: override the stability-derived physics step.
+    lamina_contact: keel-heel contact on or off; default the design's (off for the shipped foot).
     progress: show a tqdm progress bar (it appears once the run has taken 1 s).
     """
     spec = _spec(test)
+    design = with_lamina_contact(design, lamina_contact)
     v.choice("method", method, METHODS)
     v.choice("loading", loading, LOADINGS)
     if loading == "displacement" and method != "contact":
@@ -321,7 +340,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                                damping_Nms_per_rad=model.damping,
                                stiffness_scale={g: float((stiffness_scale or {}).get(g, 1.0))
                                                 for g in bench.intended.stiffness_groups},
-                               physics_step_s=model.physics_step_s, drag_rate_per_s=drag)
+                               physics_step_s=model.physics_step_s, drag_rate_per_s=drag,
+                               lamina_contact=model.design.lamina_contact)
     steps = range(len(targets))
     if progress:
         from tqdm import tqdm
@@ -422,6 +442,7 @@ class _Bench:
                           stiffness_scale=scale, drag_rate_per_s=drag)
         model.place(self.spec.pylon_angle_rad, 0.0)
         self.model, self.intended = model, intended
+        self.young_modulus_Pa, self.stiffness_scale = young_modulus_Pa, stiffness_scale
         if gravity:
             self.rest("settling under the foot's weight")
         self.ankle_x = model.sensors().ankle_m[0]
@@ -431,7 +452,12 @@ class _Bench:
         self.local = (self.point[0] - centre[0], self.point[1] - centre[1])   # bodies start at angle 0
 
     def static_deflection(self, force_N: float) -> float:
-        return float(static_fixed_point_deflection(self.intended, self.spec, [force_N])[0])
+        """Fixed-point deflection by the static solver (a first guess: without lamina contact)."""
+        plain = self.intended
+        if plain.design.lamina_contact:
+            plain = build_geometry(dataclasses.replace(plain.design, lamina_contact=False),
+                                   young_modulus_Pa=self.young_modulus_Pa, stiffness_scale=self.stiffness_scale)
+        return float(static_fixed_point_deflection(plain, self.spec, [force_N])[0])
 
     def rest(self, where: str):
         """Step at the constant (compensated) drag until the foot is at rest."""

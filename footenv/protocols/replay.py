@@ -167,8 +167,12 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            body_weight_N: float = DEFAULT_BODY_WEIGHT_N, include_ap: bool = True,
            control_step_s: float = 0.01, physics_step_s: float | None = None,
            inertia_scale: float = 1.0, record_poses: bool = False,
-           solver: dict | None = None, progress: bool = False) -> ReplayResult:
+           solver: dict | None = None, lamina_contact: bool | None = None,
+           progress: bool = False) -> ReplayResult:
     """Replay one stance phase; see the module doc for the two modes.
+
+    ``lamina_contact`` switches keel-heel contact on or off (default: the design's,
+    off for the shipped foot).
 
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
     ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
@@ -184,7 +188,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     start = time.perf_counter()
     model = FootModel(design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping_Nms_per_rad,
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
-                      physics_step_s=physics_step_s, inertia_scale=inertia_scale, **solver)
+                      physics_step_s=physics_step_s, inertia_scale=inertia_scale,
+                      lamina_contact=lamina_contact, **solver)
     n_steps = max(1, int(round(data.duration_s / dt_c)))
     times = np.linspace(0.0, data.duration_s, n_steps + 1)
     heel_x, toe_x = foot_length_m(model)
