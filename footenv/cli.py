@@ -10,6 +10,8 @@ import argparse
 import importlib
 import sys
 
+from . import __version__
+
 # name -> (module, help)
 COMMANDS = {
     "replay": ("footenv.commands.replay", "replay one stance phase (the main job)"),
@@ -25,11 +27,63 @@ COMMANDS = {
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="footenv", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"footenv {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         importlib.import_module(module).add_arguments(p)
     return parser
+
+
+def _option_usage(action: argparse.Action) -> str:
+    flag = max(action.option_strings, key=len)
+    if action.nargs == 0:
+        return flag
+    if action.choices:
+        value = "|".join(str(c) for c in action.choices)
+    else:
+        value = action.metavar or action.dest.upper()
+    return f"{flag} {value}..." if action.nargs in ("+", "*") else f"{flag} {value}"
+
+
+def _usage_lines(parser: argparse.ArgumentParser, prefix: str) -> list[str]:
+    """One synopsis line per leaf command: positionals, required options, [optional ones]."""
+    words, lines = [prefix], []
+    groups = {id(a): g for g in parser._mutually_exclusive_groups for a in g._group_actions}
+    done = set()
+    for action in parser._actions:
+        if isinstance(action, (argparse._HelpAction, argparse._VersionAction)) or action.help == argparse.SUPPRESS:
+            continue
+        if isinstance(action, argparse._SubParsersAction):
+            for name, child in action.choices.items():
+                lines += _usage_lines(child, f"{prefix} {name}")
+            continue
+        if not action.option_strings:
+            words.append(action.metavar or action.dest.upper())
+            continue
+        group = groups.get(id(action))
+        if group is not None:
+            if id(group) in done:
+                continue
+            done.add(id(group))
+            words.append("[" + " | ".join(_option_usage(a) for a in group._group_actions) + "]")
+            continue
+        usage = _option_usage(action)
+        words.append(usage if action.required else f"[{usage}]")
+    return lines or [" ".join(words)]
+
+
+def synopsis() -> list[str]:
+    """Usage line of every command as the README shows it (checked by the tests)."""
+    lines = ["footenv --version"]
+    for name in COMMANDS:
+        lines += _usage_lines(_subparser(name), f"footenv {name}")
+    return lines
+
+
+def _subparser(name: str) -> argparse.ArgumentParser:
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices[name]
 
 
 def main(argv=None) -> int:

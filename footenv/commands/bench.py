@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ._io import write_json
+from ._options import add_progress, add_shared, show_progress
 
 
 def add_arguments(p) -> None:
@@ -12,8 +13,9 @@ def add_arguments(p) -> None:
                    help="also the study against the number of segments (several minutes)")
     p.add_argument("--baseline", action="store_true",
                    help="also run every row with the solver settings before the performance work")
-    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
-    p.add_argument("--plot", metavar="PNG", help="with --scaling: plot cost and accuracy against N")
+    add_shared(p, "json")
+    add_shared(p, "plot", help="with --scaling: plot cost and accuracy against N (.png, .pdf or .svg)")
+    add_progress(p)
 
 
 def run(args) -> int:
@@ -23,11 +25,11 @@ def run(args) -> int:
         _check_target(args.plot, (".png", ".pdf", ".svg"))
         if not args.scaling:
             raise ValueError("--plot: needs --scaling (the plot is of the scaling study)")
-    out = run_bench(quick=args.quick, baseline=args.baseline)
+    out = run_bench(quick=args.quick, baseline=args.baseline, progress=show_progress(args))
     if args.json:
         write_json(args.json, out)          # the main table is kept even if the study fails
     if args.scaling:
-        out["scaling"] = scaling_study()
+        out["scaling"] = scaling_study(progress=show_progress(args))
         if args.plot:
             from ..plots import plot_scaling
             plot_scaling(out["scaling"], args.plot)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from ..protocols.fit import FIT_METHODS, fit_stiffness, load_curves
 from .. import validation as v
 from ._io import write_json
+from ._options import add_progress, add_shared, gpa_to_pa, show_progress
 from .quasistatic import check_output
 
 
@@ -18,12 +19,11 @@ def add_arguments(p) -> None:
                    help="stiffness groups to fit (default: all of the design's: keel heel junction)")
     p.add_argument("--initial", nargs="+", default=[], metavar="GROUP=FACTOR",
                    help="starting stiffness factors, e.g. keel=1.2 (default 1 each)")
-    p.add_argument("--max-iterations", type=int, default=400, help="Nelder-Mead iterations (default 400)")
-    p.add_argument("--young-modulus-GPa", type=float, metavar="E",
-                   help="Young modulus [GPa] (default: the design's)")
-    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
-    p.add_argument("--progress", action="store_true", help="show a progress bar")
-    p.add_argument("--json", metavar="FILE", help="write the fit result as JSON")
+    p.add_argument("--max-iterations", type=int, default=400, metavar="N", help="Nelder-Mead iterations (default 400)")
+    add_shared(p, "young_modulus_gpa")
+    add_shared(p, "design")
+    add_progress(p)
+    add_shared(p, "json", help="write the fit result as JSON")
 
 
 def parse_initial(items) -> dict[str, float]:
@@ -39,11 +39,10 @@ def parse_initial(items) -> dict[str, float]:
 def run(args) -> int:
     check_output("--json", args.json)
     curves = load_curves(args.curves)
-    young = (None if args.young_modulus_GPa is None
-             else v.positive("--young-modulus-GPa", args.young_modulus_GPa) * 1e9)
+    young = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = fit_stiffness(curves, parameters=args.parameters, initial=parse_initial(args.initial),
                            method=args.method, design=args.design, young_modulus_Pa=young,
-                           max_iterations=args.max_iterations, progress=args.progress)
+                           max_iterations=args.max_iterations, progress=show_progress(args))
     if args.json:
         write_json(args.json, result.to_dict())
     print(f"fit ({result.method}) of {', '.join(result.tests)}: {result.points} points, "

@@ -7,6 +7,7 @@ from pathlib import Path
 from ..protocols.quasistatic import BENCH_TESTS, LOADINGS, run_quasistatic
 from .. import validation as v
 from ._io import write_json
+from ._options import add_progress, add_shared, gpa_to_pa, show_progress
 
 METHOD_CHOICES = ("contact", "fixed-point", "both")
 
@@ -24,16 +25,15 @@ def add_arguments(p) -> None:
                    help="maximum force [N] (default: 800 at 10°, 400 at 20°, §3.2.1)")
     p.add_argument("--max-travel-mm", type=float, metavar="MM",
                    help="plate travel at the last point [mm] (displacement loading)")
-    p.add_argument("--points", type=int, default=10, help="recorded points per curve (default 10)")
-    p.add_argument("--friction", type=float, default=0.0,
+    p.add_argument("--points", type=int, default=10, metavar="N", help="recorded points per curve (default 10)")
+    p.add_argument("--friction", type=float, default=0.0, metavar="MU",
                    help="plate-foot friction coefficient, contact method (default 0)")
     p.add_argument("--gravity", action="store_true", help="include the foot's weight (default: off)")
-    p.add_argument("--young-modulus-GPa", type=float, metavar="E",
-                   help="Young modulus [GPa] (default: the design's)")
-    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
-    p.add_argument("--progress", action="store_true", help="show progress bars")
-    p.add_argument("--json", metavar="FILE", help="write the curves as JSON")
-    p.add_argument("--plot", metavar="FILE.png", help="plot force-deflection and contact position")
+    add_shared(p, "young_modulus_gpa")
+    add_shared(p, "design")
+    add_progress(p)
+    add_shared(p, "json", help="write the curves as JSON")
+    add_shared(p, "plot", help="plot force-deflection and contact position (.png, .pdf or .svg)")
     p.add_argument("--csv", metavar="FILE", help="write the curves as a curves CSV (input of footenv fit)")
 
 
@@ -62,15 +62,15 @@ def run(args) -> int:
         options["max_force_N"] = args.max_force
     if args.max_travel_mm is not None:
         options["max_travel_m"] = v.positive("--max-travel-mm", args.max_travel_mm) * 1e-3
-    if args.young_modulus_GPa is not None:
-        options["young_modulus_Pa"] = v.positive("--young-modulus-GPa", args.young_modulus_GPa) * 1e9
+    if args.young_modulus_gpa is not None:
+        options["young_modulus_Pa"] = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     results = []
     for name in tests:
         for method in methods:
             opts = dict(options)
             if method == "fixed-point":
                 opts.pop("friction")   # no plate
-            results.append(run_quasistatic(name, method=method, progress=args.progress, **opts))
+            results.append(run_quasistatic(name, method=method, progress=show_progress(args), **opts))
     if args.json:
         write_json(args.json, {"tests": [r.to_dict() for r in results]})
     if args.csv:

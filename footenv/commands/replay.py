@@ -4,22 +4,24 @@ from __future__ import annotations
 
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, replay
 from ._io import write_json
+from ._options import add_progress, add_shared, gpa_to_pa, show_progress
 
 
 def add_arguments(p) -> None:
     p.add_argument("--mode", choices=MODES, default="contact",
                    help="contact (default: load on the pylon, GRF from contact) or prescribed-grf "
                         "(the thesis' method: GRF applied to the sole segments)")
-    p.add_argument("--data", metavar="CSV", help="stance file (default: the embedded SYNTHETIC reference)")
-    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
-    p.add_argument("--young-modulus-gpa", type=float, help="Young's modulus [GPa] (default: the design's)")
-    p.add_argument("--damping", type=float, help="joint damping [N·m·s/rad] (default: the design's)")
-    p.add_argument("--body-weight", type=float, default=DEFAULT_BODY_WEIGHT_N,
-                   help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
+    add_shared(p, "data")
+    add_shared(p, "design")
+    add_shared(p, "young_modulus_gpa")
+    add_shared(p, "damping")
+    add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
+               help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
     p.add_argument("--no-ap", action="store_true", help="apply the vertical load only")
-    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
-    p.add_argument("--plot", metavar="PNG", help="write a figure of the results")
+    add_shared(p, "json")
+    add_shared(p, "plot")
     p.add_argument("--gif", metavar="GIF", help="write an animation of the foot rolling over")
+    add_progress(p)
 
 
 def run(args) -> int:
@@ -27,10 +29,11 @@ def run(args) -> int:
     for target, suffixes in ((args.plot, (".png", ".pdf", ".svg")), (args.gif, (".gif",))):
         if target:
             _check_target(target, suffixes)     # fail before the simulation, not after
-    e = None if args.young_modulus_gpa is None else args.young_modulus_gpa * 1e9
+    e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, young_modulus_Pa=e,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
-                    include_ap=not args.no_ap, record_poses=bool(args.gif), progress=True)
+                    include_ap=not args.no_ap, record_poses=bool(args.gif),
+                    progress=show_progress(args))
     data = result.to_dict()
     data.pop("poses_m", None)
     if args.json:

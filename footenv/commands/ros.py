@@ -4,25 +4,29 @@ from __future__ import annotations
 
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, ros_vs_modulus
 from ._io import write_json
+from ._options import add_progress, add_shared, gpa_to_pa, show_progress
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--young-modulus-gpa", type=float, nargs="+", default=[55.0, 65.0, 75.0],
-                   help="Young's moduli [GPa] (default 55 65 75)")
+    add_shared(p, "young_modulus_gpa", nargs="+", default=[55.0, 65.0, 75.0],
+               help="Young's moduli [GPa] (default 55 65 75)")
     p.add_argument("--mode", choices=MODES, default="contact", help="replay mode (default contact)")
-    p.add_argument("--data", metavar="CSV", help="stance file (default: the embedded SYNTHETIC reference)")
-    p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
-    p.add_argument("--body-weight", type=float, default=DEFAULT_BODY_WEIGHT_N, help="body weight [N]")
-    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
-    p.add_argument("--plot", metavar="PNG", help="write the ROS points and fitted circles")
+    add_shared(p, "data")
+    add_shared(p, "design")
+    add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
+               help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
+    add_shared(p, "json")
+    add_shared(p, "plot", help="write the ROS points and fitted circles (.png, .pdf or .svg)")
+    add_progress(p)
 
 
 def run(args) -> int:
     from ..plots import _check_target
     if args.plot:
         _check_target(args.plot, (".png", ".pdf", ".svg"))
-    points = ros_vs_modulus([e * 1e9 for e in args.young_modulus_gpa], args.mode, args.data,
-                            design=args.design, body_weight_N=args.body_weight, progress=True)
+    points = ros_vs_modulus(gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa), args.mode,
+                            args.data, design=args.design, body_weight_N=args.body_weight,
+                            progress=show_progress(args))
     if args.json:
         write_json(args.json, {"mode": args.mode, "results": [p.to_dict() for p in points]})
     if args.plot:

@@ -1,0 +1,78 @@
+"""Options shared by several sub-commands: one spelling, one help text, one place.
+
+Each shared option is an entry of :data:`SHARED`: its flag, its ``add_argument``
+keywords and the old spellings kept as hidden aliases (accepted, not shown in
+``--help``). A command asks for the ones it takes with :func:`add_shared`;
+keywords given there (a command's own default or ``nargs``) override the
+table's. A new shared option is one more entry.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass, field
+
+
+@dataclass(frozen=True)
+class SharedOption:
+    flag: str
+    kwargs: dict
+    aliases: tuple[str, ...] = field(default=())
+
+
+SHARED: dict[str, SharedOption] = {
+    "design": SharedOption("--design", dict(default="variflex", metavar="NAME|FILE",
+                                            help="design name or design JSON file (default variflex)")),
+    "young_modulus_gpa": SharedOption(
+        "--young-modulus-gpa",
+        dict(type=float, metavar="E", help="Young's modulus [GPa] (default: the design's)"),
+        aliases=("--young-modulus-GPa",)),
+    "damping": SharedOption("--damping", dict(type=float, metavar="B",
+                                              help="joint damping [N·m·s/rad] (default: the design's)")),
+    "body_weight": SharedOption("--body-weight", dict(type=float, metavar="N",
+                                                      help="body weight [N]")),
+    "data": SharedOption("--data", dict(metavar="CSV",
+                                        help="stance file (default: the embedded SYNTHETIC reference)")),
+    "json": SharedOption("--json", dict(metavar="FILE", help="write the results as JSON")),
+    "plot": SharedOption("--plot", dict(metavar="PNG", help="write a figure (.png, .pdf or .svg)")),
+}
+
+
+def add_shared(p: argparse.ArgumentParser, name: str, **overrides) -> argparse.Action:
+    """Add the shared option ``name`` (a key of :data:`SHARED`) and its hidden aliases."""
+    option = SHARED[name]
+    kwargs = {**option.kwargs, **overrides}
+    action = p.add_argument(option.flag, dest=name, **kwargs)
+    for alias in option.aliases:
+        hidden = {k: v for k, v in kwargs.items() if k not in ("help", "default", "required")}
+        p.add_argument(alias, dest=name, help=argparse.SUPPRESS, default=argparse.SUPPRESS, **hidden)
+    return action
+
+
+def add_progress(p: argparse.ArgumentParser) -> None:
+    """``--progress`` / ``--quiet``: progress bars on or off (default: on when stderr is a terminal)."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument("--progress", dest="progress", action="store_const", const=True, default=None,
+                       help="show progress bars (default: only when stderr is a terminal)")
+    group.add_argument("--quiet", dest="progress", action="store_const", const=False,
+                       help="no progress bars")
+
+
+def show_progress(args, stream=None) -> bool:
+    """Whether to draw progress bars: the flag if given, else whether stderr is a terminal."""
+    if getattr(args, "progress", None) is not None:
+        return bool(args.progress)
+    stream = sys.stderr if stream is None else stream
+    isatty = getattr(stream, "isatty", None)
+    return bool(isatty and isatty())
+
+
+def gpa_to_pa(flag: str, value):
+    """A modulus given in GPa on the command line, in Pa (None stays None)."""
+    if value is None:
+        return None
+    if isinstance(value, (list, tuple)):
+        return [gpa_to_pa(flag, x) for x in value]
+    from .. import validation as v
+    return v.positive(flag, value) * 1e9
