@@ -8,9 +8,13 @@ until the beam is at rest. Gravity is off, as in beam theory's P·L³/(3·E·J).
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 
+import numpy as np
+
+from ..analysis.energy import EnergyReturn, energy_return
 from ..design import load_design
 from ..model import FootModel
 from ..stiffness import LAWS, second_moment_of_area
@@ -106,3 +110,55 @@ def run_beam(segments=(1, 2, 5, 10, 20), law: str = "analytic", load_N: float = 
     for n in iterator:
         result.results.append(beam_tip_deflection(n, law, load_N, design))
     return result
+
+
+@dataclass
+class BeamCycle:
+    """A cantilever under one smooth tip-load pulse: sampled states and their energy bookkeeping."""
+
+    segments: int
+    young_modulus_Pa: float
+    damping_Nms_per_rad: float
+    load_N: float
+    duration_s: float
+    time_s: list
+    joint_angles_rad: list
+    stiffness_Nm_per_rad: list
+    energy: EnergyReturn
+    physics_step_s: float
+
+
+def beam_load_cycle(segments: int = 5, *, damping_Nms_per_rad: float = 0.0,
+                    young_modulus_Pa: float | None = None, load_N: float = 100.0,
+                    duration_s: float = 1.0, samples: int = 200, design: str = "beam") -> BeamCycle:
+    """Load the free end by P(t) = ``load_N``·sin²(π·t/T) over T = ``duration_s`` and
+    back to zero, sampling the joint deformations ``samples`` times (gravity off).
+
+    The pulse starts and ends with zero rate, so a slow one (T well above the
+    beam's first period) leaves almost no vibration: the joints then follow the
+    static solution q_j(t) = q_j,max·sin²(π·t/T) and the dampers dissipate
+    b·Σ q_j,max²·π²/(2·T) over the cycle. :attr:`BeamCycle.energy` is the joints'
+    energy return (:mod:`footenv.analysis.energy`).
+    """
+    n = v.positive_int("segments", segments)
+    b = v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad)
+    load = v.finite("load_N", load_N)
+    period = v.positive("duration_s", duration_s)
+    count = v.positive_int("samples", samples, minimum=2)
+    base = load_design(design)
+    d = base.with_changes(segments={base.laminas[0].name: n}, damping_Nms_per_rad=b,
+                          young_modulus_Pa=young_modulus_Pa)
+    model = FootModel(d, gravity=False, ground=False)
+    tip_segment = f"sr{n}"
+    tip = tuple(model.geometry.segment(tip_segment).b)
+    times, angles = [model.time_s], [model.joint_angles().tolist()]
+    dt = period / count
+    for i in range(count):
+        mid = (i + 0.5) * dt      # the load is held over a step at its mid-step value
+        model.set_load("tip", tip_segment, tip, (0.0, -load * math.sin(math.pi * mid / period) ** 2))
+        model.step(dt)
+        times.append(model.time_s)
+        angles.append(model.joint_angles().tolist())
+    k = [j.stiffness_Nm_per_rad for j in model.geometry.joints]
+    return BeamCycle(n, model.young_modulus_Pa, model.damping, load, period, times, angles, k,
+                     energy_return(times, np.array(angles), k, model.damping), model.physics_step_s)

@@ -16,7 +16,8 @@ Two modes:
 Both record, every control step: GRF, COP, the three marker deflections, joint
 angles and the pylon moment (the servo's torque in ``contact`` mode; 0 in
 ``prescribed-grf`` mode, whose kinematic pylon has no servo); the roll-over
-shape is fitted afterwards.
+shape is fitted afterwards, and the joints' energy return over the stance
+(:mod:`footenv.analysis.energy`) is computed from the recorded joint angles.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..analysis.energy import energy_return
 from ..analysis.rollover import rollover_shape
 from ..model import FootModel, Sensors
 from ..stance import StanceData, load_stance, validate_body_weight
@@ -87,6 +89,7 @@ class ReplayResult:
     pylon_moment_Nm: list = field(default_factory=list)
     lamina_contact: list = field(default_factory=list)
     ros: dict = field(default_factory=dict)
+    energy: dict = field(default_factory=dict)        # energy return of the joints, see analysis.energy
     poses_m: list = field(default_factory=list)       # segment endpoints per step (record_poses)
     metrics: dict = field(default_factory=dict)
     wall_time_s: float = 0.0
@@ -167,8 +170,11 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            body_weight_N: float = DEFAULT_BODY_WEIGHT_N, include_ap: bool = True,
            control_step_s: float = 0.01, physics_step_s: float | None = None,
            inertia_scale: float = 1.0, record_poses: bool = False,
-           solver: dict | None = None, progress: bool = False) -> ReplayResult:
+           solver: dict | None = None, stiffness_scale: dict[str, float] | None = None,
+           progress: bool = False) -> ReplayResult:
     """Replay one stance phase; see the module doc for the two modes.
+
+    ``stiffness_scale`` multiplies joint stiffnesses by group (see :class:`FootModel`).
 
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
     ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
@@ -184,7 +190,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     start = time.perf_counter()
     model = FootModel(design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping_Nms_per_rad,
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
-                      physics_step_s=physics_step_s, inertia_scale=inertia_scale, **solver)
+                      physics_step_s=physics_step_s, inertia_scale=inertia_scale,
+                      stiffness_scale=stiffness_scale, **solver)
     n_steps = max(1, int(round(data.duration_s / dt_c)))
     times = np.linspace(0.0, data.duration_s, n_steps + 1)
     heel_x, toe_x = foot_length_m(model)
@@ -275,6 +282,11 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
     metrics["lamina_contact_fraction"] = float(np.mean(result.lamina_contact))
     metrics["foot_heel_x_m"], metrics["foot_toe_x_m"] = heel_x, toe_x
     result.metrics = metrics
+    # the placed foot is undeformed at t = 0
+    times = [0.0, *result.time_s]
+    angles = np.vstack([np.zeros(len(model.geometry.joints)), np.array(result.joint_angles_rad)])
+    k = [j.stiffness_Nm_per_rad for j in model.geometry.joints]
+    result.energy = energy_return(times, angles, k, model.damping).to_dict()
 
 
 def _rocker(result: ReplayResult, data: StanceData) -> dict:
