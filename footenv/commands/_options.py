@@ -34,6 +34,10 @@ SHARED: dict[str, SharedOption] = {
                                                       help="body weight [N]")),
     "data": SharedOption("--data", dict(metavar="CSV",
                                         help="stance file (default: the embedded SYNTHETIC reference)")),
+    "lamina_contact": SharedOption(
+        "--lamina-contact", dict(action="store_const", const=True, default=None,
+                                 help="switch keel-heel contact on (default: the design's; off for "
+                                      "the shipped foot, as the thesis' Single model)")),
     "json": SharedOption("--json", dict(metavar="FILE", help="write the results as JSON")),
     "plot": SharedOption("--plot", dict(metavar="PNG", help="write a figure (.png, .pdf or .svg)")),
 }

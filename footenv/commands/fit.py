@@ -22,6 +22,7 @@ def add_arguments(p) -> None:
     p.add_argument("--max-iterations", type=int, default=400, metavar="N", help="Nelder-Mead iterations (default 400)")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "design")
+    add_shared(p, "lamina_contact")
     add_progress(p)
     add_shared(p, "json", help="write the fit result as JSON")
 

@@ -31,6 +31,7 @@ def add_arguments(p) -> None:
     p.add_argument("--gravity", action="store_true", help="include the foot's weight (default: off)")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "design")
+    add_shared(p, "lamina_contact")
     add_progress(p)
     add_shared(p, "json", help="write the curves as JSON")
     add_shared(p, "plot", help="plot force-deflection and contact position (.png, .pdf or .svg)")
@@ -57,7 +58,7 @@ def run(args) -> int:
     tests = list(BENCH_TESTS) if args.test == "all" else [args.test]
     methods = ["contact", "fixed-point"] if args.method == "both" else [args.method]
     options = dict(loading=args.loading, points=args.points, friction=args.friction,
-                   gravity=args.gravity, design=args.design)
+                   gravity=args.gravity, design=args.design, lamina_contact=args.lamina_contact)
     if args.max_force is not None:
         options["max_force_N"] = args.max_force
     if args.max_travel_mm is not None:

@@ -13,6 +13,7 @@ def add_arguments(p) -> None:
                         "(the thesis' method: GRF applied to the sole segments)")
     add_shared(p, "data")
     add_shared(p, "design")
+    add_shared(p, "lamina_contact")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "damping")
     add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
@@ -31,6 +32,7 @@ def run(args) -> int:
             _check_target(target, suffixes)     # fail before the simulation, not after
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, young_modulus_Pa=e,
+                    lamina_contact=args.lamina_contact,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                     include_ap=not args.no_ap, record_poses=bool(args.gif),
                     progress=show_progress(args))

@@ -13,6 +13,7 @@ def add_arguments(p) -> None:
     p.add_argument("--mode", choices=MODES, default="contact", help="replay mode (default contact)")
     add_shared(p, "data")
     add_shared(p, "design")
+    add_shared(p, "lamina_contact")
     add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
                help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
     add_shared(p, "json")
@@ -26,6 +27,7 @@ def run(args) -> int:
         _check_target(args.plot, (".png", ".pdf", ".svg"))
     points = ros_vs_modulus(gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa), args.mode,
                             args.data, design=args.design, body_weight_N=args.body_weight,
+                            lamina_contact=args.lamina_contact,
                             progress=show_progress(args))
     if args.json:
         write_json(args.json, {"mode": args.mode, "results": [p.to_dict() for p in points]})
