@@ -17,7 +17,7 @@ COMMANDS = {
     "replay": ("footenv.commands.replay", "replay one stance phase (the main job)"),
     "quasistatic": ("footenv.commands.quasistatic",
                     "quasi-static bench tests (§3.1-3.2): plate contact or the thesis' fixed point"),
-    "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (Nelder-Mead)"),
+    "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (least squares)"),
     "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
     "fmu": ("footenv.commands.fmu", "build the FMI 2.0 co-simulation FMU (FootProsthesis.fmu)"),
     "bench": ("footenv.commands.bench", "benchmarks: wall times and accuracy of the defaults"),

@@ -1,4 +1,4 @@
-"""Stiffness fitting (§3.4): per-group stiffness scaling, the curves CSV, Nelder–Mead recovery."""
+"""Stiffness fitting (§3.4): per-group stiffness scaling, the curves CSV, least-squares recovery."""
 
 import argparse
 import json
@@ -189,3 +189,49 @@ def test_a_factor_the_bounds_stop_is_reported_not_hidden():
     assert result.rmse_m > 1e-4                              # the curve is not matched
     with pytest.raises(ValueError, match=r"bounds = \(1.5, 2.0\): must satisfy lowest < 1 < highest"):
         fit_stiffness(curves, parameters=["heel"], bounds=(1.5, 2.0))
+
+
+# ------------------------------------- consistency with footenv quasistatic
+def _quasistatic_curves(tmp_path, method, points=3):
+    """``footenv quasistatic --method <method> --csv`` for all four tests, read back."""
+    from footenv.protocols.quasistatic import run_all
+    results = run_all(methods=(method,), points=points)
+    return load_curves(write_curves(tmp_path / f"{method}.csv", results))
+
+
+PERTURBED = {"keel": 1.2, "heel": 0.8, "junction": 1.25}
+
+
+def test_fit_recovers_one_from_its_own_fixed_point_curves(tmp_path):
+    """Curves of the pymunk fixed-point bench test, fitted by the fixed-point evaluator
+    (the static solver, the same physics without lamina contact), give back factors
+    of 1 within 1 % from a start 20-25 % off, and report how well each group is seen."""
+    curves = _quasistatic_curves(tmp_path, "fixed-point")
+    result = fit_stiffness(curves, initial=PERTURBED, method="fixed-point")
+    for group in ("keel", "heel", "junction"):
+        assert result.stiffness_scale[group] == pytest.approx(1.0, rel=0.01)
+    assert result.lamina_contact is False
+    assert len(result.jacobian_singular_values) == 3
+    assert result.condition_number == pytest.approx(
+        result.jacobian_singular_values[0] / result.jacobian_singular_values[-1])
+    assert 1.0 < result.condition_number < 1e4
+
+
+@pytest.mark.slow
+def test_fit_recovers_one_from_its_own_contact_curves(tmp_path):
+    """Curves of the pymunk contact bench test, fitted by the contact evaluator: factors of 1
+    within 1 % from a start 20-25 % off."""
+    curves = _quasistatic_curves(tmp_path, "contact")
+    result = fit_stiffness(curves, initial=PERTURBED, method="contact")
+    for group in ("keel", "heel", "junction"):
+        assert result.stiffness_scale[group] == pytest.approx(1.0, rel=0.01)
+    assert math.isfinite(result.condition_number)
+
+
+def test_with_lamina_contact_the_fixed_point_fit_runs_the_pymunk_bench_test():
+    """The static solver has no lamina contact: with it on, the fixed-point evaluator is the
+    pymunk bench test, which is stiffer under a heel load."""
+    curve = Curve("heel20", [400.0], [0.0])
+    plain = model_deflections(curve, {}, method="fixed-point")
+    touching = model_deflections(curve, {}, method="fixed-point", lamina_contact=True)
+    assert touching[0] < 0.8 * plain[0]

@@ -1,4 +1,4 @@
-"""``footenv fit``: joint stiffness scale factors fitted to bench-test curves (Nelder–Mead)."""
+"""``footenv fit``: joint stiffness scale factors fitted to bench-test curves (bounded least squares)."""
 
 from __future__ import annotations
 
@@ -13,13 +13,15 @@ def add_arguments(p) -> None:
     p.add_argument("--curves", required=True, metavar="FILE.csv",
                    help="curves CSV with columns test,force_N,deflection_m")
     p.add_argument("--method", choices=FIT_METHODS, default="fixed-point",
-                   help="model evaluator: fixed-point (static solver, fast, no contact) or contact "
-                        "(pymunk plate contact, slow) (default: fixed-point)")
+                   help="model evaluator, the physics of quasistatic --method: fixed-point (the static "
+                        "solver; the pymunk bench test with --lamina-contact) or contact (pymunk plate "
+                        "contact, slower) (default: fixed-point)")
     p.add_argument("--parameters", nargs="+", metavar="GROUP",
                    help="stiffness groups to fit (default: all of the design's: keel heel junction)")
     p.add_argument("--initial", nargs="+", default=[], metavar="GROUP=FACTOR",
                    help="starting stiffness factors, e.g. keel=1.2 (default 1 each)")
-    p.add_argument("--max-iterations", type=int, default=400, metavar="N", help="Nelder-Mead iterations (default 400)")
+    p.add_argument("--max-iterations", type=int, default=100, metavar="N",
+                   help="least-squares iterations (Jacobian evaluations) at most (default 100)")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "design")
     add_shared(p, "lamina_contact")
@@ -43,13 +45,19 @@ def run(args) -> int:
     young = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = fit_stiffness(curves, parameters=args.parameters, initial=parse_initial(args.initial),
                            method=args.method, design=args.design, young_modulus_Pa=young,
-                           max_iterations=args.max_iterations, progress=show_progress(args))
+                           lamina_contact=args.lamina_contact, max_iterations=args.max_iterations,
+                           progress=show_progress(args))
     if args.json:
         write_json(args.json, result.to_dict())
     print(f"fit ({result.method}) of {', '.join(result.tests)}: {result.points} points, "
           f"{result.evaluations} evaluations, {result.wall_time_s:.1f} s; {result.message}")
     for group in result.parameters:
-        print(f"  {group:>10}: {result.initial_stiffness_scale[group]:.4f} -> {result.stiffness_scale[group]:.4f}")
+        se = result.standard_error_log_factor.get(group, float("nan"))
+        print(f"  {group:>10}: {result.initial_stiffness_scale[group]:.4f} -> {result.stiffness_scale[group]:.4f}"
+              f"  (±{100 * se:.2g} %)")
+    print(f"  conditioning: Jacobian singular values "
+          f"{', '.join(f'{x:.3g}' for x in result.jacobian_singular_values)}; "
+          f"condition number {result.condition_number:.3g}")
     if result.at_bound:
         print(f"  at the search bounds {result.bounds}: {', '.join(result.at_bound)} "
               "(the model cannot follow these curves by stiffness alone)")

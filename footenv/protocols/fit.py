@@ -1,14 +1,21 @@
 """Parameter fitting (§3.4): joint stiffness scale factors from force–deflection curves.
 
-Nelder–Mead (``scipy.optimize.minimize``) over the stiffness scale factors of
-the design's joint groups (``FootModel(stiffness_scale=...)``: for the shipped
-foot ``keel``, ``heel`` and ``junction``, the joints next to the welded body),
-minimising the summed squared deflection error over one or several bench-test
-curves at once. The thesis tuned each test separately and averaged the results
-(high spread between tests); fitting all curves together gives one parameter
-set that explains all of them. The search runs on the logarithms of the factors
-(always positive, symmetric in stiffer/softer), from an initial simplex of
-±20 % steps, on the error relative to Σ δ_data² (unit-free tolerances).
+A bounded Gauss–Newton least-squares fit (``scipy.optimize.least_squares``,
+trust-region reflective) over the stiffness scale factors of the design's joint
+groups (``FootModel(stiffness_scale=...)``: for the shipped foot ``keel``,
+``heel`` and ``junction``, the joints next to the welded body), minimising the
+summed squared deflection error over one or several bench-test curves at once.
+The thesis tuned each test separately and averaged the results (high spread
+between tests); fitting all curves together gives one parameter set that
+explains all of them. The search runs on the logarithms of the factors (always
+positive, symmetric in stiffer/softer), on residuals divided by the data's RMS
+deflection (unit-free tolerances). Least squares needs a handful of Jacobians
+rather than the hundreds of evaluations of a simplex search, and its Jacobian at
+the solution gives the conditioning that is reported: the singular values of
+J = ∂(residual / RMS data)/∂(ln factor), their ratio (the condition number) and
+the standard error of each factor. A condition number near 1 means every group
+is seen independently; a large one means some combination of factors is hardly
+seen by these curves.
 
 What a quasi-static curve can identify
 --------------------------------------
@@ -20,17 +27,23 @@ once, so it is not a separate parameter either (fit all groups instead). The
 three groups are told apart because the tests load them differently: toe tests
 load only keel and junction joints, heel tests also the heel lamina.
 
-Evaluators (``method``)
------------------------
+Evaluators (``method``): the same physics as ``footenv quasistatic``
+----------------------------------------------------------------------
 ``fixed-point`` (default)
-    The thesis' load at the fixed lowest point, evaluated by the static
-    reference solver (:func:`footenv.protocols.quasistatic.static_fixed_point_deflection`):
-    exact for the clamped chain, about 15 ms per curve point, but without any
-    contact, lamina contact included (heel tests of the pymunk foot are stiffer).
+    The thesis' load at the fixed lowest point. Without lamina contact (the
+    default) it is evaluated by the static reference solver
+    (:func:`footenv.protocols.quasistatic.static_fixed_point_deflection`, about
+    15 ms per curve point), which is the physics of ``quasistatic --method
+    fixed-point``: that pymunk curve matches the solver to about 1e-5. With
+    lamina contact on, the solver cannot model it, so the pymunk fixed-point
+    bench test itself is the evaluator (about 0.5 s per curve).
 ``contact``
     The pymunk contact bench test (:func:`footenv.protocols.quasistatic.run_quasistatic`)
-    at the data's forces: the model the project is about, but about 1–2 s of
-    wall time per curve per evaluation, so a fit takes minutes to hours.
+    at the data's forces, about 1–2 s of wall time per curve per evaluation.
+
+Both take the same model options as ``quasistatic`` (``lamina_contact``, and
+``quasistatic_options`` passed on to :func:`run_quasistatic`), so that a fit of
+``quasistatic --csv`` output recovers factors of 1.
 
 Curves file (CSV)
 -----------------
@@ -48,16 +61,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import minimize
+from scipy.optimize import least_squares
 
 from ..design import Design, load_design
 from ..geometry import build_geometry, stiffness_group_names
-from .quasistatic import BENCH_TESTS, QuasiStaticResult, run_quasistatic, static_fixed_point_deflection
+from .quasistatic import (BENCH_TESTS, QuasiStaticResult, run_quasistatic, static_fixed_point_deflection,
+                          with_lamina_contact)
 from .. import validation as v
 
 COLUMNS = ("test", "force_N", "deflection_m")
 FIT_METHODS = ("fixed-point", "contact")
-INITIAL_STEP = math.log(1.2)   # initial simplex: ±20 % in each factor
+DIFF_STEP = {"fixed-point": 1e-4, "contact": 1e-2}   # finite-difference steps in ln(factor)
 DAMPING_NOTE = ("joint damping is not fitted: every point of a quasi-static curve is an "
                 "equilibrium, which does not depend on damping")
 
@@ -106,6 +120,10 @@ class FitResult:
     iterations: int
     converged: bool
     message: str
+    lamina_contact: bool = False
+    condition_number: float = 0.0            # s_max / s_min of the Jacobian at the solution
+    jacobian_singular_values: list = field(default_factory=list)
+    standard_error_log_factor: dict = field(default_factory=dict)   # 1-σ of ln(factor), from the residual
     damping_fitted: bool = False
     damping_note: str = DAMPING_NOTE
     wall_time_s: float = 0.0
@@ -183,19 +201,26 @@ def write_curves(path: str | Path, curves) -> Path:
 # --------------------------------------------------------------- evaluation
 def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method: str = "fixed-point",
                       design: Design | str = "variflex", young_modulus_Pa: float | None = None,
+                      lamina_contact: bool | None = None, quasistatic_options: dict | None = None,
                       contact_options: dict | None = None) -> np.ndarray:
-    """The model's deflections [m] at the curve's forces, for ``stiffness_scale``."""
+    """The model's deflections [m] at the curve's forces, for ``stiffness_scale``, by the
+    physics of ``quasistatic --method <method>`` (see the module doc).
+
+    ``quasistatic_options`` (``contact_options`` is its older name) are passed on to
+    :func:`run_quasistatic` when the bench test runs in pymunk.
+    """
     v.choice("method", method, FIT_METHODS)
-    if method == "fixed-point":
+    design = with_lamina_contact(design, lamina_contact)
+    options = {**(contact_options or {}), **(quasistatic_options or {})}
+    if method == "fixed-point" and not design.lamina_contact:
         geometry = build_geometry(design, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale)
         return static_fixed_point_deflection(geometry, curve.test, curve.force_N)
     forces = np.unique(curve.force_N[curve.force_N > 0.0])
     out = np.zeros(len(curve.force_N))
     if forces.size == 0:
         return out
-    result = run_quasistatic(curve.test, method="contact", forces_N=forces, design=design,
-                             young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale,
-                             **(contact_options or {}))
+    result = run_quasistatic(curve.test, method=method, forces_N=forces, design=design,
+                             young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale, **options)
     # the plate force is within force_tolerance of each target: interpolate on the recorded curve
     at = np.interp(curve.force_N, result.force_N, result.deflection_m)
     out[curve.force_N > 0.0] = at[curve.force_N > 0.0]
@@ -204,10 +229,12 @@ def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method
 
 def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None = None,
                   method: str = "fixed-point", design: Design | str = "variflex",
-                  young_modulus_Pa: float | None = None, max_iterations: int = 400,
-                  xatol: float = 1e-4, fatol: float = 1e-12, bounds: tuple[float, float] = (0.01, 100.0),
-                  contact_options: dict | None = None, progress: bool = False) -> FitResult:
-    """Fit joint stiffness scale factors to one or several curves (Nelder–Mead).
+                  young_modulus_Pa: float | None = None, lamina_contact: bool | None = None,
+                  max_iterations: int = 100, xatol: float = 1e-6, fatol: float = 1e-10,
+                  bounds: tuple[float, float] = (0.01, 100.0),
+                  quasistatic_options: dict | None = None, contact_options: dict | None = None,
+                  progress: bool = False) -> FitResult:
+    """Fit joint stiffness scale factors to one or several curves (bounded least squares).
 
     Parameters
     ----------
@@ -216,14 +243,15 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         (keel, heel, junction for the shipped foot). Groups not fitted keep their
         ``initial`` factor (default 1).
     initial: starting factors by group (default 1.0 each).
-    method: "fixed-point" (static solver, fast) or "contact" (pymunk, slow).
-    design, young_modulus_Pa: the foot.
-    max_iterations: Nelder–Mead iterations.
-    xatol: convergence tolerance on the log factors (1e-4: 0.01 %).
-    fatol: convergence tolerance on the error relative to Σ δ_data².
+    method: "fixed-point" or "contact": the physics of ``quasistatic --method``.
+    design, young_modulus_Pa, lamina_contact: the foot, as for :func:`run_quasistatic`.
+    max_iterations: largest number of Jacobian evaluations (least-squares iterations).
+    xatol: convergence tolerance on the step in the log factors (1e-6: 1e-4 %).
+    fatol: convergence tolerance on the relative change of the error.
     bounds: (lowest, highest) factor searched; a fitted factor at a bound is listed in
         ``FitResult.at_bound`` (the data ask for more than the model can give).
-    contact_options: extra options of :func:`run_quasistatic` for the contact method.
+    quasistatic_options: options of :func:`run_quasistatic` for the pymunk evaluators
+        (``contact_options`` is the older name of the same thing).
     progress: show a tqdm progress bar of evaluations.
     """
     curves = list(curves)
@@ -233,7 +261,7 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         if not isinstance(c, Curve):
             raise ValueError(f"curves[{i}]: expected a Curve, got {type(c).__name__}")
     v.choice("method", method, FIT_METHODS)
-    design_obj = load_design(design) if not isinstance(design, Design) else design
+    design_obj = with_lamina_contact(design, lamina_contact)
     groups = stiffness_group_names(design_obj)
     names = _parameters(parameters, groups)
     start_scale = {g: 1.0 for g in groups}
@@ -258,6 +286,8 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
     norm = float(np.sum(data**2))
     if norm == 0.0:
         raise ValueError("curves: every deflection is 0; nothing to fit")
+    data_rms = math.sqrt(norm / data.size)
+    options = {**(contact_options or {}), **(quasistatic_options or {})}
     start = time.perf_counter()
     history: list[float] = []
     bar = None
@@ -272,26 +302,24 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
 
     def residuals(scale):
         return [model_deflections(c, scale, method=method, design=design_obj,
-                                  young_modulus_Pa=young_modulus_Pa, contact_options=contact_options)
+                                  young_modulus_Pa=young_modulus_Pa, quasistatic_options=options)
                 - c.deflection_m for c in curves]
 
     def objective(x):
-        sse = float(sum(np.sum(r**2) for r in residuals(scales(x))))
-        history.append(math.sqrt(sse / data.size))
+        r = np.concatenate(residuals(scales(x)))
+        history.append(float(np.sqrt(np.mean(r**2))))
         if bar is not None:
             bar.update(1)
             bar.set_postfix(rmse_mm=f"{history[-1] * 1e3:.4g}")
-        return sse / norm
+        return r / data_rms
 
     x0 = np.array([math.log(start_scale[g]) for g in names])
-    # step towards the middle of the bounds so the initial simplex stays inside them
-    steps = [INITIAL_STEP if xi + INITIAL_STEP <= math.log(high) else -INITIAL_STEP for xi in x0]
-    simplex = np.vstack([x0] + [x0 + steps[i] * np.eye(len(names))[i] for i in range(len(names))])
+    lo, hi = math.log(low), math.log(high)
+    x0 = np.clip(x0, lo + 1e-12, hi - 1e-12)        # least_squares wants a strictly feasible start
     try:
-        opt = minimize(objective, x0, method="Nelder-Mead",
-                       bounds=[(math.log(low), math.log(high))] * len(names),
-                       options={"initial_simplex": simplex, "maxiter": max_iterations,
-                                "maxfev": 4 * max_iterations, "xatol": xatol, "fatol": fatol})
+        opt = least_squares(objective, x0, bounds=(np.full(len(names), lo), np.full(len(names), hi)),
+                            method="trf", diff_step=DIFF_STEP[method], x_scale=1.0,
+                            xtol=xatol, ftol=fatol, gtol=1e-12, max_nfev=max_iterations * (len(names) + 1))
     finally:
         if bar is not None:
             bar.close()
@@ -301,6 +329,14 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
     by_test = {}
     for c, r in zip(curves, final):
         by_test.setdefault(c.test, []).append(r)
+    singular = np.linalg.svd(np.atleast_2d(opt.jac), compute_uv=False)
+    condition = float(singular[0] / singular[-1]) if singular[-1] > 0 else math.inf
+    dof = max(1, data.size - len(names))
+    try:    # Gauss-Newton covariance of ln(factor): (JᵀJ)⁻¹ · s², s² the residual variance
+        cov = np.linalg.inv(opt.jac.T @ opt.jac) * (float(np.sum(opt.fun**2)) / dof)
+        stderr = {g: float(math.sqrt(max(cov[i, i], 0.0))) for i, g in enumerate(names)}
+    except np.linalg.LinAlgError:
+        stderr = {g: math.inf for g in names}
     return FitResult(
         method=method, design=design_obj.name,
         young_modulus_Pa=float(design_obj.material.young_modulus_Pa if young_modulus_Pa is None
@@ -311,8 +347,11 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         rmse_by_test_m={t: float(np.sqrt(np.mean(np.concatenate(rs) ** 2))) for t, rs in by_test.items()},
         at_bound=[g for g in names if not low * (1 + 1e-6) < fitted[g] < high / (1 + 1e-6)],
         bounds=[low, high],
-        evaluations=int(opt.nfev), iterations=int(opt.nit), converged=bool(opt.success),
-        message=str(opt.message), wall_time_s=time.perf_counter() - start, history_rmse_m=history)
+        evaluations=int(opt.nfev), iterations=int(opt.njev or 0), converged=bool(opt.success),
+        message=str(opt.message), lamina_contact=bool(design_obj.lamina_contact),
+        condition_number=condition, jacobian_singular_values=[float(x) for x in singular],
+        standard_error_log_factor=stderr,
+        wall_time_s=time.perf_counter() - start, history_rmse_m=history)
 
 
 def _parameters(parameters, groups) -> list[str]:

@@ -269,7 +269,7 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     gravity: bool = False, force_tolerance: float = 0.005,
                     max_travel_m: float | None = None, move_time_s: float = 0.005,
                     drag_rate_per_s: float = 600.0, settle_time_s: float = 1.0,
-                    rest_speed_m_s: float = 1e-4, max_corrections: int = 8,
+                    rest_speed_m_s: float = 1e-4, max_corrections: int = 12,
                     physics_step_s: float | None = None, lamina_contact: bool | None = None,
                     progress: bool = False) -> QuasiStaticResult:
     """Run one bench test and return its force–deflection curve.
@@ -515,16 +515,33 @@ class _Bench:
             where = f"{result.name}: point {i + 1} (target {target:.6g} N)"
             d = travel + (target - force) / k
             tried = []
+            below, above = [travel, force], None     # bracket: [travel, force] under / over the target
+            last_side = 0
             for corrections in range(self.max_corrections + 1):
                 f, x = self._press(y0 + d, where)
                 tried.append((d, f))
                 if abs(f - target) <= self.tolerance * target:
                     break
+                side = -1 if f < target else 1
+                if side < 0 and d > below[0]:
+                    below = [d, f]
+                elif side > 0 and (above is None or d < above[0]):
+                    above = [d, f]
                 (da, fa), (db, fb) = (tried[-2] if len(tried) > 1 else (travel, force)), tried[-1]
                 slope = (fb - fa) / (db - da) if db != da else 0.0
                 if not slope > 0.0:
                     slope = k      # a contact change between the two tries: use the last tangent
                 d = db + (target - fb) / slope
+                if above is not None:
+                    # bracketed (a new part of the sole may meet the plate in between): false
+                    # position on the bracket, Illinois-weighted so that an end kept twice in a
+                    # row does not stall it
+                    if side == last_side:
+                        kept = above if side < 0 else below
+                        kept[1] = target + 0.5 * (kept[1] - target)
+                    (d0, f0), (d1, f1) = below, above
+                    d = d0 + (d1 - d0) * (target - f0) / (f1 - f0)
+                last_side = side
             else:
                 raise QuasiStaticError(f"{where}: the plate force {f:.6g} N is not within "
                                        f"{self.tolerance:.3%} of the target after {self.max_corrections} "
