@@ -1,14 +1,14 @@
 """Co-simulation with FMPy: the foot FMU coupled to a COP-feedback controller FMU.
 
-Two FMI 2.0 co-simulation units, both built with PythonFMU, are stepped by the
+Two FMI 2.0 co-simulation units are stepped by the
 small master loop in :func:`cosimulate` (FMPy's ``FMU2Slave`` calls, fixed
 communication step, outputs exchanged at every communication point):
 
-* ``FootProsthesis.fmu`` (footenv's foot, ``fmu/foot_slave.py``) carries the body
+* ``FootProsthesis.fmu`` (footenv's foot, ``footenv fmu build``) carries the body
   load of the synthetic reference stance on its pylon (80 kg body weight):
   ``vertical_load`` = vertical GRF, ``horizontal_load`` = AP GRF of the data.
-* ``CopController.fmu``, built from the :class:`CopController` class in this
-  file, sets the foot's ``pylon_angle`` so that the measured centre of
+* ``CopController.fmu``, built with PythonFMU from the :class:`CopController` class
+  in this file, sets the foot's ``pylon_angle`` so that the measured centre of
   pressure follows a target: the reference stance's COP, mapped from heel end
   to toe end of the undeformed sole. It is a PI controller on the COP error
   ``e = cop_target - cop_x`` [m]:
@@ -23,7 +23,8 @@ the vertical GRF next to the applied load; the plot uses mm and degrees.
 
     python examples/cosim_fmpy.py [--duration 1.23] [--step 0.01] [--plot FILE] [--out-dir DIR]
 
-Needs footenv with its ``fmu`` extra (pythonfmu, FMPy) and matplotlib. One
+Needs footenv with its ``fmu`` extra (FMPy, and pythonfmu for the controller), a C compiler and
+matplotlib. One
 second of stance costs about 4 s of computer time.
 """
 
@@ -98,7 +99,7 @@ def build_fmus(folder):
 
     from pythonfmu import FmuBuilder
 
-    from fmu.build import build_fmu
+    from footenv.fmu.build import build_fmu
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

@@ -6,6 +6,11 @@ stiffness comes from an analytic beam law, simulated in pymunk with ground conta
 
 __version__ = "0.1.0"
 
-from .envs import register_envs
+try:
+    import gymnasium  # noqa: F401  (a dependency; the FMU's packed copy of footenv runs without it)
+except ImportError:
+    pass
+else:
+    from .envs import register_envs
 
-register_envs()
+    register_envs()

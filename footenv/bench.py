@@ -128,7 +128,7 @@ def bench_fmu(steps: int, repeats: int) -> dict:
     import tempfile
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
-    from fmu.build import build_fmu
+    from footenv.fmu.build import build_fmu
     from .model import FootModel
     from .protocols.replay import pylon_load_N, DEFAULT_BODY_WEIGHT_N
     from .stance import load_stance

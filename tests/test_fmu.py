@@ -1,9 +1,9 @@
-"""Tests for the FootProsthesis FMU (fmu/): the build command, the modelDescription,
-FMPy runs against the same run done directly on FootModel, error reporting and the
-instance lifecycle. Every simulation here is a fraction of a second of stance."""
+"""Tests for the FootProsthesis FMU (footenv/fmu/) through FMPy: the build command, the
+modelDescription, FMPy runs against the same run done directly on FootModel, status
+codes and messages, FMU state save/restore and the instance lifecycle. The C-master
+tests are in test_fmu_native.py. Every simulation here is a fraction of a second of stance."""
 
 import argparse
-import gc
 import math
 import shutil
 import subprocess
@@ -14,8 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("pythonfmu")
 fmpy = pytest.importorskip("fmpy")
+if shutil.which("gcc") is None and shutil.which("cc") is None:
+    pytest.skip("building the FMU's native library needs a C compiler (gcc or cc)", allow_module_level=True)
 
 from fmpy import extract, read_model_description, simulate_fmu  # noqa: E402
 from fmpy.fmi1 import FMICallException  # noqa: E402
@@ -139,13 +140,6 @@ def _direct_run(signals, physics_step_s=None):
     return {name: np.array(values) for name, values in out.items()}
 
 
-def _rss_MB():
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024.0
-    raise RuntimeError("no VmRSS in /proc/self/status")
-
-
 # ------------------------------------------------------------------ build
 def test_build_command_names_bad_destinations(tmp_path):
     with pytest.raises(ValueError, match="does not exist"):
@@ -155,7 +149,7 @@ def test_build_command_names_bad_destinations(tmp_path):
 
 
 def test_build_to_a_file_name(tmp_path):
-    from fmu.build import build_fmu
+    from footenv.fmu.build import build_fmu
     path = build_fmu(tmp_path / "custom.fmu")
     assert path == tmp_path / "custom.fmu" and path.is_file()
     assert read_model_description(str(path)).coSimulation.modelIdentifier == "FootProsthesis"
@@ -189,6 +183,9 @@ def test_model_description_declares_the_interface(unpacked):
         "physics_step": ("parameter", "fixed", "s"),
     }
     variables = {v.name: v for v in md.modelVariables}
+    if "fidelity" in variables:           # present when FootModel takes a fidelity preset
+        expected["fidelity"] = ("parameter", "fixed", None)
+        assert variables["fidelity"].start == "standard"
     assert set(variables) == set(expected)
     for name, (causality, variability, unit) in expected.items():
         var = variables[name]
@@ -199,7 +196,30 @@ def test_model_description_declares_the_interface(unpacked):
     assert float(variables["young_modulus"].start) == material.young_modulus_Pa
     assert float(variables["damping"].start) == material.damping_Nms_per_rad
     assert md.coSimulation.canHandleVariableCommunicationStepSize
-    assert "footenv" in md.description and "Python" in md.description
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert "footenv" in md.description and "numpy, scipy and pymunk" in md.description
+
+
+def test_model_structure_declares_no_direct_feedthrough(unpacked):
+    """Outputs come from doStep with the inputs held over the step: no output depends
+    directly on an input (no algebraic loop through the foot); at initialisation they
+    depend on the pylon angle (the placement) and the parameters."""
+    _, md = unpacked
+    outputs = [v for v in md.modelVariables if v.causality == "output"]
+    assert [u.variable for u in md.outputs] == outputs
+    assert all(u.dependencies == [] for u in md.outputs)
+    initial = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
+    parameters = {v.name for v in md.modelVariables if v.causality == "parameter"}
+    assert set(initial) == {v.name for v in outputs}
+    assert all(deps == parameters | {"pylon_angle"} for deps in initial.values())
+
+
+def test_fmu_carries_the_footenv_code_and_no_python_library(fmu_file):
+    import zipfile
+    names = zipfile.ZipFile(fmu_file).namelist()
+    assert "resources/footenv/model.py" in names and "resources/footenv/data/designs/variflex.json" in names
+    assert "binaries/linux64/FootProsthesis.so" in names
+    assert not any("pythonfmu" in name for name in names)
 
 
 # ------------------------------------------------------ FMPy vs direct
@@ -210,10 +230,10 @@ def test_fmpy_stance_run_matches_the_direct_model_run(fmu_file):
     direct = _direct_run(signals)
     assert np.allclose(result["time"], signals["time"])
     worst = {}
-    for name in REAL_OUTPUTS:
+    for name in REAL_OUTPUTS:   # one model: the same numbers as FootModel
         scale = np.max(np.abs(direct[name]))
         worst[name] = float(np.max(np.abs(result[name] - direct[name])) / scale)
-        assert worst[name] <= 0.01, (name, worst[name])
+        assert worst[name] <= 1e-9, (name, worst[name])
     assert np.array_equal(result["in_contact"], direct["in_contact"])
     print("\nFMPy vs direct, max |difference| / max |direct|:",
           ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
@@ -252,7 +272,7 @@ def test_communication_step_that_is_not_a_multiple_of_the_physics_step(unpacked)
         # the FMU kept the master's time: a step from any other time is refused
         with pytest.raises(FMICallException):
             foot.fmu.doStep(currentCommunicationPoint=(n - 1) * comm_step, communicationStepSize=comm_step)
-        assert any("no rollback" in text for text in foot.errors())
+        assert any("steps only forward" in text for text in foot.errors())
     finally:
         foot.close()
 
@@ -277,32 +297,38 @@ def test_reset_restarts_from_the_start_values(unpacked):
         foot.close()
 
 
-def test_parameter_change_after_initialisation_is_refused(unpacked):
+def test_parameter_change_after_initialisation_is_an_error_and_the_instance_goes_on(unpacked):
     foot = Instance(unpacked)
     try:
-        foot.initialise()
-        with pytest.raises(FMICallException):
+        foot.initialise(pylon_angle=0.2)
+        with pytest.raises(FMICallException) as failure:
             foot.set_parameters(young_modulus=30e9)
+        assert failure.value.status == fmi2Error
         assert any("young_modulus is fixed" in text for text in foot.errors())
+        foot.set(vertical_load=500.0)
+        foot.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.005)
+        assert foot.outputs()["in_contact"]
     finally:
         foot.close()
 
 
 # ------------------------------------------------------------- errors
-@pytest.mark.parametrize("name", INPUTS)
-@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
-def test_non_finite_input_is_an_error_with_a_message(unpacked, name, value):
+def test_non_finite_input_is_an_error_and_the_instance_goes_on(unpacked):
+    """fmi2Error (not fmi2Fatal) naming the input and the value; the value is not taken,
+    and the same instance keeps stepping with finite outputs."""
     foot = Instance(unpacked)
     try:
-        foot.initialise()
-        with pytest.raises(FMICallException) as failure:
-            foot.set(**{name: value})
-        assert failure.value.status >= fmi2Error
-        assert any(f"input {name} = {value}" in text and "finite" in text for text in foot.errors())
-        # the bad value was not taken: the instance still steps and its outputs are finite
-        foot.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.002)
-        out = foot.outputs()
-        assert all(math.isfinite(out[n]) for n in REAL_OUTPUTS)
+        foot.initialise(pylon_angle=0.2)
+        for k, (name, value) in enumerate((n, x) for n in INPUTS for x in (math.nan, math.inf, -math.inf)):
+            foot.set(pylon_angle=0.2, vertical_load=500.0, horizontal_load=0.0)
+            with pytest.raises(FMICallException) as failure:
+                foot.set(**{name: value})
+            assert failure.value.status == fmi2Error
+            assert f"input {name} = {value}" in foot.errors()[-1] and "finite" in foot.errors()[-1]
+            foot.fmu.doStep(currentCommunicationPoint=k * 0.002, communicationStepSize=0.002)
+            out = foot.outputs()
+            assert all(math.isfinite(out[n]) for n in REAL_OUTPUTS)
+        assert out["in_contact"]
     finally:
         foot.close()
 
@@ -313,43 +339,95 @@ def test_non_finite_input_is_an_error_with_a_message(unpacked, name, value):
     ({"design": "%s%n%d"}, ("'%s%n%d'", "unknown design")),   # not a printf format in the logger
     ({"design": "beam"}, ("'beam'", "wall base")),
 ])
-def test_bad_parameter_fails_initialisation_with_a_message(unpacked, parameters, words):
+def test_bad_parameter_is_an_error_and_reset_recovers(unpacked, parameters, words):
     foot = Instance(unpacked, **parameters)
     try:
         with pytest.raises(FMICallException) as failure:
             foot.initialise()
-        assert failure.value.status >= fmi2Error
+        assert failure.value.status == fmi2Error
         errors = foot.errors()
         assert errors and all(word in errors[0] for word in words), errors
+        foot.fmu.reset()                     # the instance is usable: reset, then a good run
+        foot.parameters = {}
+        foot.initialise(pylon_angle=0.2)
+        foot.set(vertical_load=500.0)
+        foot.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.005)
+        assert foot.outputs()["in_contact"]
     finally:
         foot.close()
 
 
-def test_divergence_inside_do_step_is_an_error_not_nan_outputs(unpacked):
+def test_divergence_is_an_error_and_restoring_a_state_recovers(unpacked):
     foot = Instance(unpacked, physics_step=3e-4)   # ~20 times the stability limit
     try:
         foot.initialise()
         assert any(status == fmi2Warning and "stability limit" in text for status, text in foot.messages)
+        saved = foot.fmu.getFMUstate()
+        before = foot.outputs()
         foot.set(vertical_load=800.0)
         with pytest.raises(FMICallException) as failure:
             for k in range(10):
                 foot.fmu.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
-        assert failure.value.status >= fmi2Error
+        assert failure.value.status == fmi2Error
         assert any("diverged" in text for text in foot.errors())
         out = foot.outputs()
         assert all(math.isfinite(out[n]) for n in REAL_OUTPUTS)
-        with pytest.raises(FMICallException):
-            foot.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
-        assert "diverged earlier" in foot.errors()[-1]
+        assert foot.fmu.getBooleanStatus(fmpy.fmi2.fmi2Terminated)
+        with pytest.raises(FMICallException) as again:
+            foot.fmu.doStep(currentCommunicationPoint=k * 0.01, communicationStepSize=0.01)
+        assert again.value.status == fmi2Error and "diverged earlier" in foot.errors()[-1]
+        foot.fmu.setFMUstate(saved)          # back to t = 0, where nothing had diverged
+        assert foot.outputs() == before and not foot.fmu.getBooleanStatus(fmpy.fmi2.fmi2Terminated)
+        foot.fmu.freeFMUstate(saved)
     finally:
         foot.close()
 
 
-def test_missing_footenv_on_the_host_is_reported(fmu_file):
+def test_state_restored_in_the_same_and_in_a_fresh_instance_repeats_the_run_bit_for_bit(unpacked):
+    """Save at t = 30 ms, run on to 60 ms, restore, run again: the same outputs bit for
+    bit; the serialised state, restored in a new instance, gives them too."""
+    signals = _stance_signals(duration_s=0.06, step_s=0.005)
+
+    def run(foot, first, last):
+        rows = []
+        for k in range(first, last):
+            foot.set(**{n: float(signals[n][k]) for n in INPUTS})
+            foot.fmu.doStep(currentCommunicationPoint=float(signals["time"][k]), communicationStepSize=0.005)
+            rows.append(foot.outputs())
+        return rows
+
+    foot, fresh = Instance(unpacked), None
+    try:
+        foot.initialise(pylon_angle=float(signals["pylon_angle"][0]))
+        run(foot, 0, 6)
+        state = foot.fmu.getFMUstate()
+        first = run(foot, 6, 12)
+        foot.fmu.setFMUstate(state)
+        assert run(foot, 6, 12) == first
+        blob = foot.fmu.serializeFMUstate(state)
+        fresh = Instance(unpacked)
+        restored = fresh.fmu.deSerializeFMUstate(blob)
+        fresh.fmu.setFMUstate(restored)
+        assert run(fresh, 6, 12) == first
+        assert first[-1]["in_contact"] and first[-1]["grf_vertical"] > 50.0
+        with pytest.raises(FMICallException) as failure:    # not a state of this FMU
+            fresh.fmu.deSerializeFMUstate(b"not a state")
+        assert failure.value.status == fmi2Error
+    finally:
+        foot.close()
+        if fresh is not None:
+            fresh.close()
+
+
+def test_missing_dependency_names_the_pip_command(fmu_file, tmp_path):
+    """A Python without numpy, scipy and pymunk (a bare venv) as the worker's interpreter:
+    instantiation fails with one message, through the FMI logger and on stderr, naming
+    the interpreter and the exact pip command."""
+    import venv
+    bare = tmp_path / "bare venv"
+    venv.EnvBuilder(with_pip=False, symlinks=True).create(bare)
     script = textwrap.dedent(f"""
         import shutil
-        import sys
-        sys.modules["footenv"] = None      # as if footenv were not installed
         from fmpy import extract, read_model_description
         from fmpy.simulation import instantiate_fmu
         messages = []
@@ -357,53 +435,59 @@ def test_missing_footenv_on_the_host_is_reported(fmu_file):
         path = {str(fmu_file)!r}
         folder = extract(path)
         try:
-            instantiate_fmu(folder, read_model_description(path), "CoSimulation",
-                            debug_logging=True, logger=logger)
+            instantiate_fmu(folder, read_model_description(path), "CoSimulation", logger=logger)
         except Exception as exc:
             print("instantiate failed:", exc)
         shutil.rmtree(folder, ignore_errors=True)
         print("logged:", " | ".join(messages))
     """)
-    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    env = {"PATH": "/usr/bin:/bin", "FOOTENV_FMU_PYTHON": str(bare / "bin" / "python")}
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120, env=env)
     assert "instantiate failed" in run.stdout, run.stdout + run.stderr
     logged = run.stdout.split("logged:", 1)[1]
+    command = f'"{bare / "bin" / "python"}" -m pip install "numpy>=1.24" "scipy>=1.10" "pymunk>=7"'
     for text in (logged, run.stderr):
-        assert "cannot import it" in text and "pip install footenv" in text, text
+        assert "numpy, scipy, pymunk not found" in text and command in text, text
 
 
 # ---------------------------------------------------------- lifecycle
-def _live(kind):
-    gc.collect()
-    return sum(1 for obj in gc.get_objects() if type(obj).__name__ == kind)
+def _children():
+    """Process ids of this process's live (non-zombie) children and zombies, from /proc."""
+    me = str(Path("/proc/self").resolve().name)
+    found = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[1] == me:
+            found[int(stat.parent.name)] = fields[0]
+    return found
 
 
-@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads VmRSS from /proc")
-def test_fifty_lifecycles_in_one_process_do_not_leak_or_fail(unpacked):
-    """Instantiate, initialise, step, terminate and free 50 times, every fifth with an
-    error: every run gives the same outputs, no slave or model outlives its instance,
-    and memory stays flat (one leaked FootModel per lifecycle would add ~0.5 MB each)."""
-    results, rss = [], {}
-    before = {kind: _live(kind) for kind in ("FootProsthesis", "FootModel", "Space")}
-    for i in range(50):
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads /proc")
+def test_lifecycles_leave_no_worker_and_no_open_socket(unpacked):
+    """Instantiate, initialise, step, terminate and free 6 times (every other one with an
+    error): the same outputs every time, each worker ended and reaped, no socket left."""
+    sockets = lambda: sum(1 for fd in Path("/proc/self/fd").iterdir()
+                          if fd.exists() and "socket" in str(fd.readlink()))
+    before_children, before_sockets = _children(), sockets()
+    results = []
+    for i in range(6):
         foot = Instance(unpacked)
         foot.initialise(pylon_angle=0.2)
-        if i % 5 == 4:
+        if i % 2:
             with pytest.raises(FMICallException):
                 foot.set(vertical_load=math.nan)
         for k in range(2):
             foot.set(pylon_angle=0.2, vertical_load=500.0, horizontal_load=0.0)
             foot.fmu.doStep(currentCommunicationPoint=k * 0.001, communicationStepSize=0.001)
         results.append(foot.outputs())
+        assert len(_children()) == len(before_children) + 1     # its worker
         foot.close()
-        if i in (24, 49):
-            gc.collect()
-            rss[i] = _rss_MB()
+        assert _children() == before_children and sockets() == before_sockets
     assert all(r == results[0] for r in results)
     assert results[0]["in_contact"]
-    assert {kind: _live(kind) for kind in before} == before
-    growth_MB = rss[49] - rss[24]
-    print(f"\nRSS growth over the last 25 lifecycles: {growth_MB:.2f} MB")
-    assert growth_MB < 5.0
 
 
 # ------------------------------------------------------------ example

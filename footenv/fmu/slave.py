@@ -1,0 +1,293 @@
+"""FMI 2.0 co-simulation semantics of the FootProsthesis FMU over :class:`footenv.model.FootModel`.
+
+:class:`FootSlave` is the whole behaviour of the FMU, free of any binding: the
+native FMI library (``native/footprosthesis.c``) forwards each FMI call to it
+through :mod:`footenv.fmu.worker`, and tests may call it directly. Each method
+returns normally (fmi2OK, or fmi2Warning when it logged a warning) or raises
+:class:`FmiError`, whose ``status`` is the FMI status and whose message is
+logged; an error leaves the instance as it was before the call, so the master
+may go on, reset, restore a state, or terminate and free it.
+
+Model and inputs: ``exitInitializationMode`` builds a ``FootModel`` with
+``pylon="servo"`` from the parameters and places the foot at the pylon angle;
+each ``doStep`` hands the inputs to the model (``set_pylon_angle``,
+``set_pylon_force((-horizontal_load, -vertical_load))``) and calls
+``FootModel.step`` with the communication step. These are the only calls on the
+model, so a run through the FMU is the same computation as the same calls made
+directly.
+
+FMU state (``fmi2GetFMUstate``/``fmi2SetFMUstate``, serialisable): the phase,
+the variables' values and the inputs of every step since initialisation;
+restoring rebuilds the model and repeats those steps, which gives the saved
+model bit for bit (pymunk keeps contact caches that a copy of its space does
+not carry, so a copied space would continue differently). Restoring therefore
+costs the simulated time since initialisation.
+"""
+
+from __future__ import annotations
+
+import inspect
+import json
+import math
+import struct
+from enum import IntEnum
+
+from footenv.model import FootModel, SimulationDiverged
+
+from .interface import BY_NAME, BY_VR, MODEL_NAME, start_values
+
+STATE_MAGIC = b"FOOTFMU1"
+_DEFLECTION_KEYS = ("back", "mid", "front")
+_OUTPUTS = ("grf_vertical", "grf_horizontal", "cop_x", "deflection_back", "deflection_mid",
+            "deflection_front", "pylon_moment", "ankle_x", "ankle_y", "in_contact")
+
+
+class Status(IntEnum):
+    OK = 0
+    WARNING = 1
+    DISCARD = 2
+    ERROR = 3
+    FATAL = 4
+
+
+class Phase(IntEnum):
+    INSTANTIATED = 0
+    INITIALIZATION = 1
+    STEP = 2
+    TERMINATED = 3
+
+
+class FmiError(Exception):
+    """An FMI call failed with ``status`` (Status.ERROR unless said otherwise)."""
+
+    def __init__(self, message: str, status: Status = Status.ERROR):
+        super().__init__(message)
+        self.status = status
+
+
+def _takes_fidelity() -> bool:
+    return "fidelity" in inspect.signature(FootModel).parameters
+
+
+class FootSlave:
+    """One FMU instance (see module doc). ``log(status, category, message)`` receives
+    warnings and information; errors travel as :class:`FmiError`."""
+
+    def __init__(self, instance_name: str = MODEL_NAME, log=None):
+        self.instance_name = instance_name
+        self._log = log or (lambda status, category, message: None)
+        self._reset()
+
+    # ------------------------------------------------------------ life cycle
+    def _reset(self) -> None:
+        self.values: dict[str, float | bool | str] = dict(start_values())
+        self.values.update({name: 0.0 for name in _OUTPUTS})
+        self.values["in_contact"] = False
+        self.phase = Phase.INSTANTIATED
+        self.start_time_s = 0.0
+        self.model: FootModel | None = None
+        self.placed_angle = 0.0
+        self.history: list[tuple[float, float, float, float]] = []   # angle, v load, h load, step
+        self.diverged: str | None = None
+
+    def reset(self) -> None:
+        self._reset()
+
+    def _require(self, call: str, *phases: Phase) -> None:
+        if self.phase not in phases:
+            allowed = " or ".join(p.name.lower() for p in phases)
+            raise FmiError(f"{call}: not allowed in the {self.phase.name.lower()} state (only {allowed})")
+
+    def setup_experiment(self, tolerance_defined, tolerance, start_time, stop_time_defined, stop_time) -> None:
+        self._require("fmi2SetupExperiment", Phase.INSTANTIATED)
+        if not math.isfinite(start_time):
+            raise FmiError(f"fmi2SetupExperiment: startTime = {start_time!r}: expected a finite number")
+        if stop_time_defined and not (math.isfinite(stop_time) and stop_time >= start_time):
+            raise FmiError(f"fmi2SetupExperiment: stopTime = {stop_time!r}: expected a finite number "
+                           f">= startTime = {start_time!r}")
+        self.start_time_s = float(start_time)
+
+    def enter_initialization_mode(self) -> None:
+        self._require("fmi2EnterInitializationMode", Phase.INSTANTIATED)
+        self.phase = Phase.INITIALIZATION
+
+    def exit_initialization_mode(self) -> None:
+        self._require("fmi2ExitInitializationMode", Phase.INITIALIZATION)
+        model = self._build_model()
+        model.place(self.values["pylon_angle"])
+        sensors = model.sensors()
+        missing = [k for k in _DEFLECTION_KEYS if k not in sensors.deflection_m]
+        if missing:
+            raise FmiError(f"fmi2ExitInitializationMode: design {model.design.name!r} lacks the markers "
+                           "TibiaUpFront, FootBack, FootMid and FootFront that the deflection outputs need")
+        self.model, self.placed_angle, self.history, self.diverged = model, self.values["pylon_angle"], [], None
+        self._publish(sensors)
+        self.phase = Phase.STEP
+
+    def _model_arguments(self) -> dict:
+        values = self.values
+        arguments = {"young_modulus_Pa": values["young_modulus"], "damping_Nms_per_rad": values["damping"],
+                     "pylon": "servo",
+                     "physics_step_s": None if values["physics_step"] == 0.0 else values["physics_step"]}
+        if "fidelity" in values and _takes_fidelity():
+            arguments["fidelity"] = values["fidelity"]
+        return arguments
+
+    def _build_model(self) -> FootModel:
+        values = self.values
+        try:
+            model = FootModel(values["design"], **self._model_arguments())
+        except (ValueError, TypeError, OSError) as exc:
+            described = ", ".join(f"{name} = {values[name]!r}" for name in
+                                  ("design", "young_modulus", "damping", "physics_step", "fidelity")
+                                  if name in values)
+            raise FmiError(f"fmi2ExitInitializationMode: cannot build the foot model from the parameters "
+                           f"{described}: {exc}") from None
+        limit = model.stability.stable_step_limit_s
+        if model.physics_step_s > limit:
+            self._log(Status.WARNING, "logStatusWarning",
+                      f"physics_step = {model.physics_step_s:g} s is above the stability limit "
+                      f"2/omega_max = {limit:g} s: the simulation will likely diverge")
+        return model
+
+    def do_step(self, current_time: float, step_size: float) -> None:
+        self._require("fmi2DoStep", Phase.STEP)
+        if self.diverged is not None:
+            raise FmiError(f"fmi2DoStep: the simulation diverged earlier ({self.diverged}); restore an "
+                           "earlier FMU state or reset the FMU")
+        if not (math.isfinite(step_size) and step_size > 0.0):
+            raise FmiError(f"fmi2DoStep: communicationStepSize = {step_size!r}: must be a finite number > 0")
+        now = self.time_s
+        if not (math.isfinite(current_time) and abs(current_time - now) <= 1e-9 * max(1.0, abs(now))):
+            raise FmiError(f"fmi2DoStep: currentCommunicationPoint = {current_time!r} s, but the FMU is at "
+                           f"{now!r} s: it steps only forward from where it is (to go back, restore a "
+                           "saved FMU state)")
+        inputs = (self.values["pylon_angle"], self.values["vertical_load"], self.values["horizontal_load"])
+        try:
+            sensors = self._advance(self.model, *inputs, step_size)
+        except SimulationDiverged as exc:
+            self.diverged = str(exc)
+            raise FmiError(f"fmi2DoStep: the simulation diverged ({exc}); outputs keep the values of "
+                           f"t = {now!r} s. Restore an earlier FMU state or reset the FMU.") from None
+        self.history.append((*inputs, float(step_size)))
+        self._publish(sensors)
+
+    @staticmethod
+    def _advance(model: FootModel, angle, vertical_load, horizontal_load, step_size):
+        model.set_pylon_angle(angle)
+        model.set_pylon_force((-horizontal_load, -vertical_load))
+        return model.step(step_size)
+
+    def terminate(self) -> None:
+        """Allowed in any state (so that a master may always terminate, then free)."""
+        self.phase = Phase.TERMINATED
+
+    @property
+    def time_s(self) -> float:
+        return self.start_time_s + (self.model.time_s if self.model is not None else 0.0)
+
+    def _publish(self, s) -> None:
+        """Copy the model's sensors to the output variables."""
+        out = self.values
+        out["grf_vertical"], out["grf_horizontal"] = s.grf_vertical_N, s.grf_horizontal_N
+        out["ankle_x"], out["ankle_y"] = float(s.ankle_m[0]), float(s.ankle_m[1])
+        out["cop_x"] = s.cop_x_m if s.cop_x_m is not None else out["ankle_x"]
+        out["in_contact"] = bool(s.in_contact)
+        for key in _DEFLECTION_KEYS:
+            out[f"deflection_{key}"] = s.deflection_m[key]
+        out["pylon_moment"] = s.pylon_moment_Nm
+
+    # -------------------------------------------------------------- variables
+    def _variables(self, call: str, kind: str, refs) -> list:
+        found = []
+        for vr in refs:
+            var = BY_VR.get(vr)
+            if var is None or var.type != kind:
+                names = ", ".join(f"{v.vr} ({v.name})" for v in BY_VR.values() if v.type == kind) or "none"
+                raise FmiError(f"{call}: unknown value reference {vr} for a {kind} variable "
+                               f"(the {kind} variables are {names})")
+            found.append(var)
+        return found
+
+    def get(self, kind: str, refs) -> list:
+        call = f"fmi2Get{kind}"
+        return [self.values[var.name] for var in self._variables(call, kind, refs)]
+
+    def set(self, kind: str, refs, values) -> None:
+        """Set all or nothing: every value is checked before any is taken."""
+        call = f"fmi2Set{kind}"
+        variables = self._variables(call, kind, refs)
+        checked = []
+        for var, value in zip(variables, values):
+            if var.causality == "output":
+                raise FmiError(f"{call}: {var.name} is an output; it cannot be set")
+            if var.causality == "parameter" and self.phase not in (Phase.INSTANTIATED, Phase.INITIALIZATION):
+                raise FmiError(f"{call}: parameter {var.name} is fixed: set it before "
+                               "fmi2ExitInitializationMode (or reset the FMU first)")
+            if var.causality == "input" and self.phase == Phase.TERMINATED:
+                raise FmiError(f"{call}: input {var.name} cannot be set after fmi2Terminate")
+            if kind == "Real":
+                value = float(value)
+                if not math.isfinite(value):
+                    raise FmiError(f"{call}: {var.causality} {var.name} = {value!r}: expected a finite number "
+                                   "(NaN and inf are not allowed); the value was not taken")
+                if var.name in ("young_modulus",) and value <= 0.0:
+                    raise FmiError(f"{call}: parameter young_modulus = {value!r} Pa: must be > 0")
+                if var.name in ("damping", "physics_step") and value < 0.0:
+                    raise FmiError(f"{call}: parameter {var.name} = {value!r} {var.unit}: must be >= 0")
+            elif kind == "String" and not value:
+                raise FmiError(f"{call}: parameter {var.name} = {value!r}: expected a non-empty string")
+            checked.append((var.name, value))
+        self.values.update(checked)
+
+    # ------------------------------------------------------------------ state
+    def get_state(self) -> bytes:
+        """The FMU state as bytes (see module doc): a JSON header and the step inputs as doubles."""
+        header = {"model": MODEL_NAME, "phase": int(self.phase), "start_time_s": self.start_time_s,
+                  "values": self.values, "placed_angle": self.placed_angle, "diverged": self.diverged,
+                  "steps": len(self.history)}
+        text = json.dumps(header, allow_nan=False).encode()
+        steps = struct.pack(f"<{4 * len(self.history)}d", *(x for row in self.history for x in row))
+        return STATE_MAGIC + struct.pack("<I", len(text)) + text + steps
+
+    def set_state(self, state: bytes) -> None:
+        """Restore a state from :meth:`get_state`, of this or of another instance; all or nothing."""
+        try:
+            if state[:len(STATE_MAGIC)] != STATE_MAGIC:
+                raise ValueError("it does not start with " + STATE_MAGIC.decode())
+            at = len(STATE_MAGIC)
+            (size,) = struct.unpack_from("<I", state, at)
+            header = json.loads(bytes(state[at + 4:at + 4 + size]))
+            n = int(header["steps"])
+            flat = struct.unpack_from(f"<{4 * n}d", state, at + 4 + size)
+            if len(state) != at + 4 + size + 32 * n:
+                raise ValueError(f"its length {len(state)} does not match its {n} steps")
+            history = [tuple(flat[4 * i:4 * i + 4]) for i in range(n)]
+            phase = Phase(header["phase"])
+            values = header["values"]
+            if set(values) != set(self.values):
+                raise ValueError("its variables are not this FMU's (built by another footenv version?)")
+        except (ValueError, KeyError, TypeError, struct.error) as exc:
+            raise FmiError(f"fmi2SetFMUstate: not a FootProsthesis FMU state: {exc}") from None
+        model = None
+        if phase in (Phase.STEP, Phase.TERMINATED):
+            saved = self.values
+            self.values = dict(values)
+            try:
+                model = self._build_model()
+            finally:
+                self.values = saved
+            model.place(header["placed_angle"])
+            for row in history:
+                self._advance(model, *row)
+        self.values, self.phase, self.model = dict(values), phase, model
+        self.start_time_s, self.placed_angle = float(header["start_time_s"]), float(header["placed_angle"])
+        self.history, self.diverged = history, header["diverged"]
+
+    # ----------------------------------------------------------------- status
+    def last_successful_time(self) -> float:
+        return self.time_s
+
+    def terminated(self) -> bool:
+        """fmi2Terminated: true once the simulation diverged (nothing more can be computed)."""
+        return self.diverged is not None

@@ -1,0 +1,189 @@
+"""The Python worker process behind the native FootProsthesis FMU library.
+
+``fmi2Instantiate`` starts ``<python> -E <resources>/footprosthesis_worker.py
+<socket fd> <instance name>``; that script checks the dependencies, puts the
+FMU's ``resources`` folder first on ``sys.path`` (so the footenv packed in the
+FMU is the one imported) and calls :func:`serve`. The worker then answers the
+library's requests on the socket until it is told to quit or the socket
+closes (the master process ended), one :class:`footenv.fmu.slave.FootSlave`
+per worker.
+
+Frames (native byte order, both directions): ``u32 length`` then the payload.
+A request payload is ``u8 op`` and the op's arguments; a reply payload is
+``u8 status``, ``u32 count`` log records (``u8 status``, ``u32 length``, UTF-8
+text) and the op's results. Arrays are ``u32 n`` then n items; strings are
+``u32 length`` then UTF-8 bytes. The op numbers are those of ``OP_*`` in
+``native/footprosthesis.c``.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import struct
+import sys
+import traceback
+
+from .slave import FmiError, FootSlave, Status
+
+HELLO, QUIT, SETUP, ENTER_INIT, EXIT_INIT, TERMINATE, RESET, DO_STEP = range(8)
+GET_REAL, SET_REAL, GET_INTEGER, SET_INTEGER, GET_BOOLEAN, SET_BOOLEAN, GET_STRING, SET_STRING = range(8, 16)
+GET_STATE, SET_STATE, STATUS = 16, 17, 18
+
+_KIND = {GET_REAL: "Real", SET_REAL: "Real", GET_INTEGER: "Integer", SET_INTEGER: "Integer",
+         GET_BOOLEAN: "Boolean", SET_BOOLEAN: "Boolean", GET_STRING: "String", SET_STRING: "String"}
+
+
+class _Reader:
+    def __init__(self, data: bytes):
+        self.data, self.at = memoryview(data), 0
+
+    def take(self, fmt: str):
+        values = struct.unpack_from(fmt, self.data, self.at)
+        self.at += struct.calcsize(fmt)
+        return values
+
+    def u32(self) -> int:
+        return self.take("=I")[0]
+
+    def array(self, code: str) -> list:
+        n = self.u32()
+        return list(self.take(f"={n}{code}")) if n else []
+
+    def text(self) -> str:
+        n = self.u32()
+        raw = bytes(self.data[self.at:self.at + n])
+        self.at += n
+        return raw.decode("utf-8", errors="replace")
+
+    def blob(self) -> bytes:
+        n = self.u32()
+        raw = bytes(self.data[self.at:self.at + n])
+        self.at += n
+        return raw
+
+
+def _text(value: str) -> bytes:
+    raw = value.encode("utf-8")
+    return struct.pack("=I", len(raw)) + raw
+
+
+class Channel:
+    """Framed messages on a connected stream socket."""
+
+    def __init__(self, sock: socket.socket):
+        self.sock = sock
+
+    def receive(self) -> bytes | None:
+        head = self._exactly(4)
+        if head is None:
+            return None
+        (size,) = struct.unpack("=I", head)
+        return self._exactly(size) if size else b""
+
+    def _exactly(self, size: int) -> bytes | None:
+        chunks, left = [], size
+        while left:
+            chunk = self.sock.recv(min(left, 1 << 20))
+            if not chunk:
+                return None
+            chunks.append(chunk)
+            left -= len(chunk)
+        return b"".join(chunks)
+
+    def reply(self, status: int, logs, body: bytes = b"") -> None:
+        parts = [struct.pack("=BI", int(status), len(logs))]
+        for level, message in logs:
+            parts.append(struct.pack("=B", int(level)) + _text(message))
+        parts.append(body)
+        payload = b"".join(parts)
+        self.sock.sendall(struct.pack("=I", len(payload)) + payload)
+
+
+def _handle(slave: FootSlave, op: int, r: _Reader) -> bytes:
+    """Carry out one request; returns the result bytes or raises FmiError."""
+    if op == SETUP:
+        tolerance_defined, tolerance, start, stop_defined, stop = r.take("=idd id")
+        slave.setup_experiment(bool(tolerance_defined), tolerance, start, bool(stop_defined), stop)
+    elif op == ENTER_INIT:
+        slave.enter_initialization_mode()
+    elif op == EXIT_INIT:
+        slave.exit_initialization_mode()
+    elif op == TERMINATE:
+        slave.terminate()
+    elif op == RESET:
+        slave.reset()
+    elif op == DO_STEP:
+        t, h, _no_set_prior = r.take("=ddi")
+        slave.do_step(t, h)
+    elif op in (GET_REAL, GET_INTEGER, GET_BOOLEAN, GET_STRING):
+        kind = _KIND[op]
+        values = slave.get(kind, r.array("I"))
+        if kind == "Real":
+            return struct.pack(f"={len(values)}d", *values)
+        if kind == "String":
+            return b"".join(_text(value) for value in values)
+        return struct.pack(f"={len(values)}i", *(int(value) for value in values))
+    elif op in (SET_REAL, SET_INTEGER, SET_BOOLEAN, SET_STRING):
+        kind = _KIND[op]
+        refs = r.array("I")
+        if kind == "Real":
+            values = list(r.take(f"={len(refs)}d"))
+        elif kind == "String":
+            values = [r.text() for _ in refs]
+        else:
+            values = list(r.take(f"={len(refs)}i"))
+            if kind == "Boolean":
+                values = [bool(value) for value in values]
+        slave.set(kind, refs, values)
+    elif op == GET_STATE:
+        state = slave.get_state()
+        return struct.pack("=I", len(state)) + state
+    elif op == SET_STATE:
+        slave.set_state(r.blob())
+    elif op == STATUS:
+        return struct.pack("=di", slave.last_successful_time(), int(slave.terminated()))
+    else:
+        raise FmiError(f"the worker got an unknown request {op}", Status.ERROR)
+    return b""
+
+
+def serve(fd: int, instance_name: str) -> int:
+    """Answer requests on the socket ``fd`` until QUIT or end of file; returns the exit code."""
+    channel = Channel(socket.socket(fileno=fd))
+    logs: list[tuple[int, str]] = []
+    slave = FootSlave(instance_name, log=lambda status, category, message: logs.append((status, message)))
+    import footenv
+
+    channel.reply(Status.OK, [], _text(f"footenv {footenv.__version__} in {footenv.__file__}, "
+                                       f"Python {sys.version.split()[0]} ({sys.executable})"))
+    while True:
+        payload = channel.receive()
+        if payload is None:
+            return 0
+        r = _Reader(payload)
+        (op,) = r.take("=B")
+        if op == QUIT:
+            channel.reply(Status.OK, [])
+            return 0
+        logs.clear()
+        try:
+            body, status = _handle(slave, op, r), Status.OK
+        except FmiError as exc:
+            body, status = b"", exc.status
+            logs.append((status, str(exc)))
+        except Exception as exc:   # a bug in the model or here: report it, keep serving
+            body, status = b"", Status.ERROR
+            logs.append((status, f"unexpected {type(exc).__name__}: {exc}\n{traceback.format_exc()}"))
+        if status == Status.OK and any(level == Status.WARNING for level, _ in logs):
+            status = Status.WARNING
+        channel.reply(status, list(logs), body)
+
+
+# What the worker's interpreter needs (checked by the FMU's entry script before any import)
+REQUIREMENTS = {"numpy": "numpy>=1.24", "scipy": "scipy>=1.10", "pymunk": "pymunk>=7"}
+
+
+if __name__ == "__main__":
+    os.write(2, b"footenv.fmu.worker is started by the FootProsthesis FMU library, not by hand\n")
+    sys.exit(2)

@@ -1,0 +1,271 @@
+"""The FootProsthesis FMU under a small C master (tests/fmu_master/master.c, compiled here
+with the system compiler) started from an empty environment (env -i): a stance against
+the direct FootModel run, 20 clean runs, FMI status codes, FMU state save/restore,
+resource URI forms and a worker that dies. Short stances only."""
+
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import zipfile
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from footenv.fmu.interface import BY_NAME
+from footenv.model import FootModel
+from footenv.protocols.replay import DEFAULT_BODY_WEIGHT_N, pylon_load_N
+from footenv.stance import load_stance
+
+COMPILER = shutil.which(os.environ.get("CC") or "gcc") or shutil.which("cc")
+if COMPILER is None:
+    pytest.skip("no C compiler (gcc or cc): neither the FMU's library nor the C master can be built",
+                allow_module_level=True)
+
+MASTER_SOURCE = Path(__file__).parent / "fmu_master" / "master.c"
+OUTPUTS = ("grf_vertical", "grf_horizontal", "cop_x", "deflection_back", "deflection_mid", "deflection_front",
+           "pylon_moment", "ankle_x", "ankle_y")
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+VR = {name: var.vr for name, var in BY_NAME.items()}
+STEP_S = 0.01
+
+
+@pytest.fixture(scope="module")
+def fmu(tmp_path_factory):
+    """The built FMU, unpacked into a folder whose name has a space; its library, GUID and folder."""
+    from footenv.fmu.build import build_fmu
+    base = tmp_path_factory.mktemp("native")
+    path = build_fmu(base / "FootProsthesis.fmu")
+    folder = base / "unpacked foot"
+    zipfile.ZipFile(path).extractall(folder)
+    guid = re.search(r'guid="([^"]+)"', (folder / "modelDescription.xml").read_text()).group(1)
+    return {"library": folder / "binaries" / "linux64" / "FootProsthesis.so", "guid": guid, "folder": folder}
+
+
+@pytest.fixture(scope="module")
+def master(tmp_path_factory):
+    exe = tmp_path_factory.mktemp("master") / "master"
+    subprocess.run([COMPILER, "-std=gnu11", "-O2", "-Wall", "-Wextra", "-Werror", "-o", str(exe),
+                    str(MASTER_SOURCE), "-ldl"], check=True, capture_output=True, text=True)
+    return exe
+
+
+def run_master(master, fmu, script, env=None, timeout=120):
+    """Run a script through the C master from an empty environment (env -i)."""
+    return subprocess.run(["env", "-i"] + [f"{k}={v}" for k, v in (env or {}).items()]
+                          + [str(master), str(fmu["library"]), fmu["guid"]],
+                          input=script, capture_output=True, text=True, timeout=timeout)
+
+
+def uri(folder: Path) -> str:
+    return (folder / "resources").as_uri()
+
+
+def transcript(stdout):
+    """[(reply, log lines printed during that call)], one per script line."""
+    calls, logs = [], []
+    for line in stdout.splitlines():
+        if line.startswith("log "):
+            logs.append(line)
+        else:
+            calls.append((line, logs))
+            logs = []
+    return calls
+
+
+def replies(stdout, command):
+    return [line.split()[1:] for line in stdout.splitlines() if line.split()[0] == command]
+
+
+def stance_script(fmu, n_steps, logging=0, extra=""):
+    """Instantiate, initialise and drive the FMU over the reference stance's first n_steps
+    steps (loads and pylon angle held over each step), reading the outputs after each."""
+    stance = load_stance()
+    lines = [f"inst foot {uri(fmu['folder'])} {logging}", "setup 0", "enter",
+             f"setr 1 {VR['pylon_angle']} {stance.interpolate(0.0)['pylon_angle_rad']!r}", "exit"]
+    outputs = " ".join(str(VR[n]) for n in OUTPUTS)
+    for k in range(n_steps):
+        t = k * STEP_S
+        fx, fy = pylon_load_N(stance, t, DEFAULT_BODY_WEIGHT_N)
+        angle = stance.interpolate(t)["pylon_angle_rad"]
+        lines += [f"setr 3 {VR['pylon_angle']} {VR['vertical_load']} {VR['horizontal_load']} "
+                  f"{angle!r} {-fy!r} {-fx!r}", f"step {t!r} {STEP_S!r}", f"getr {len(OUTPUTS)} {outputs}"]
+    lines += [extra, "term", "free"]
+    return "\n".join(lines) + "\n"
+
+
+def direct_stance(n_steps):
+    stance = load_stance()
+    model = FootModel("variflex", pylon="servo")
+    model.place(stance.interpolate(0.0)["pylon_angle_rad"])
+    rows = []
+    for k in range(n_steps):
+        t = k * STEP_S
+        model.set_pylon_angle(stance.interpolate(t)["pylon_angle_rad"])
+        model.set_pylon_force(pylon_load_N(stance, t, DEFAULT_BODY_WEIGHT_N))
+        s = model.step(STEP_S)
+        rows.append([s.grf_vertical_N, s.grf_horizontal_N, s.cop_x_m if s.cop_x_m is not None else s.ankle_m[0],
+                     s.deflection_m["back"], s.deflection_m["mid"], s.deflection_m["front"], s.pylon_moment_Nm,
+                     s.ankle_m[0], s.ankle_m[1]])
+    return np.array(rows)
+
+
+def test_stance_from_an_empty_environment_matches_the_direct_model(master, fmu):
+    """env -i and nothing else: the library starts its worker with the recorded interpreter,
+    the stance gives the direct FootModel run's numbers, and the master exits with 0."""
+    n = 15
+    run = run_master(master, fmu, stance_script(fmu, n))
+    assert run.returncode == 0, run.stdout + run.stderr
+    steps = replies(run.stdout, "step")
+    assert steps == [["0"]] * n, run.stdout
+    got = np.array([[float(x) for x in r[1:]] for r in replies(run.stdout, "getr")])
+    direct = direct_stance(n)
+    relative = np.abs(got - direct) / np.maximum(np.abs(direct).max(axis=0), 1e-300)
+    assert relative.max() <= 1e-9, relative.max(axis=0)
+    assert got[-1, 0] > 100.0                        # the foot is loaded: vertical GRF
+    assert run.stderr == ""
+
+
+def test_twenty_runs_of_the_c_master_all_exit_cleanly(master, fmu):
+    """Instantiate, a short stance, terminate, free, process exit: 20 runs, all rc 0, all alike."""
+    script = stance_script(fmu, 3)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        runs = list(pool.map(lambda _: run_master(master, fmu, script), range(20)))
+    assert [run.returncode for run in runs] == [0] * 20, [run.stderr for run in runs if run.returncode]
+    assert len({run.stdout for run in runs}) == 1
+    assert "getr 0" in runs[0].stdout and not any(run.stderr for run in runs)
+
+
+# (script line, expected status, words the message must contain); one instance throughout
+ERROR_CASES = [
+    (f"setr 1 {VR['vertical_load']} nan", ERROR, ("vertical_load = nan", "not taken")),
+    (f"setr 1 {VR['pylon_angle']} inf", ERROR, ("pylon_angle = inf",)),
+    (f"setr 1 999 1.0", ERROR, ("unknown value reference 999",)),
+    (f"setr 1 {VR['grf_vertical']} 1.0", ERROR, ("grf_vertical is an output",)),
+    (f"setr 1 {VR['young_modulus']} 3e10", ERROR, ("young_modulus is fixed",)),
+    (f"setb 1 {VR['in_contact']} 1", ERROR, ("in_contact is an output",)),
+    (f"geti 1 {VR['pylon_angle']}", ERROR, ("unknown value reference",)),
+    (f"step 0.5 {STEP_S}", ERROR, ("steps only forward",)),
+    ("step 0 -0.01", ERROR, ("communicationStepSize = -0.01",)),
+    ("step 0 nan", ERROR, ("communicationStepSize = nan",)),
+    ("setup 1", ERROR, ("not allowed in the step state",)),
+    ("enter", ERROR, ("not allowed in the step state",)),
+    ("restore 5", ERROR, ("not an FMU state",)),
+]
+
+
+def test_bad_calls_are_errors_with_messages_and_the_instance_goes_on(master, fmu):
+    """Each bad call returns fmi2Error (not fmi2Fatal) with a message; afterwards the same
+    instance still steps, then terminates and frees."""
+    lines = [f"inst foot {uri(fmu['folder'])} 0", "setup 0", "enter", "exit"]
+    for line, _, _ in ERROR_CASES:
+        lines += [line, f"step 0 {STEP_S}", "reset", "setup 0", "enter", "exit"]
+    lines += [f"setr 1 {VR['vertical_load']} 500", f"step 0 {STEP_S}", f"getb 1 {VR['in_contact']}", "term", "free"]
+    run = run_master(master, fmu, "\n".join(lines) + "\n")
+    assert run.returncode == 0, run.stderr
+    calls = transcript(run.stdout)
+    assert len(calls) == len(lines)
+    for k, (line, status, words) in enumerate(ERROR_CASES):
+        at = 4 + 6 * k
+        reply, logs = calls[at]
+        assert reply.split()[1] == str(status), (line, reply)
+        assert len(logs) == 1 and logs[0].startswith(f"log {status} logStatusError"), (line, logs)
+        assert all(word in logs[0] for word in words), (line, logs)
+        assert logs[0].split(" ", 3)[3] in run.stderr     # logging off: also on stderr
+        assert calls[at + 1] == ("step 0", []), (line, calls[at + 1])    # the instance goes on
+    assert replies(run.stdout, "getb")[-1] == ["0", "1"]
+
+
+def test_state_saved_and_restored_repeats_the_run_bit_for_bit(master, fmu, tmp_path):
+    """Save at t = 50 ms, run on 50 ms, restore, run again: bit-identical outputs; the
+    serialised state, deserialised and restored in a fresh instance, gives them too."""
+    state_file = tmp_path / "state.bin"
+    stance = load_stance()
+    outputs = " ".join(str(VR[n]) for n in OUTPUTS)
+
+    def steps(first, last):
+        lines = []
+        for k in range(first, last):
+            t = k * STEP_S
+            fx, fy = pylon_load_N(stance, t, DEFAULT_BODY_WEIGHT_N)
+            angle = stance.interpolate(t)["pylon_angle_rad"]
+            lines += [f"setr 3 {VR['pylon_angle']} {VR['vertical_load']} {VR['horizontal_load']} "
+                      f"{angle!r} {-fy!r} {-fx!r}", f"step {t!r} {STEP_S!r}", f"getr {len(OUTPUTS)} {outputs}",
+                      f"getb 1 {VR['in_contact']}"]
+        return lines
+
+    lines = [f"inst a {uri(fmu['folder'])} 0", "setup 0", "enter",
+             f"setr 1 {VR['pylon_angle']} {stance.interpolate(0.0)['pylon_angle_rad']!r}", "exit"]
+    lines += steps(0, 5) + ["save 0", f"serialize 0 {state_file}", "# first"] + steps(5, 10)
+    lines += ["restore 0", "# again"] + steps(5, 10)
+    lines += [f"inst b {uri(fmu['folder'])} 0", f"deserialize {state_file} 1", "restore 1", "lasttime",
+              "# fresh"] + steps(5, 10)
+    lines += ["freestate 1", "use 0", "freestate 0"]
+    run = run_master(master, fmu, "\n".join(lines) + "\n")
+    assert run.returncode == 0, run.stderr
+    text = run.stdout
+    first = text.split("serialize")[1].split("restore 0")[0]
+    again = text.split("restore 0")[1].split("inst ok")[0]
+    fresh = text.split("lasttime")[1].split("freestate")[0]
+    values = lambda part: [l for l in part.splitlines() if l.startswith(("getr", "getb", "step"))]
+    assert len(values(first)) == 15 and values(first) == values(again) == values(fresh)
+    assert all(l.split()[1] == "0" for l in values(first))
+    (status, last_time), = replies(text, "lasttime")
+    assert status == "0" and float(last_time) == pytest.approx(5 * STEP_S, abs=1e-12)
+    assert replies(text, "serialize")[0][0] == "0" and state_file.stat().st_size > 100
+    assert all(r == ["0"] for r in replies(text, "restore") + replies(text, "deserialize"))
+
+
+@pytest.mark.parametrize("form", ["file:/{p}", "file:///{p}", "file://localhost/{p}",
+                                  "file:/{p}/", "file:///{p}/", "file://localhost/{p}/",
+                                  "file:///{q}", "file:///{q}/", "file://localhost/{q}"])
+def test_resource_uri_forms(master, fmu, form):
+    """RFC 8089 local forms, with and without a trailing slash, with the folder's space
+    written as a space ({p}) or as %20 ({q})."""
+    path = str(fmu["folder"] / "resources").lstrip("/")
+    location = form.format(p=path, q=path.replace(" ", "%20"))
+    run = run_master(master, fmu, f"inst foot {location} 0\nsetup 0\nenter\nexit\nstep 0 0.001\nfree\n")
+    assert run.returncode == 0 and run.stdout.splitlines()[:5] == \
+        ["inst ok", "setup 0", "enter 0", "exit 0", "step 0"], run.stdout + run.stderr
+
+
+@pytest.mark.parametrize("location, words", [
+    ("http://example.org/r", "not absolute"),
+    ("file://otherhost/tmp/r", "host is not empty or localhost"),
+    ("file:///no/such/folder", "has no footprosthesis_worker.py"),
+])
+def test_bad_resource_uri_fails_instantiation_with_a_message(master, fmu, location, words):
+    run = run_master(master, fmu, f"inst foot {location} 0\n")
+    assert run.returncode == 0 and "inst null" in run.stdout
+    assert words in run.stdout and words in run.stderr
+
+
+def test_a_worker_that_dies_makes_the_instance_fatal_but_not_the_master(master, fmu):
+    """Kill the worker mid-run: the next call is fmi2Fatal with a message, freeing the
+    instance is safe, and the master exits with 0."""
+    proc = subprocess.Popen(["env", "-i", str(master), str(fmu["library"]), fmu["guid"]], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdin.write(f"inst foot {uri(fmu['folder'])} 1\nsetup 0\nenter\nexit\n")
+    proc.stdin.flush()
+    started = proc.stdout.readline()
+    pid = int(re.search(r"Python worker (\d+) started", started).group(1))
+    assert proc.stdout.readline().strip() == "inst ok"
+    os.kill(pid, signal.SIGKILL)
+    out, err = proc.communicate(f"step 0 {STEP_S}\ngetr 1 {VR['grf_vertical']}\nterm\nfree\n", timeout=60)
+    assert proc.returncode == 0, err
+    assert "step 4" in out and "getr 4" in out and "term 4" in out
+    assert "killed by signal 9" in out
+
+
+def test_unknown_guid_and_missing_interpreter_fail_with_messages(master, fmu):
+    wrong = dict(fmu, guid="{00000000-0000-0000-0000-000000000000}")
+    run = run_master(master, wrong, f"inst foot {uri(fmu['folder'])} 0\n")
+    assert "inst null" in run.stdout and "is not this FMU's" in run.stdout
+    run = run_master(master, fmu, f"inst foot {uri(fmu['folder'])} 0\n",
+                     env={"FOOTENV_FMU_PYTHON": "/no/such/python"})
+    assert "inst null" in run.stdout and run.returncode == 0
+    assert "cannot start the Python interpreter /no/such/python" in run.stderr
