@@ -17,6 +17,10 @@ masses kilograms, stiffness-related values SI. Fields:
     named ``sr1``, ``sr2``, ... in lamina order (the keel first), as in the thesis.
 ``rigid_segments``
     Segments joined rigidly to their proximal neighbour (``sr1`` to the base).
+    The thesis can be read two ways for the pylon end of the keel
+    (:meth:`Design.with_rigid_pylon_segments`): its quasi-static script starts the
+    joint stiffnesses at k4, so sr1–sr3 are rigid (the shipped foot), while its
+    gait script also defines k2 and k3, so only sr1 is rigid (appendix scripts).
 ``junction`` (optional)
     ``shared``: pairs ``[keel_segment, heel_segment]`` that lie on top of each
     other (the heel's first segments, in order); ``welds``: pairs merged into one
@@ -154,6 +158,26 @@ class Design:
                 for key in ("width_m", "thickness_m"):
                     lam[key] = _resample_profile(lam[key], lam["segments"])
         return design_from_dict(raw, source=self.source)
+
+    def with_rigid_pylon_segments(self, count: int) -> "Design":
+        """A copy whose first ``count`` segments of the first lamina (from the pylon)
+        are rigid and the rest of that lamina's pylon end is jointed; other rigid
+        segments are kept. The thesis' two readings are ``count = 3`` (sr1–sr3, its
+        quasi-static script, the shipped foot) and ``count = 1`` (its gait script)."""
+        n_first = self.laminas[0].segments
+        count = v.positive_int("count", count)
+        if count > n_first:
+            raise ValueError(f"count = {count}: must be <= {n_first}, the segments of lamina "
+                             f"{self.laminas[0].name!r}")
+        leading = set()
+        for i in range(1, n_first + 1):          # the run of rigid segments from the pylon
+            if f"sr{i}" not in self.rigid_segments:
+                break
+            leading.add(f"sr{i}")
+        others = [s for s in self.rigid_segments if s not in leading]
+        raw = self.to_dict()
+        raw["rigid_segments"] = [f"sr{i}" for i in range(1, count + 1)] + others
+        return design_from_dict(raw, source=f"{self.source} with {count} rigid pylon segment(s)")
 
     def to_dict(self) -> dict[str, Any]:
         return {

@@ -56,8 +56,7 @@ def plot_replay(result, path) -> Path:
         cx, cy = np.array(result.ros["center_m"]) * 1e3
         r = result.ros["radius_m"] * 1e3
         a = np.linspace(0, 2 * np.pi, 400)
-        ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", lw=0.8,
-                label=f"Pratt fit, R = {r / 10:.1f} cm")
+        ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", lw=0.8, label=_ros_label(result.ros))
         ax.set_xlim(pts[:, 0].min() - 40, pts[:, 0].max() + 40)
         ax.set_ylim(pts[:, 1].min() - 40, pts[:, 1].max() + 40)
         ax.set_aspect("equal")
@@ -67,6 +66,18 @@ def plot_replay(result, path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _ros_label(ros: dict) -> str:
+    """Radius, centre, arc, residual and window of a roll-over fit, for a legend."""
+    cx, cy = np.array(ros["center_m"]) * 1e3
+    text = (f"R = {ros['radius_m'] * 100:.1f} cm, centre ({cx:.0f}, {cy:.0f}) mm, "
+            f"arc {ros.get('arc_length_m', 0.0) * 1e3:.0f} mm, RMS residual {ros['rms_residual_m'] * 1e3:.2f} mm")
+    w = ros.get("window")
+    if w:
+        text += (f"\nwindow {w['start_time_s']:.2f}-{w['end_time_s']:.2f} s ({w['points']} points; "
+                 f"load > {w['load_threshold_bw']:g} BW, COP progressing > {w['progression_tolerance_m'] * 1e3:.1f} mm)")
+    return text
 
 
 def animate_replay(result, path, fps: int = 20) -> Path:
@@ -115,7 +126,7 @@ def plot_ros(points, path, mode: str = "contact", synthetic: bool = True) -> Pat
         r = p.radius_m * 1e3
         ax.plot(pts[:, 0], pts[:, 1], ".", color=f"C{i}", ms=4)
         ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", color=f"C{i}", lw=0.8,
-                label=f"E = {p.young_modulus_Pa / 1e9:g} GPa: R = {r / 10:.1f} cm")
+                label=f"E = {p.young_modulus_Pa / 1e9:g} GPa: " + _ros_label(p.to_dict()))
         lo = np.minimum(lo, pts.min(axis=0))
         hi = np.maximum(hi, pts.max(axis=0))
     ax.set_xlim(lo[0] - 30, hi[0] + 30)

@@ -127,3 +127,26 @@ def test_a_double_weld_locks_the_two_welded_pairs_into_one_body():
     assert g.segment("sr11").body == g.segment("sr12").body == g.segment("sr18").body
     g.tree_order()                       # still a tree of hinges
     assert len(g.joints) == len(build_geometry(d).joints) - 2
+
+
+def test_rigid_pylon_segments_the_thesis_two_readings():
+    """sr1-sr3 rigid (the thesis' quasi-static script, shipped) or only sr1 (its gait
+    script): the second adds joints j2 and j3, whose small-load compliance at the toe is
+    Σ (x_tip − x_j)² / k_j for a vertical tip load (linear clamped chain)."""
+    from footenv.statics import solve_static
+    d = load_design("variflex")
+    assert d.rigid_segments == ("sr1", "sr2", "sr3")
+    one = d.with_rigid_pylon_segments(1)
+    assert one.rigid_segments == ("sr1",)
+    assert d.with_rigid_pylon_segments(3) == d
+    g3, g1 = build_geometry(d), build_geometry(one)
+    added = [j for j in g1.joints if j.name not in {k.name for k in g3.joints}]
+    assert [j.name for j in added] == ["j2", "j3"]
+    force = 1.0                                            # small: the linear limit
+    tip = g3.segment("sr16").b
+    dy = [solve_static(g, [("sr16", tuple(tip), (0.0, force))]).point(g.segment("sr16").body, tip)[1] - tip[1]
+          for g in (g3, g1)]
+    expected = force * sum((tip[0] - j.anchor_m[0]) ** 2 / j.stiffness_Nm_per_rad for j in added)
+    assert dy[1] - dy[0] == pytest.approx(expected, rel=0.01)
+    with pytest.raises(ValueError, match="count = 17: must be <= 16"):
+        d.with_rigid_pylon_segments(17)

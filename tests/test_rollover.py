@@ -242,3 +242,78 @@ def test_pratt_fit_matches_constrained_least_squares_on_noisy_data():
     assert fit.radius_m == pytest.approx(expected_radius, rel=1e-9)
     assert fit.center_x_m == pytest.approx(-b / (2 * a), abs=1e-9)
     assert fit.center_y_m == pytest.approx(-c / (2 * a), abs=1e-9)
+
+
+# ----------------------------------------------- the stated method (window)
+from footenv.analysis.rollover import rollover_by_window, rollover_window  # noqa: E402
+
+
+def test_window_drops_the_stationary_heel_and_toe_runs_and_the_unloaded_ends():
+    t = np.linspace(0.0, 1.0, 101)
+    load = np.where((t > 0.1) & (t < 0.9), 0.8, 0.05)               # loaded 0.11 .. 0.89 s
+    cop = np.clip((t - 0.3) / 0.4, 0.0, 1.0) * 0.25 - 0.05          # heel still until 0.3 s, toe still after 0.7 s
+    w = rollover_window(t, cop, load, foot_length_m=0.25)
+    assert w.progression_tolerance_m == pytest.approx(0.005)          # 2 % of the foot length
+    # the window starts at the last heel sample within 5 mm of the start, ends at the first toe sample
+    assert w.start_time_s == pytest.approx(0.30, abs=0.011) and w.end_time_s == pytest.approx(0.70, abs=0.011)
+    assert w.dropped_heel_points > 15 and w.dropped_toe_points > 15
+    assert np.all(load[w.start:w.end + 1] > 0.2)
+    with pytest.raises(ValueError, match="loaded samples"):
+        rollover_window(t, cop, np.zeros_like(t), foot_length_m=0.25)
+
+
+def test_rocker_on_the_ground_arc_and_window_from_its_rolling():
+    """A wheel of radius R rolling on the ground with the shank fixed to it: the window
+    drops at most the first and last sample (within 5 mm of the ends), the fit returns R,
+    the centre at the ankle, and the arc R·Δθ over the window."""
+    radius = 0.4
+    theta = np.linspace(0.3, -0.3, 61)
+    t = np.linspace(0.0, 0.6, 61)
+    ankle_x, ankle_y = -radius * theta, np.full_like(theta, radius)     # no slip: centre at the ankle
+    cop_x = ankle_x.copy()
+    w = rollover_window(t, cop_x, np.ones_like(t), foot_length_m=0.25)
+    assert w.start <= 1 and w.end >= 59
+    shape = rollover_by_window(w, cop_x, 0.0, ankle_x, ankle_y, theta)
+    assert shape.fit.radius_m == pytest.approx(radius, rel=1e-9)
+    assert shape.fit.center_x_m == pytest.approx(0.0, abs=1e-9)
+    assert shape.arc_length_m == pytest.approx(radius * abs(theta[w.end] - theta[w.start]), rel=1e-9)
+    d = shape.to_dict()
+    assert {"radius_m", "center_m", "rms_residual_m", "arc_length_m", "window", "points_m"} <= set(d)
+
+
+def rocker_design(radius_m: float, segments: int = 40, span_deg: float = 70.0, thickness_m: float = 0.01):
+    """A rigid circular rocker: one lamina on an arc whose sole surface has radius ``radius_m``.
+
+    Every segment but the first is rigid to its neighbour; the first joins the pylon by
+    one joint, made stiff with a 100x modulus (the model needs at least one joint); under
+    a body-weight load it turns by less than 0.1 mrad.
+    """
+    from footenv.design import design_from_dict
+    mid = radius_m - thickness_m / 2                       # capsules of radius h/2 on the mid-line
+    phis = np.radians(np.linspace(-span_deg / 2, span_deg / 2, segments + 1))
+    poly = [[float(mid * np.sin(p)), float(radius_m - mid * np.cos(p))] for p in phis]
+    names = [f"sr{i}" for i in range(1, segments + 1)]
+    return design_from_dict({
+        "name": "rocker", "description": "rigid circular rocker (test)",
+        "material": {"young_modulus_Pa": 5.5e12, "density_kg_m3": 1800.0, "damping_Nms_per_rad": 0.01},
+        "laminas": [{"name": "keel", "polyline_m": poly, "segments": segments, "width_m": 0.05,
+                     "thickness_m": thickness_m}],
+        "rigid_segments": names[1:], "sole_segments": names,
+        "base": {"kind": "pylon", "axis_bottom_m": [0.0, 0.1], "axis_top_m": [0.0, 0.4], "mass_kg": 0.4,
+                 "ankle_m": [0.0, 0.1], "load_point_m": [0.0, 0.4]},
+        "markers": {"TibiaUpFront": {"on": "base", "position_m": [0.0, 0.35]},
+                    "FootBack": {"on": "keel", "arc_fraction": 0.1},
+                    "FootMid": {"on": "keel", "arc_fraction": 0.5},
+                    "FootFront": {"on": "keel", "arc_fraction": 0.9}},
+    })
+
+
+@pytest.mark.parametrize("radius", [0.25, 0.45])
+def test_rigid_rocker_rolled_in_contact_mode_returns_its_radius(radius):
+    """Known answer: a rigid circular rocker replayed through the shipped stance in contact
+    mode rolls on its arc, so the roll-over shape is that arc: radius within 2 %."""
+    from footenv.protocols.replay import replay
+    r = replay("contact", design=rocker_design(radius))
+    assert r.ros["radius_m"] == pytest.approx(radius, rel=0.02)
+    assert r.ros["rms_residual_m"] < 1e-3
+    assert r.ros["window"]["points"] > 50

@@ -263,3 +263,114 @@ def rollover_shape(cop_x_m, cop_y_m, ankle_x_m, ankle_y_m, pylon_angle_rad, mask
         keep = _apply_mask(mask, ros_x.size)
         ros_x, ros_y = ros_x[keep], ros_y[keep]
     return ros_x, ros_y, pratt_circle_fit(ros_x, ros_y)
+
+
+# ------------------------------------------------------------ stated method
+LOAD_THRESHOLD_BW = 0.2          # fraction of body weight: the loaded part of stance
+PROGRESSION_TOLERANCE = 0.02     # fraction of the foot length: a COP run shorter than this stands still
+
+
+@dataclass(frozen=True)
+class RolloverWindow:
+    """The samples a roll-over shape is fitted on: indices ``start`` .. ``end`` (inclusive).
+
+    Chosen after Hansen et al. (2004): the loaded part of stance (load above
+    ``load_threshold_bw``), from the last sample at which the COP still stands at
+    the heel to the first at which it has come to rest at the toe. A COP that
+    stays within ``progression_tolerance_m`` of where the loaded stance starts
+    (or ends) is standing still while the shank turns: in the shank frame such a
+    run is a stroke across the shape, not part of the rocker, and is dropped.
+    """
+
+    start: int
+    end: int
+    start_time_s: float
+    end_time_s: float
+    points: int
+    load_threshold_bw: float
+    progression_tolerance_m: float
+    dropped_heel_points: int
+    dropped_toe_points: int
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class RolloverShape:
+    """A roll-over shape by the stated method: its window, circle and arc (metres)."""
+
+    window: RolloverWindow
+    fit: CircleFit
+    arc_length_m: float            # along the fitted circle, between the window's extreme points
+    arc_angle_rad: float
+    points_m: tuple                # (x, y) in the shank frame, the window's samples
+
+    def to_dict(self) -> dict:
+        return {**self.fit.to_dict(), "arc_length_m": float(self.arc_length_m),
+                "arc_angle_rad": float(self.arc_angle_rad), "window": self.window.to_dict(),
+                "method": "Hansen et al. (2004): COP in the shank frame over the loaded, progressing "
+                          "part of stance; Pratt circle fit",
+                "points_m": [[float(a), float(b)] for a, b in self.points_m]}
+
+
+def rollover_window(time_s, cop_x_m, load_bw, *, foot_length_m: float,
+                    load_threshold_bw: float = LOAD_THRESHOLD_BW,
+                    progression_tolerance: float = PROGRESSION_TOLERANCE) -> RolloverWindow:
+    """The window of a roll-over fit (see :class:`RolloverWindow`).
+
+    ``cop_x_m``: the COP along the ground (lab frame) per sample, NaN or None
+    without contact; ``load_bw``: the vertical load per sample in body weights.
+    The longest run of loaded samples with a COP is taken; within it the heel run
+    (COP within ``progression_tolerance`` × ``foot_length_m`` of its first value)
+    and the toe run (within that of its last value) are dropped, keeping the
+    sample at which each run meets the rolling part.
+    """
+    t = _as_finite_1d("time_s", time_s)
+    cop = np.array([np.nan if c is None else float(c) for c in cop_x_m], dtype=float)
+    load = _as_finite_1d("load_bw", load_bw)
+    if not (t.size == cop.size == load.size):
+        raise ValueError(f"time_s, cop_x_m and load_bw must have the same length, got "
+                         f"{t.size}, {cop.size}, {load.size}")
+    length = float(foot_length_m)
+    if not length > 0.0:
+        raise ValueError(f"foot_length_m = {foot_length_m!r}: must be > 0")
+    loaded = np.isfinite(cop) & (load > load_threshold_bw)
+    best, run_start = (0, -1), None
+    for i, flag in enumerate(list(loaded) + [False]):
+        if flag and run_start is None:
+            run_start = i
+        elif not flag and run_start is not None:
+            if i - run_start > best[1] - best[0] + 1:
+                best = (run_start, i - 1)
+            run_start = None
+    first, last = best
+    if last - first + 1 < _MIN_CIRCLE_POINTS:
+        raise ValueError(f"only {max(0, last - first + 1)} loaded samples (load above "
+                         f"{load_threshold_bw:g} BW with a COP): a roll-over fit needs at least "
+                         f"{_MIN_CIRCLE_POINTS}")
+    tol = progression_tolerance * length
+    x = cop[first:last + 1]
+    moved = np.flatnonzero(np.abs(x - x[0]) > tol)
+    left = np.flatnonzero(np.abs(x - x[-1]) > tol)
+    start = first + (max(int(moved[0]) - 1, 0) if moved.size else 0)
+    end = first + (min(int(left[-1]) + 1, x.size - 1) if left.size else x.size - 1)
+    if end - start + 1 < _MIN_CIRCLE_POINTS:
+        raise ValueError(f"the COP progresses over only {end - start + 1} loaded samples: a roll-over "
+                         f"fit needs at least {_MIN_CIRCLE_POINTS}")
+    return RolloverWindow(int(start), int(end), float(t[start]), float(t[end]), int(end - start + 1),
+                          float(load_threshold_bw), float(tol), int(start - first), int(last - end))
+
+
+def rollover_by_window(window: RolloverWindow, cop_x_m, cop_y_m, ankle_x_m, ankle_y_m,
+                       pylon_angle_rad) -> RolloverShape:
+    """Roll-over shape over ``window``: Hansen transform of its samples, Pratt fit, arc."""
+    sl = slice(window.start, window.end + 1)
+    cop = np.array([np.nan if c is None else float(c) for c in cop_x_m], dtype=float)
+    pick = (lambda a: np.broadcast_to(np.asarray(a, dtype=float), cop.shape)[sl])
+    ros_x, ros_y = hansen_transform(cop[sl], pick(cop_y_m), pick(ankle_x_m), pick(ankle_y_m),
+                                    pick(pylon_angle_rad))
+    fit = pratt_circle_fit(ros_x, ros_y)
+    angles = np.unwrap(np.arctan2(ros_y - fit.center_y_m, ros_x - fit.center_x_m))
+    span = float(angles.max() - angles.min())
+    return RolloverShape(window, fit, fit.radius_m * span, span, tuple(zip(ros_x.tolist(), ros_y.tolist())))

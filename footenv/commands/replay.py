@@ -59,6 +59,10 @@ def run(args) -> int:
     if "cop_rmse_percent_foot" in m:
         print(f"  COP RMSE against the reference: {m['cop_rmse_percent_foot']:.2f} % of foot length")
     if result.ros:
-        print(f"  roll-over shape radius {result.ros['radius_m'] * 100:.1f} cm")
+        ros, w = result.ros, result.ros["window"]
+        print(f"  roll-over shape radius {ros['radius_m'] * 100:.1f} cm, centre "
+              f"({ros['center_m'][0] * 1e3:.1f}, {ros['center_m'][1] * 1e3:.1f}) mm, arc "
+              f"{ros['arc_length_m'] * 1e3:.0f} mm, RMS residual {ros['rms_residual_m'] * 1e3:.2f} mm; "
+              f"window {w['start_time_s']:.2f}-{w['end_time_s']:.2f} s ({w['points']} points)")
     print(f"  rocker effect shown: {m['rocker_effect']['shown']}")
     return 0

@@ -36,7 +36,9 @@ def run(args) -> int:
         from ..stance import load_stance
         plot_ros(points, args.plot, args.mode, synthetic=load_stance(args.data).synthetic)
     print(f"roll-over shape ({args.mode} replay)")
-    print(f"{'E [GPa]':>8}  {'radius [cm]':>11}  {'rms residual [mm]':>17}")
+    print(f"{'E [GPa]':>8}  {'radius [cm]':>11}  {'rms residual [mm]':>17}  {'arc [mm]':>8}  window [s]")
     for p in points:
-        print(f"{p.young_modulus_Pa / 1e9:>8.1f}  {p.radius_m * 100:>11.1f}  {p.rms_residual_m * 1e3:>17.2f}")
+        w = p.window
+        print(f"{p.young_modulus_Pa / 1e9:>8.1f}  {p.radius_m * 100:>11.1f}  {p.rms_residual_m * 1e3:>17.2f}  "
+              f"{p.arc_length_m * 1e3:>8.0f}  {w['start_time_s']:.2f}-{w['end_time_s']:.2f} ({w['points']} points)")
     return 0

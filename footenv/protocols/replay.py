@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.energy import energy_return
-from ..analysis.rollover import rollover_shape
+from ..analysis.rollover import rollover_by_window, rollover_window
 from ..model import FootModel, Sensors
 from ..stance import StanceData, load_stance, validate_body_weight
 from .. import validation as v
@@ -262,12 +262,17 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
     loaded = has_cop & (applied > 0.2 * result.body_weight_N)
     metrics = {}
     if loaded.sum() >= 3:
-        cop = np.array([c if c is not None else np.nan for c in result.cop_m])
         angle = np.array(result.pylon_angle_rad)
         ankle = np.array(result.ankle_m)
-        ros_x, ros_y, fit = rollover_shape(cop[loaded], model.ground_height_m, ankle[loaded, 0],
-                                           ankle[loaded, 1], angle[loaded])
-        result.ros = {**fit.to_dict(), "points_m": [[float(a), float(b)] for a, b in zip(ros_x, ros_y)]}
+        try:
+            window = rollover_window(result.time_s, result.cop_m, applied / result.body_weight_N,
+                                     foot_length_m=toe_x - heel_x)
+            shape = rollover_by_window(window, result.cop_m, model.ground_height_m, ankle[:, 0],
+                                       ankle[:, 1], angle)
+            result.ros = shape.to_dict()
+        except ValueError as exc:        # too few progressing samples: no shape, and why
+            result.ros = {}
+            metrics["ros_note"] = str(exc)
         cop_foot = np.array([c if c is not None else np.nan for c in result.cop_foot_m])
         err = cop_foot[loaded] - np.array(result.cop_reference_m)[loaded]
         metrics["cop_rmse_percent_foot"] = float(100 * np.sqrt(np.mean(err**2)) / (toe_x - heel_x))
@@ -320,6 +325,8 @@ class RosPoint:
     rms_residual_m: float
     points_m: list
     wall_time_s: float
+    arc_length_m: float = 0.0
+    window: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -339,7 +346,7 @@ def ros_vs_modulus(young_moduli_Pa=(55e9, 65e9, 75e9), mode: str = "contact", st
     for e in iterator:
         r = replay(mode, stance, young_modulus_Pa=e, **replay_kwargs)
         if not r.ros:
-            raise ValueError(f"E = {e:g} Pa: too few loaded samples to fit a roll-over shape")
+            raise ValueError(f"E = {e:g} Pa: no roll-over shape ({r.metrics.get('ros_note', 'too few loaded samples')})")
         out.append(RosPoint(e, r.ros["radius_m"], r.ros["center_m"], r.ros["rms_residual_m"],
-                            r.ros["points_m"], r.wall_time_s))
+                            r.ros["points_m"], r.wall_time_s, r.ros["arc_length_m"], r.ros["window"]))
     return out
