@@ -19,6 +19,7 @@ COMMANDS = {
                     "quasi-static bench tests (§3.1-3.2): plate contact or the thesis' fixed point"),
     "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (Nelder-Mead)"),
     "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
+    "stance": ("footenv.commands.stance", "measured gait data (C3D, force-plate tables) to stance CSVs"),
     "fmu": ("footenv.commands.fmu", "build the FMI 2.0 co-simulation FMU (FootProsthesis.fmu)"),
     "bench": ("footenv.commands.bench", "benchmarks: wall times and accuracy of the defaults"),
     "beam": ("footenv.commands.beam", "cantilever validation against beam theory"),

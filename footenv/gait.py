@@ -1,0 +1,582 @@
+"""Measured gait data in: C3D files and plain marker/force-plate tables to stance CSVs.
+
+A gait lab records marker trajectories (3D, lab frame) and force-plate channels.
+:func:`import_stance` turns one stance phase of such a recording into footenv's
+stance data (:mod:`footenv.stance`): pylon angle, GRF in body weights and COP in
+% of foot length, with the provenance in the CSV header.
+
+Inputs
+    * **C3D** (read with ezc3d, ``pip install "footenv[gait]"``): markers from
+      ``POINT`` (``POINT:UNITS`` mm or m), plates from ``FORCE_PLATFORM`` of TYPE 2
+      (six channels Fx Fy Fz Mx My Mz) or TYPE 4 (the same through ``CAL_MATRIX``),
+      with ``CORNERS`` (plate axes and surface centre in the lab) and ``ORIGIN``
+      (the vector from the transducer origin to the centre of the working surface,
+      in plate axes; stored with either sign of z, the surface lies above the
+      transducer origin). Channel units from ``ANALOG:UNITS``: N for forces,
+      N·mm or N·m for moments. Body mass from ``PROCESSING:Bodymass`` [kg] if present.
+    * **A table** (CSV, format ``footenv-gait-table/1``): one header row and one
+      row per sample at one rate, lab axes with z up. Columns ``time_s``; a marker
+      ``NAME`` as ``NAME_x_mm, NAME_y_mm, NAME_z_mm`` (or ``_m``); plate ``k``
+      (1, 2, ...) as ``plate{k}_fx_N, plate{k}_fy_N, plate{k}_fz_N`` and
+      ``plate{k}_mx_Nmm, ..._my_Nmm, ..._mz_Nmm`` (or ``_Nm``), the moments about
+      the plate's transducer origin. Comment lines ``# plate{k}_centre_m: x y z``
+      (centre of the working surface, lab) and ``# plate{k}_origin_m: a b c``
+      (transducer origin to surface centre, lab axes) are required per plate;
+      ``# body_mass_kg: M`` is optional.
+
+What is computed (see the README's "Measured gait data" for the conventions)
+    * **Filters**: markers low-pass 6 Hz, forces and moments 20 Hz, each a
+      2nd-order Butterworth run forward and backward (``scipy.signal.filtfilt``:
+      zero lag, effective 4th order, -6 dB at the cut-off), as gait labs do
+      (Winter, *Biomechanics and Motor Control of Human Movement*).
+    * **COP** from the plate: the moment is moved from the transducer origin to
+      the surface centre Q (``M_Q = M + F x origin``) and ``COP = Q + (n x M_Q) /
+      (n . F)`` with n the plate normal: the point on the surface about which
+      the horizontal moments vanish.
+    * **Stance**: the plate's normal force above a load threshold (20 N) for at
+      least 0.1 s; stances that touch the start or end of the recording are
+      incomplete and not offered. Several stances are listed and selectable.
+    * **Sagittal plane**: vertical = the plate normal, oriented so the knee is
+      above the ankle; forward = the horizontal part of heel -> toe over the stance.
+    * **Pylon angle** from the knee and ankle markers: the shank's tilt from
+      vertical, ``atan2(ankle_fwd - knee_fwd, knee_up - ankle_up)``, positive when
+      the foot is ahead of the knee (footenv's convention).
+    * **GRF** on the foot (the sign is taken so that the vertical GRF is upward),
+      vertical and antero-posterior (positive forward), in body weights.
+    * **COP %** in the foot frame from the heel and toe markers: origin at the heel
+      marker, axis along heel -> toe (sagittal), ``100 * ((COP - heel) . e) /
+      |toe - heel|``. The frame moves with the foot, so treadmill belt motion drops
+      out. Place the markers at the heel end and the toe end of the sole; values
+      outside 0..100 (markers not exactly at the ends) are clamped to the range and
+      the header says how many samples were clamped.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .stance import MIN_SAMPLES, StanceData, save_stance
+
+MARKER_CUTOFF_HZ = 6.0
+FORCE_CUTOFF_HZ = 20.0
+BUTTERWORTH_ORDER = 2             # per pass; filtfilt doubles it
+LOAD_THRESHOLD_N = 20.0
+MIN_STANCE_S = 0.1
+FILTER_PADDING_S = 0.5            # filtered window around a stance
+GRAVITY_M_S2 = 9.81
+ROLES = ("knee", "ankle", "heel", "toe")
+MARKER_SETS = (                   # tried in order when --markers is not given
+    {"knee": "KNEE", "ankle": "ANKLE", "heel": "HEEL", "toe": "TOE"},
+    {"knee": "RKNE", "ankle": "RANK", "heel": "RHEE", "toe": "RTOE"},   # Plug-in Gait, right
+    {"knee": "LKNE", "ankle": "LANK", "heel": "LHEE", "toe": "LTOE"},   # Plug-in Gait, left
+)
+SHANK_LENGTH_RANGE_M = (0.15, 0.8)
+FOOT_LENGTH_RANGE_M = (0.08, 0.45)
+BODY_WEIGHT_RANGE_N = (100.0, 3000.0)
+LENGTH_UNITS = {"mm": 1e-3, "m": 1.0}
+MOMENT_UNITS = {"Nmm": 1e-3, "N.mm": 1e-3, "N*mm": 1e-3, "Nm": 1.0, "N.m": 1.0, "N*m": 1.0}
+TABLE_FORMAT = "footenv-gait-table/1"
+
+
+class GaitDataError(ValueError):
+    """A gait recording that cannot give a stance: missing markers or channels, units, no stance."""
+
+
+@dataclass
+class Plate:
+    """One force plate in lab axes [N, N·m, m]: force and moment about the surface centre."""
+
+    force_N: np.ndarray            # (n, 3) force the subject applies on the plate
+    moment_centre_Nm: np.ndarray   # (n, 3) about the centre of the working surface
+    centre_m: np.ndarray           # (3,)
+    normal: np.ndarray             # (3,) unit
+
+
+@dataclass
+class GaitTrial:
+    """A recording: markers at their rate, plates at theirs, lab frame, SI."""
+
+    source: str
+    file_format: str
+    marker_rate_hz: float
+    markers: dict                  # label -> (n, 3) [m], NaN where missing
+    analog_rate_hz: float
+    plates: list                   # [Plate]
+    body_weight_N: float | None = None
+    body_weight_source: str = ""
+
+    @property
+    def marker_time_s(self) -> np.ndarray:
+        n = len(next(iter(self.markers.values()))) if self.markers else 0
+        return np.arange(n) / self.marker_rate_hz
+
+    @property
+    def analog_time_s(self) -> np.ndarray:
+        n = len(self.plates[0].force_N) if self.plates else 0
+        return np.arange(n) / self.analog_rate_hz
+
+
+@dataclass(frozen=True)
+class Stance:
+    """One loaded interval of one plate (times in the recording)."""
+
+    index: int                     # 1-based, over all plates, in time order
+    plate: int                     # 1-based
+    start_s: float
+    end_s: float
+    peak_force_N: float
+
+    @property
+    def duration_s(self) -> float:
+        return self.end_s - self.start_s
+
+
+@dataclass
+class ImportedStance:
+    stance: StanceData
+    comments: list = field(default_factory=list)
+    info: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------- readers
+
+
+def read_trial(path) -> GaitTrial:
+    """Read a C3D file (``.c3d``) or a gait table (anything else, CSV)."""
+    path = Path(path)
+    if not path.is_file():
+        raise GaitDataError(f"{path}: no such file")
+    if path.suffix.lower() == ".c3d":
+        return read_c3d(path)
+    return read_table(path)
+
+
+def _unit_scale(where: str, unit: str, allowed: dict) -> float:
+    key = unit.strip().replace(" ", "").replace("·", ".")
+    if key not in allowed:
+        raise GaitDataError(f"{where}: unit {unit!r} is not supported; allowed: {', '.join(allowed)}")
+    return allowed[key]
+
+
+def read_c3d(path) -> GaitTrial:
+    """Markers and TYPE 2/4 force plates of a C3D file, through ezc3d."""
+    try:
+        import ezc3d
+    except ImportError:
+        raise GaitDataError('reading C3D files needs ezc3d: pip install "footenv[gait]"') from None
+    path = Path(path)
+    try:
+        c3d = ezc3d.c3d(str(path))
+    except Exception as exc:  # ezc3d raises plain RuntimeErrors for unreadable files
+        raise GaitDataError(f"{path}: not a readable C3D file ({exc})") from None
+    params = c3d["parameters"]
+    where = str(path)
+    length_unit = _first_string(params, "POINT", "UNITS", "mm")
+    to_m = _unit_scale(f"{where}: POINT:UNITS", length_unit, LENGTH_UNITS)
+    labels = [str(s).strip() for s in params["POINT"]["LABELS"]["value"]]
+    points = np.asarray(c3d["data"]["points"], dtype=float)          # (4, n_markers, n_frames)
+    markers = {label: points[:3, i, :].T * to_m for i, label in enumerate(labels)}
+    marker_rate = float(c3d["header"]["points"]["frame_rate"])
+    analog_rate = float(c3d["header"]["analogs"]["frame_rate"])
+    analogs = np.asarray(c3d["data"]["analogs"], dtype=float)[0]      # (n_channels, n_samples)
+    units = [str(u).strip() for u in params["ANALOG"]["UNITS"]["value"]] if "UNITS" in params["ANALOG"] else []
+    plates = []
+    if "FORCE_PLATFORM" in params and "USED" in params["FORCE_PLATFORM"]:
+        fp = params["FORCE_PLATFORM"]
+        used = int(np.asarray(fp["USED"]["value"]).ravel()[0]) if np.asarray(fp["USED"]["value"]).size else 0
+        for k in range(used):
+            plates.append(_c3d_plate(where, fp, k, analogs, units, to_m))
+    body_weight, source = None, ""
+    if "PROCESSING" in params and "Bodymass" in params["PROCESSING"]:
+        mass = float(np.asarray(params["PROCESSING"]["Bodymass"]["value"]).ravel()[0])
+        if mass > 0:
+            body_weight, source = mass * GRAVITY_M_S2, f"PROCESSING:Bodymass = {mass:g} kg"
+    return GaitTrial(where, "C3D", marker_rate, markers, analog_rate, plates, body_weight, source)
+
+
+def _first_string(params, group, name, default):
+    try:
+        values = params[group][name]["value"]
+        return str(values[0]).strip() if len(values) else default
+    except (KeyError, IndexError):
+        return default
+
+
+def _c3d_plate(where, fp, k, analogs, units, to_m) -> Plate:
+    label = f"{where}: FORCE_PLATFORM plate {k + 1}"
+    plate_type = int(np.asarray(fp["TYPE"]["value"]).ravel()[k])
+    if plate_type not in (2, 4):
+        raise GaitDataError(f"{label}: TYPE {plate_type} is not supported; allowed: 2 (Fx Fy Fz Mx My Mz) "
+                            "or 4 (the same with CAL_MATRIX)")
+    corners = np.asarray(fp["CORNERS"]["value"], dtype=float)[:, :, k].T * to_m   # (4, 3)
+    origin = np.asarray(fp["ORIGIN"]["value"], dtype=float).reshape(3, -1, order="F")[:, k] * to_m
+    channels = np.asarray(fp["CHANNEL"]["value"], dtype=float).reshape(6, -1, order="F")[:, k].astype(int) - 1
+    if np.any(channels < 0) or np.any(channels >= analogs.shape[0]):
+        raise GaitDataError(f"{label}: CHANNEL {list(channels + 1)} names analog channels that do not exist "
+                            f"(the file has {analogs.shape[0]})")
+    raw = analogs[channels].T.copy()                                           # (n, 6)
+    for j, c in enumerate(channels):
+        unit = units[c] if c < len(units) else ""
+        kind = "force" if j < 3 else "moment"
+        if kind == "force" and unit.replace(" ", "") not in ("N",):
+            raise GaitDataError(f"{label}: channel {c + 1} ({kind}) has unit {unit!r}; allowed: N")
+        if kind == "moment":
+            raw[:, j] *= _unit_scale(f"{label}: channel {c + 1} ({kind})", unit, MOMENT_UNITS)
+    if plate_type == 4:
+        cal = np.asarray(fp["CAL_MATRIX"]["value"], dtype=float)[:, :, k]
+        raw = raw @ cal.T
+    # Plate axes from the corners (C3D: x from corner 2 to 1, y from corner 4 to 1).
+    x = corners[0] - corners[1]
+    y = corners[0] - corners[3]
+    z = np.cross(x, y)
+    y = np.cross(z, x)
+    rotation = np.column_stack([x / np.linalg.norm(x), y / np.linalg.norm(y), z / np.linalg.norm(z)])
+    if origin[2] > 0:
+        origin = -origin           # the working surface lies above the transducer origin
+    force = raw[:, :3]
+    moment_centre = raw[:, 3:] + np.cross(force, origin)
+    return Plate(force @ rotation.T, moment_centre @ rotation.T, corners.mean(axis=0), rotation[:, 2])
+
+
+_MARKER_COLUMN = re.compile(r"^(?P<name>.+)_(?P<axis>[xyz])_(?P<unit>[A-Za-z]+)$")
+_PLATE_COLUMN = re.compile(r"^plate(?P<k>\d+)_(?P<q>[fm])(?P<axis>[xyz])_(?P<unit>[A-Za-z.*]+)$")
+
+
+def read_table(path) -> GaitTrial:
+    """A gait table (``footenv-gait-table/1``, see the module doc)."""
+    path = Path(path)
+    where = str(path)
+    meta, rows, header = {}, [], None
+    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("#"):
+            key, sep, value = stripped[1:].partition(":")
+            if sep:
+                meta[key.strip()] = value.strip()
+            continue
+        if header is None:
+            header = [h.strip() for h in stripped.split(",")]
+            continue
+        fields = stripped.split(",")
+        if len(fields) != len(header):
+            raise GaitDataError(f"{where}: line {number} has {len(fields)} values, expected {len(header)}")
+        try:
+            rows.append([float(f) for f in fields])
+        except ValueError:
+            raise GaitDataError(f"{where}: line {number}: a value is not a number") from None
+    if header is None or "time_s" not in header:
+        raise GaitDataError(f"{where}: no header row with a 'time_s' column ({TABLE_FORMAT})")
+    data = np.array(rows, dtype=float).reshape(-1, len(header))
+    if len(data) < MIN_SAMPLES:
+        raise GaitDataError(f"{where}: {len(data)} data rows; at least {MIN_SAMPLES} are needed")
+    time = data[:, header.index("time_s")]
+    steps = np.diff(time)
+    if np.any(steps <= 0) or np.ptp(steps) > 1e-6 * max(1.0, float(np.mean(steps))) + 1e-9:
+        raise GaitDataError(f"{where}: time_s must increase in equal steps (one sampling rate)")
+    rate = 1.0 / float(np.mean(steps))
+    markers: dict = {}
+    plates: dict = {}
+    for j, name in enumerate(header):
+        if name == "time_s":
+            continue
+        mp, mm = _PLATE_COLUMN.match(name), _MARKER_COLUMN.match(name)
+        if mp:
+            k, q, axis, unit = int(mp["k"]), mp["q"], "xyz".index(mp["axis"]), mp["unit"]
+            scale = (_unit_scale(f"{where}: column {name!r}", unit, {"N": 1.0}) if q == "f"
+                     else _unit_scale(f"{where}: column {name!r}", unit, MOMENT_UNITS))
+            plates.setdefault(k, {"f": [None] * 3, "m": [None] * 3})[q][axis] = data[:, j] * scale
+        elif mm:
+            scale = _unit_scale(f"{where}: column {name!r}", mm["unit"], LENGTH_UNITS)
+            markers.setdefault(mm["name"], [None] * 3)["xyz".index(mm["axis"])] = data[:, j] * scale
+        else:
+            raise GaitDataError(f"{where}: column {name!r} is neither a marker (NAME_x_mm) nor a plate "
+                                "channel (plate1_fx_N, plate1_mx_Nmm); units go in the name")
+    for name, axes in markers.items():
+        missing = [a for a, col in zip("xyz", axes) if col is None]
+        if missing:
+            raise GaitDataError(f"{where}: marker {name!r} has no {', '.join(missing)} column(s)")
+    out_plates = []
+    for k in sorted(plates):
+        channels = plates[k]
+        missing = [f"plate{k}_{q}{a}" for q in "fm" for a, col in zip("xyz", channels[q]) if col is None]
+        if missing:
+            raise GaitDataError(f"{where}: plate {k} lacks column(s) {missing}")
+        centre = _meta_vector(meta, f"plate{k}_centre_m", where)
+        origin = _meta_vector(meta, f"plate{k}_origin_m", where)
+        force = np.column_stack(channels["f"])
+        moment = np.column_stack(channels["m"]) + np.cross(force, origin)
+        out_plates.append(Plate(force, moment, centre, np.array([0.0, 0.0, 1.0])))
+    body_weight, source = None, ""
+    if "body_mass_kg" in meta:
+        try:
+            mass = float(meta["body_mass_kg"])
+        except ValueError:
+            raise GaitDataError(f"{where}: body_mass_kg {meta['body_mass_kg']!r} is not a number") from None
+        body_weight, source = mass * GRAVITY_M_S2, f"body_mass_kg = {mass:g} kg in the file"
+    return GaitTrial(where, TABLE_FORMAT, rate, {n: np.column_stack(a) for n, a in markers.items()},
+                     rate, out_plates, body_weight, source)
+
+
+def _meta_vector(meta, key, where) -> np.ndarray:
+    if key not in meta:
+        raise GaitDataError(f"{where}: missing comment line '# {key}: x y z' (metres, lab axes)")
+    try:
+        values = [float(x) for x in meta[key].replace(",", " ").split()]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise GaitDataError(f"{where}: '# {key}' must hold three numbers in metres, got {meta[key]!r}")
+    return np.array(values)
+
+
+# --------------------------------------------------------------------------- processing
+
+
+def lowpass(signal: np.ndarray, rate_hz: float, cutoff_hz: float) -> np.ndarray:
+    """Zero-lag Butterworth low-pass along axis 0 (2nd order, forward and backward)."""
+    from scipy.signal import butter, filtfilt
+
+    if not 0 < cutoff_hz < 0.5 * rate_hz:
+        raise GaitDataError(f"cut-off {cutoff_hz:g} Hz must lie between 0 and half the sampling rate "
+                            f"({0.5 * rate_hz:g} Hz)")
+    b, a = butter(BUTTERWORTH_ORDER, cutoff_hz / (0.5 * rate_hz))
+    padlen = min(3 * max(len(a), len(b)), len(signal) - 1)
+    return filtfilt(b, a, signal, axis=0, padlen=padlen)
+
+
+def _normal_force(plate: Plate, rate_hz: float, cutoff_hz: float) -> np.ndarray:
+    force = lowpass(plate.force_N, rate_hz, cutoff_hz)
+    return np.abs(force @ plate.normal)
+
+
+def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
+                 force_cutoff_hz: float = FORCE_CUTOFF_HZ, plate: int | None = None) -> list[Stance]:
+    """Complete loaded intervals of the plates (normal force above ``threshold_N``), in time order."""
+    if not trial.plates:
+        raise GaitDataError(f"{trial.source}: no force plate in the recording")
+    numbers = range(1, len(trial.plates) + 1) if plate is None else [_check_plate(trial, plate)]
+    t = trial.analog_time_s
+    found = []
+    for k in numbers:
+        fn = _normal_force(trial.plates[k - 1], trial.analog_rate_hz, force_cutoff_hz)
+        loaded = np.concatenate([[False], fn > threshold_N, [False]])
+        change = np.diff(loaded.astype(int))
+        for s, e in zip(np.flatnonzero(change == 1), np.flatnonzero(change == -1) - 1):
+            if s == 0 or e == len(fn) - 1:
+                continue                                   # cut by the start or end: incomplete
+            if t[e] - t[s] >= MIN_STANCE_S:
+                found.append((t[s], t[e], float(fn[s:e + 1].max()), k))
+    found.sort()
+    return [Stance(i + 1, k, float(a), float(b), peak) for i, (a, b, peak, k) in enumerate(found)]
+
+
+def _check_plate(trial: GaitTrial, plate: int) -> int:
+    if isinstance(plate, bool) or not isinstance(plate, (int, np.integer)) or not 1 <= plate <= len(trial.plates):
+        raise GaitDataError(f"plate {plate!r}: the recording has plate(s) 1..{len(trial.plates)}")
+    return int(plate)
+
+
+def parse_markers(text: str | None) -> dict | None:
+    """``knee=RKNE,ankle=RANK,heel=RHEE,toe=RTOE`` -> {role: label}; all four roles required."""
+    if text is None:
+        return None
+    out = {}
+    for item in text.split(","):
+        role, sep, label = item.partition("=")
+        role, label = role.strip().lower(), label.strip()
+        if not sep or not label or role not in ROLES:
+            raise GaitDataError(f"--markers {text!r}: expected {','.join(r + '=LABEL' for r in ROLES)}")
+        out[role] = label
+    missing = [r for r in ROLES if r not in out]
+    if missing:
+        raise GaitDataError(f"--markers {text!r}: missing {', '.join(missing)}; give all of {', '.join(ROLES)}")
+    return out
+
+
+def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, window) -> dict:
+    if markers is not None:
+        missing = [f"{role}={label}" for role, label in markers.items() if label not in trial.markers]
+        if missing:
+            raise GaitDataError(f"{trial.source}: no marker(s) {', '.join(missing)}; the file has "
+                                f"{sorted(trial.markers)}")
+        return markers
+    complete = [m for m in MARKER_SETS if all(label in trial.markers for label in m.values())]
+    if not complete:
+        raise GaitDataError(f"{trial.source}: none of the default marker sets "
+                            f"({'; '.join(','.join(m.values()) for m in MARKER_SETS)}) is complete; the file "
+                            f"has {sorted(trial.markers)}; name them with --markers "
+                            "knee=LABEL,ankle=LABEL,heel=LABEL,toe=LABEL")
+    if len(complete) == 1:
+        return complete[0]
+    # Both feet present: take the foot whose heel-toe midpoint is nearest the plate's COP.
+    mid = np.nanmean(cop_m, axis=0)
+
+    def distance(m):
+        heel = np.nanmean(trial.markers[m["heel"]][window], axis=0)
+        toe = np.nanmean(trial.markers[m["toe"]][window], axis=0)
+        return float(np.linalg.norm(0.5 * (heel + toe) - mid))
+    return min(complete, key=distance)
+
+
+def import_stance(source, stance: int = 1, markers: dict | str | None = None, plate: int | None = None,
+                  body_weight_N: float | None = None, threshold_N: float = LOAD_THRESHOLD_N,
+                  marker_cutoff_hz: float = MARKER_CUTOFF_HZ,
+                  force_cutoff_hz: float = FORCE_CUTOFF_HZ) -> ImportedStance:
+    """One stance of a recording (a path or a :class:`GaitTrial`) as footenv stance data.
+
+    ``stance`` is 1-based over the stances :func:`find_stances` lists (of ``plate``
+    only when given). ``markers`` maps the roles knee, ankle, heel and toe to marker
+    labels (default: the first complete set of :data:`MARKER_SETS`; with both feet,
+    the foot on the plate). ``body_weight_N`` defaults to the body mass in the file.
+    Raises :class:`GaitDataError` naming what is missing or wrong.
+    """
+    trial = source if isinstance(source, GaitTrial) else read_trial(source)
+    if isinstance(markers, str):
+        markers = parse_markers(markers)
+    stances = find_stances(trial, threshold_N, force_cutoff_hz, plate)
+    where = f"{trial.source}" + (f", plate {plate}" if plate is not None else "")
+    if not stances:
+        raise GaitDataError(f"{where}: no complete stance found (normal force above {threshold_N:g} N for "
+                            f"at least {MIN_STANCE_S:g} s, not cut by the start or end of the recording)")
+    if isinstance(stance, bool) or not isinstance(stance, (int, np.integer)) or not 1 <= stance <= len(stances):
+        raise GaitDataError(f"--stance {stance!r}: {where} has stance(s) 1..{len(stances)}")
+    chosen = stances[stance - 1]
+    bw, bw_source = _body_weight(trial, body_weight_N)
+
+    # Forces: filter a padded window, then the COP on the plate surface.
+    p = trial.plates[chosen.plate - 1]
+    ta = trial.analog_time_s
+    wa = (ta >= chosen.start_s - FILTER_PADDING_S) & (ta <= chosen.end_s + FILTER_PADDING_S)
+    force = lowpass(p.force_N[wa], trial.analog_rate_hz, force_cutoff_hz)
+    moment = lowpass(p.moment_centre_Nm[wa], trial.analog_rate_hz, force_cutoff_hz)
+    fn = force @ p.normal
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cop = p.centre_m + np.cross(p.normal, moment) / fn[:, None]
+    ta = ta[wa]
+    in_stance = (ta >= chosen.start_s) & (ta <= chosen.end_s)
+
+    # Markers: a padded window without gaps, filtered.
+    tm = trial.marker_time_s
+    wm = (tm >= chosen.start_s - FILTER_PADDING_S) & (tm <= chosen.end_s + FILTER_PADDING_S)
+    roles = _choose_markers(trial, markers, cop[in_stance], (tm >= chosen.start_s) & (tm <= chosen.end_s))
+    filtered = {}
+    for role in ROLES:
+        series = trial.markers[roles[role]][wm]
+        gap = np.flatnonzero(~np.all(np.isfinite(series), axis=1))
+        if gap.size:
+            raise GaitDataError(f"{trial.source}: marker {roles[role]} ({role}) is missing at "
+                                f"t = {tm[wm][gap[0]]:.3f} s, within {FILTER_PADDING_S:g} s of stance "
+                                f"{chosen.index}; fill the gap or choose another stance")
+        if series.shape[0] < 2 * MIN_SAMPLES:
+            raise GaitDataError(f"{trial.source}: too few marker frames around stance {chosen.index}")
+        filtered[role] = lowpass(series, trial.marker_rate_hz, marker_cutoff_hz)
+    tm = tm[wm]
+
+    # Output samples: from the first loaded sample at the marker rate.
+    times = np.arange(chosen.start_s, chosen.end_s + 1e-9, 1.0 / trial.marker_rate_hz)
+    if times.size < MIN_SAMPLES:
+        raise GaitDataError(f"stance {chosen.index} is {chosen.duration_s:.3f} s long: fewer than "
+                            f"{MIN_SAMPLES} marker frames")
+
+    def at(t_src, values):
+        return np.column_stack([np.interp(times, t_src, values[:, j]) for j in range(values.shape[1])])
+
+    mk = {role: at(tm, filtered[role]) for role in ROLES}
+    grf_lab = at(ta, force)
+    cop_lab = at(ta[in_stance], cop[in_stance])
+
+    up = p.normal if np.mean((mk["knee"] - mk["ankle"]) @ p.normal) > 0 else -p.normal
+    foot = mk["toe"] - mk["heel"]
+    horizontal = np.mean(foot - np.outer(foot @ up, up), axis=0)
+    if np.linalg.norm(horizontal) < 1e-6:
+        raise GaitDataError(f"{trial.source}: heel and toe markers give no walking direction")
+    forward = horizontal / np.linalg.norm(horizontal)
+
+    def sagittal(v):
+        return np.column_stack([v @ forward, v @ up])
+
+    knee, ankle, heel, toe = (sagittal(mk[r]) for r in ROLES)
+    shank = np.linalg.norm(knee - ankle, axis=1)
+    foot_length = np.linalg.norm(toe - heel, axis=1)
+    _check_range(trial.source, "knee-ankle distance", float(np.median(shank)), SHANK_LENGTH_RANGE_M,
+                 "are the marker units right, and the knee and ankle markers the right ones?")
+    _check_range(trial.source, "heel-toe distance", float(np.median(foot_length)), FOOT_LENGTH_RANGE_M,
+                 "are the marker units right, and the heel and toe markers the right ones?")
+    pylon_angle = np.arctan2(ankle[:, 0] - knee[:, 0], knee[:, 1] - ankle[:, 1])
+
+    sign = 1.0 if np.mean(grf_lab @ up) > 0 else -1.0       # the plate may report action or reaction
+    grf = sign * sagittal(grf_lab)
+    grf_bw = grf / bw
+    peak = float(grf_bw[:, 1].max())
+    if not 0.2 <= peak <= 3.5:
+        raise GaitDataError(f"{trial.source}: peak vertical GRF is {peak:.2f} body weights (body weight "
+                            f"{bw:.1f} N, {bw_source}); expected 0.2..3.5: check the body weight and the "
+                            "force units")
+    cop2 = sagittal(cop_lab)
+    axis = (toe - heel) / foot_length[:, None]
+    cop_fraction = np.einsum("ij,ij->i", cop2 - heel, axis) / foot_length
+    clamped = int(np.sum((cop_fraction < 0) | (cop_fraction > 1)))
+    cop_fraction = np.clip(cop_fraction, 0.0, 1.0)
+    grf_vertical = np.maximum(grf_bw[:, 1], 0.0)
+
+    data = StanceData(time_s=times - times[0], pylon_angle_rad=pylon_angle, grf_vertical_bw=grf_vertical,
+                      grf_ap_bw=grf_bw[:, 0], cop_fraction=cop_fraction, synthetic=False,
+                      source=f"{trial.source} stance {chosen.index}")
+    info = dict(source=trial.source, file_format=trial.file_format, stance=chosen.index,
+                stances=len(stances), plate=chosen.plate, start_s=chosen.start_s, end_s=chosen.end_s,
+                markers=roles, body_weight_N=bw, body_weight_source=bw_source,
+                threshold_N=threshold_N, marker_cutoff_hz=marker_cutoff_hz, force_cutoff_hz=force_cutoff_hz,
+                marker_rate_hz=trial.marker_rate_hz, analog_rate_hz=trial.analog_rate_hz,
+                foot_length_m=float(np.median(foot_length)), shank_length_m=float(np.median(shank)),
+                cop_samples_clamped=clamped, forward_axis=forward.tolist(), up_axis=up.tolist(),
+                foot_speed_m_per_s=float(np.mean(np.gradient(0.5 * (heel[:, 0] + toe[:, 0]), times))))
+    return ImportedStance(data, _provenance(info), info)
+
+
+def _check_range(source, what, value, bounds, hint):
+    if not bounds[0] <= value <= bounds[1]:
+        raise GaitDataError(f"{source}: {what} is {value:.4g} m; expected {bounds[0]:g}..{bounds[1]:g} m: {hint}")
+
+
+def _body_weight(trial: GaitTrial, body_weight_N) -> tuple[float, str]:
+    if body_weight_N is not None:
+        bw, source = float(body_weight_N), "given"
+    elif trial.body_weight_N is not None:
+        bw, source = trial.body_weight_N, trial.body_weight_source
+    else:
+        raise GaitDataError(f"{trial.source}: no body mass in the file; give the body weight "
+                            "(--body-weight N, or body_weight_N=)")
+    if not (math.isfinite(bw) and BODY_WEIGHT_RANGE_N[0] <= bw <= BODY_WEIGHT_RANGE_N[1]):
+        raise GaitDataError(f"body weight {bw!r} N ({source}) is outside {BODY_WEIGHT_RANGE_N[0]:g}.."
+                            f"{BODY_WEIGHT_RANGE_N[1]:g} N (newtons, not kilograms)")
+    return bw, source
+
+
+def _provenance(info: dict) -> list[str]:
+    roles = ", ".join(f"{r}={info['markers'][r]}" for r in ROLES)
+    return [
+        f"Imported from {info['source']} ({info['file_format']}) by footenv.gait.import_stance.",
+        f"Stance {info['stance']} of {info['stances']}: plate {info['plate']}, t = {info['start_s']:.4f}"
+        f"..{info['end_s']:.4f} s in the recording (normal force above {info['threshold_N']:g} N).",
+        f"Markers: {roles}; marker rate {info['marker_rate_hz']:g} Hz, force rate {info['analog_rate_hz']:g} Hz.",
+        f"Filters: zero-lag Butterworth (2nd order, forward and backward): markers {info['marker_cutoff_hz']:g} Hz, "
+        f"forces and moments {info['force_cutoff_hz']:g} Hz.",
+        f"Body weight {info['body_weight_N']:.2f} N ({info['body_weight_source']}).",
+        f"Foot frame: heel marker to toe marker, length {info['foot_length_m'] * 1e3:.1f} mm; "
+        f"COP samples clamped to 0..100 %: {info['cop_samples_clamped']}; mean foot marker velocity "
+        f"{info['foot_speed_m_per_s']:+.3f} m/s forward (about -belt speed on a treadmill).",
+        "pylon_angle_rad: shank tilt from vertical from the knee and ankle markers, positive = foot ahead;",
+        "GRF on the foot in body weights (AP positive forward); COP in % of heel-toe length, 0 = heel.",
+    ]
+
+
+def write_imported(imported: ImportedStance, path) -> Path:
+    """Write an imported stance as a stance CSV with its provenance header."""
+    return save_stance(imported.stance, path, imported.comments)
