@@ -219,8 +219,11 @@ def plot(run, path):
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=8)
-    fig.suptitle("FootProsthesis.fmu + CopController.fmu, co-simulated with FMPy")
-    fig.tight_layout()
+    fig.suptitle("FootProsthesis.fmu + CopController.fmu, co-simulated with FMPy\n"
+                 "load and targets from the SYNTHETIC reference stance")
+    from footenv.plots import label_synthetic
+    label_synthetic(fig)              # the load and the targets come from the synthetic stance
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path

@@ -91,6 +91,7 @@ def truncated_stance(stance, duration_s: float):
 
 
 def bench_quasistatic(repeats: int) -> dict:
+    """Wall time of each bench test with the contact method (median of ``repeats``)."""
     from .protocols.quasistatic import BENCH_TESTS, run_quasistatic
     per_test = {name: timed(lambda name=name: run_quasistatic(name, method="contact"), repeats)
                 for name in BENCH_TESTS}

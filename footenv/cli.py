@@ -19,6 +19,7 @@ COMMANDS = {
                     "quasi-static bench tests (§3.1-3.2): plate contact or the thesis' fixed point"),
     "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (Nelder-Mead)"),
     "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
+    "design": ("footenv.commands.design", "list, validate and resegment foot designs (design JSON)"),
     "stance": ("footenv.commands.stance", "measured gait data (C3D, force-plate tables) to stance CSVs"),
     "fmu": ("footenv.commands.fmu", "build the FMI 2.0 co-simulation FMU (FootProsthesis.fmu)"),
     "bench": ("footenv.commands.bench", "benchmarks: wall times and accuracy of the defaults"),
@@ -27,6 +28,7 @@ COMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``footenv`` parser with every sub-command of :data:`COMMANDS`."""
     parser = argparse.ArgumentParser(prog="footenv", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"footenv {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -88,6 +90,7 @@ def _subparser(name: str) -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    """Run the command line on ``argv`` (default ``sys.argv[1:]``); returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not args.command:

@@ -85,6 +85,7 @@ class FootGeometry:
     lamina_nodes: dict[str, np.ndarray] = field(default_factory=dict)
 
     def segment(self, name: str) -> Segment:
+        """The segment called ``name`` (``sr1``, ``sr2``, ...)."""
         for seg in self.segments:
             if seg.name == name:
                 return seg

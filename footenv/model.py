@@ -350,6 +350,7 @@ class FootModel:
         self._loads.pop(name, None)
 
     def clear_loads(self) -> None:
+        """Remove every applied load (segment loads and the pylon force)."""
         self._loads.clear()
         if self.design.base.kind == "pylon":
             self._pylon_force = (0.0, 0.0)
@@ -562,6 +563,7 @@ class FootModel:
         return float(0.5 * np.sum(self._k * q * q))
 
     def sensors(self) -> Sensors:
+        """Sensor readings averaged over the last step (SI units; see :class:`Sensors`)."""
         acc, duration = self._last, max(self._last["dt"], 1e-300)
         contact_duration = max(acc["contact_dt"], 1e-300)
         g = acc["ground"]

@@ -23,78 +23,166 @@ def _check_target(path, suffixes) -> Path:
     return path
 
 
+SYNTHETIC_LABEL = "SYNTHETIC DATA - not measured"
+
+
+def label_synthetic(fig, synthetic: bool = True) -> None:
+    """Stamp a figure made from synthetic data, bottom right, where no axis label sits."""
+    if synthetic:
+        fig.text(0.985, 0.012, SYNTHETIC_LABEL, ha="right", va="bottom", fontsize=9, color="#b00020",
+                 fontweight="bold", bbox=dict(boxstyle="round,pad=0.25", fc="#fff3f3", ec="#b00020", lw=0.8))
+
+
+def run_title(what: str, design: str, young_modulus_Pa: float, fidelity: str | None = None) -> str:
+    """'what, design, E = 55 GPa[, fidelity X]': every figure names what was simulated."""
+    text = f"{what}: {design}, E = {young_modulus_Pa / 1e9:g} GPa"
+    return text + (f", fidelity {fidelity}" if fidelity else "")
+
+
+def _percent_stance(result) -> np.ndarray:
+    t = np.array(result.time_s, dtype=float)
+    return 100.0 * t / t[-1]
+
+
+def _cop_percent(result, x_m) -> np.ndarray:
+    """x in the foot frame [m] as % of the sole length, 0 % at the heel end (the CSV's convention)."""
+    heel, toe = result.metrics["foot_heel_x_m"], result.metrics["foot_toe_x_m"]
+    x = np.array([np.nan if v is None else v for v in x_m], dtype=float)
+    return 100.0 * (x - heel) / (toe - heel)
+
+
+def _fit_window(ax, result, stance_pct) -> None:
+    """Shade the part of stance whose samples the roll-over fit used."""
+    times = (result.ros or {}).get("time_s")
+    if times:
+        duration = float(result.time_s[-1])
+        ax.axvspan(100 * min(times) / duration, 100 * max(times) / duration, color="#999999", alpha=0.12,
+                   lw=0, label="ROS fit window")
+
+
 def plot_replay(result, path) -> Path:
-    """GRF applied vs simulated, COP, marker deflections and the roll-over shape."""
+    """GRF (% BW), COP (% foot, 0 = heel) and deflections against % stance; the ROS at equal aspect."""
     path = _check_target(path, (".png", ".pdf", ".svg"))
-    plt = _pyplot()
-    t = np.array(result.time_s)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7.5))
-    label = " (SYNTHETIC reference data)" if result.synthetic_data else ""
-    fig.suptitle(f"Stance replay, {result.mode} mode, {result.design}, "
-                 f"E = {result.young_modulus_Pa / 1e9:g} GPa{label}")
-    ax = axes[0, 0]
-    ax.plot(t, -np.array(result.applied_vertical_N), "k--", label="applied load (vertical)")
-    ax.plot(t, result.grf_vertical_N, label="GRF vertical")
-    ax.plot(t, -np.array(result.applied_horizontal_N), "k:", label="applied load (AP)")
-    ax.plot(t, result.grf_horizontal_N, label="GRF AP")
-    ax.set_xlabel("time [s]"), ax.set_ylabel("force [N]"), ax.legend(fontsize=8), ax.grid(alpha=0.3)
-    ax = axes[0, 1]
-    cop = np.array([np.nan if c is None else c for c in result.cop_foot_m]) * 1e3
-    ax.plot(t, np.array(result.cop_reference_m) * 1e3, "k--", label="reference")
-    ax.plot(t, cop, label="simulated")
-    ax.set_xlabel("time [s]"), ax.set_ylabel("COP along the foot [mm]"), ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    ax = axes[1, 0]
-    for key in ("back", "mid", "front"):
-        ax.plot(t, np.array(result.deflection_m[key]) * 1e3, label=f"Foot{key.capitalize()}")
-    ax.set_xlabel("time [s]"), ax.set_ylabel("marker deflection [mm]"), ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    ax = axes[1, 1]
-    if result.ros:
-        pts = np.array(result.ros["points_m"]) * 1e3
-        ax.plot(pts[:, 0], pts[:, 1], ".", label="ROS points")
-        cx, cy = np.array(result.ros["center_m"]) * 1e3
-        r = result.ros["radius_m"] * 1e3
-        a = np.linspace(0, 2 * np.pi, 400)
-        ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", lw=0.8,
-                label=f"Pratt fit, R = {r / 10:.1f} cm")
-        ax.set_xlim(pts[:, 0].min() - 40, pts[:, 0].max() + 40)
-        ax.set_ylim(pts[:, 1].min() - 40, pts[:, 1].max() + 40)
-        ax.set_aspect("equal")
-        ax.legend(fontsize=8)
-    ax.set_xlabel("shank frame x [mm]"), ax.set_ylabel("shank frame y [mm]"), ax.grid(alpha=0.3)
-    fig.tight_layout()
+    fig = replay_figure(result)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _pyplot().close(fig)
     return path
 
 
+def replay_figure(result):
+    """The figure of :func:`plot_replay` (matplotlib Figure, not saved)."""
+    plt = _pyplot()
+    pct = _percent_stance(result)
+    bw = result.body_weight_N
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    fig.suptitle(run_title(f"Stance replay ({result.mode} mode)", result.design, result.young_modulus_Pa,
+                           getattr(result, "fidelity", None))
+                 + f"\nbody weight {bw:.0f} N, data: "
+                 + ("SYNTHETIC reference stance" if result.synthetic_data else str(result.data_source)))
+    ax = axes[0, 0]
+    ax.plot(pct, -100 * np.array(result.applied_vertical_N) / bw, "k--", label="applied load, vertical")
+    ax.plot(pct, 100 * np.array(result.grf_vertical_N) / bw, color="C0", label="GRF vertical")
+    ax.plot(pct, -100 * np.array(result.applied_horizontal_N) / bw, "k:", label="applied load, AP")
+    ax.plot(pct, 100 * np.array(result.grf_horizontal_N) / bw, color="C1", label="GRF AP (+ forward)")
+    ax.set_ylabel("force [% body weight]")
+    ax = axes[0, 1]
+    ax.plot(pct, _cop_percent(result, result.cop_reference_m), "k--", label="reference")
+    ax.plot(pct, _cop_percent(result, result.cop_foot_m), color="C2", label="simulated")
+    ax.set_ylabel("COP along the foot [% of sole length]\n0 % = heel end, 100 % = toe end")
+    ax.set_ylim(-5, 105)
+    ax = axes[1, 0]
+    for key in ("back", "mid", "front"):
+        ax.plot(pct, np.array(result.deflection_m[key]) * 1e3, label=f"Foot{key.capitalize()}")
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_ylabel("marker deflection [mm]\n(distance to TibiaUpFront - unloaded)")
+    for ax in (axes[0, 0], axes[0, 1], axes[1, 0]):
+        _fit_window(ax, result, pct)
+        ax.set_xlabel("stance [%]")
+        ax.set_xlim(0, 100)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    _ros_panel(axes[1, 1], [(result.ros, "C0", None)])
+    label_synthetic(fig, result.synthetic_data)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
+
+
+def _ros_panel(ax, fits, margin_mm: float = 30.0) -> None:
+    """Roll-over points and fitted circles in the shank frame, at equal aspect (circles stay round).
+
+    ``fits``: [(ros dict, colour, label prefix)]; the points shown are those in the fit window.
+    """
+    a = np.linspace(0, 2 * np.pi, 600)
+    lo, hi = np.array([np.inf, np.inf]), np.array([-np.inf, -np.inf])
+    for ros, colour, prefix in fits:
+        if not ros:
+            continue
+        pts = np.array(ros["points_m"]) * 1e3
+        cx, cy = np.array(ros["center_m"]) * 1e3
+        r = ros["radius_m"] * 1e3
+        ax.plot(pts[:, 0], pts[:, 1], ".", color=colour, ms=4,
+                label=(f"{prefix}: " if prefix else "") + "COP in the fit window")
+        ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", color=colour, lw=0.9,
+                label=(f"{prefix}: " if prefix else "") + f"Pratt fit, R = {r / 10:.1f} cm")
+        lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
+    if np.all(np.isfinite(lo)):
+        ax.set_xlim(lo[0] - margin_mm, hi[0] + margin_mm)
+        ax.set_ylim(lo[1] - margin_mm, hi[1] + margin_mm)
+        ax.legend(fontsize=8)
+    ax.set_aspect("equal", adjustable="box")
+    ax.set_title("roll-over shape (shank frame, equal scales)", fontsize=10)
+    ax.set_xlabel("along the foot from the ankle [mm]")
+    ax.set_ylabel("up the shank from the ankle [mm]")
+    ax.grid(alpha=0.3)
+
+
 def animate_replay(result, path, fps: int = 20) -> Path:
-    """A GIF of the foot rolling over the ground (needs ``record_poses``)."""
+    """A GIF of the foot rolling over the ground (needs ``record_poses``): GRF arrow and COP marked."""
     path = _check_target(path, (".gif",))
     if not result.poses_m:
         raise ValueError("the replay has no recorded poses (run it with record_poses=True)")
     plt = _pyplot()
     from matplotlib.animation import FuncAnimation, PillowWriter
     poses = np.array(result.poses_m) * 1e3
-    fig, ax = plt.subplots(figsize=(6, 3.6))
+    bw = result.body_weight_N
+    arrow_mm_per_bw = 120.0
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
     lines = [ax.plot([], [], "-", lw=2.5, color="C0")[0] for _ in range(poses.shape[1])]
-    cop_dot, = ax.plot([], [], "v", color="C3", ms=8)
+    lines[0].set_label("foot (segments)")
+    cop_dot, = ax.plot([], [], "v", color="C3", ms=9, label="COP")
+    grf_line, = ax.plot([], [], "-", color="C1", lw=2.5, label=f"GRF ({arrow_mm_per_bw:g} mm = 1 BW)")
+    grf_head, = ax.plot([], [], "^", color="C1", ms=7)
     ax.axhline(0, color="k", lw=1)
-    ax.set_xlim(poses[..., 0].min() - 30, poses[..., 0].max() + 30)
-    ax.set_ylim(-20, poses[..., 1].max() + 20)
+    ax.set_xlim(poses[..., 0].min() - 40, poses[..., 0].max() + 40)
+    ax.set_ylim(-15, max(poses[..., 1].max(), arrow_mm_per_bw) + 25)
     ax.set_aspect("equal")
-    ax.set_xlabel("x [mm]"), ax.set_ylabel("y [mm]")
-    title = ax.set_title("")
+    ax.set_xlabel("x [mm] (ground frame)"), ax.set_ylabel("y [mm]")
+    ax.legend(loc="upper right", fontsize=8)
+    title = ax.set_title("", fontsize=9)
+    fig.suptitle(run_title("Stance replay", result.design, result.young_modulus_Pa,
+                           getattr(result, "fidelity", None)), fontsize=10)
+    label_synthetic(fig, result.synthetic_data)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
     step = max(1, len(poses) // 60)
+    duration = float(result.time_s[-1])
 
     def draw(k):
         for line, seg in zip(lines, poses[k]):
             line.set_data(seg[:, 0], seg[:, 1])
         cop = result.cop_m[k]
-        cop_dot.set_data([cop * 1e3] if cop is not None else [], [0.0] if cop is not None else [])
-        title.set_text(f"t = {result.time_s[k]:.2f} s, GRF = {result.grf_vertical_N[k]:.0f} N")
-        return lines + [cop_dot, title]
+        if cop is None:
+            for artist in (cop_dot, grf_line, grf_head):
+                artist.set_data([], [])
+        else:
+            x0 = cop * 1e3
+            fx = result.grf_horizontal_N[k] / bw * arrow_mm_per_bw
+            fy = result.grf_vertical_N[k] / bw * arrow_mm_per_bw
+            cop_dot.set_data([x0], [0.0])
+            grf_line.set_data([x0, x0 + fx], [0.0, fy])
+            grf_head.set_data([x0 + fx], [fy])
+        title.set_text(f"stance {100 * result.time_s[k] / duration:3.0f} %   vertical GRF "
+                       f"{100 * result.grf_vertical_N[k] / bw:3.0f} % BW")
+        return lines + [cop_dot, grf_line, grf_head, title]
 
     anim = FuncAnimation(fig, draw, frames=range(0, len(poses), step), blit=False)
     anim.save(path, writer=PillowWriter(fps=fps))
@@ -102,33 +190,32 @@ def animate_replay(result, path, fps: int = 20) -> Path:
     return path
 
 
-def plot_ros(points, path, mode: str = "contact", synthetic: bool = True) -> Path:
-    """Roll-over shape points and fitted circles, one colour per Young's modulus."""
+def plot_ros(points, path, mode: str = "contact", synthetic: bool = True, design: str = "",
+             fidelity: str | None = None) -> Path:
+    """Roll-over shape points and fitted circles, one colour per Young's modulus, at equal aspect."""
     path = _check_target(path, (".png", ".pdf", ".svg"))
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    a = np.linspace(0, 2 * np.pi, 600)
-    lo, hi = [np.inf, np.inf], [-np.inf, -np.inf]
-    for i, p in enumerate(points):
-        pts = np.array(p.points_m) * 1e3
-        cx, cy = np.array(p.center_m) * 1e3
-        r = p.radius_m * 1e3
-        ax.plot(pts[:, 0], pts[:, 1], ".", color=f"C{i}", ms=4)
-        ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", color=f"C{i}", lw=0.8,
-                label=f"E = {p.young_modulus_Pa / 1e9:g} GPa: R = {r / 10:.1f} cm")
-        lo = np.minimum(lo, pts.min(axis=0))
-        hi = np.maximum(hi, pts.max(axis=0))
-    ax.set_xlim(lo[0] - 30, hi[0] + 30)
-    ax.set_ylim(lo[1] - 30, hi[1] + 30)
-    ax.set_aspect("equal")
-    ax.set_xlabel("shank frame x [mm]"), ax.set_ylabel("shank frame y [mm]")
-    data = "SYNTHETIC reference stance" if synthetic else "user stance data"
-    ax.set_title(f"Roll-over shape ({mode} replay, {data})")
-    ax.legend(fontsize=8), ax.grid(alpha=0.3)
-    fig.tight_layout()
+    fig = ros_figure(points, mode, synthetic, design, fidelity)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _pyplot().close(fig)
     return path
+
+
+def ros_figure(points, mode: str = "contact", synthetic: bool = True, design: str = "",
+               fidelity: str | None = None):
+    """The figure of :func:`plot_ros` (matplotlib Figure, not saved)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 6))
+    fits = [(dict(points_m=p.points_m, center_m=p.center_m, radius_m=p.radius_m), f"C{i}",
+             f"E = {p.young_modulus_Pa / 1e9:g} GPa") for i, p in enumerate(points)]
+    _ros_panel(ax, fits)
+    moduli = ", ".join(f"{p.young_modulus_Pa / 1e9:g}" for p in points)
+    title = f"Roll-over shape ({mode} replay): {design or 'foot'}, E = {moduli} GPa"
+    title += f", fidelity {fidelity}" if fidelity else ""
+    data = "SYNTHETIC reference stance" if synthetic else "user stance data"
+    ax.set_title(f"{title}\n{data}; shank frame, equal scales", fontsize=10)
+    label_synthetic(fig, synthetic)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    return fig
 
 
 def plot_scaling(rows, path) -> Path:

@@ -35,6 +35,7 @@ class StaticSolution:
     kinematics: ChainKinematics
 
     def point(self, body: int, x_ref) -> np.ndarray:
+        """World position [m] of the point ``x_ref`` (design frame) of ``body`` in this solution."""
         return self.kinematics.point(self.q_rad, body, x_ref)
 
 

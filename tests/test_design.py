@@ -93,7 +93,7 @@ def test_bad_designs_name_the_field(edit, match):
 
 
 def test_unknown_design_lists_the_available_ones(tmp_path):
-    with pytest.raises(ValueError, match="unknown design; available: beam, variflex"):
+    with pytest.raises(ValueError, match="unknown design; available: beam, lowprofile, variflex"):
         load_design("nope")
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")

@@ -138,7 +138,7 @@ def test_stable_below_the_limit_and_diverges_above_it():
     (dict(young_modulus_Pa=float("nan")), "young_modulus_Pa = nan"),
     (dict(young_modulus_Pa=-1e9), "young_modulus_Pa = -1000000000.0: must be > 0"),
     (dict(damping_Nms_per_rad=-0.1), "damping_Nms_per_rad = -0.1: must be >= 0"),
-    (dict(design="nofoot"), "unknown design; available: beam, variflex"),
+    (dict(design="nofoot"), "unknown design; available: beam, lowprofile, variflex"),
     (dict(pylon="loose"), "pylon = 'loose': unknown; allowed: clamped, servo, free"),
     (dict(physics_step_s=0.0), "physics_step_s = 0.0: must be > 0"),
     (dict(inertia_scale=float("inf")), "inertia_scale = inf"),

@@ -115,6 +115,9 @@ def plot_curves(path, results) -> None:
         bottom.set_ylabel("contact x from the ankle [mm]")
         bottom.grid(True, alpha=0.3)
         bottom.legend(fontsize=8)
+    first = results[0]
+    fig.suptitle(f"Quasi-static bench tests: {first.design}, E = {first.young_modulus_Pa / 1e9:g} GPa"
+                 + (f", fidelity {first.fidelity}" if getattr(first, "fidelity", None) else ""))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

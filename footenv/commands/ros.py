@@ -32,7 +32,8 @@ def run(args) -> int:
     if args.plot:
         from ..plots import plot_ros
         from ..stance import load_stance
-        plot_ros(points, args.plot, args.mode, synthetic=load_stance(args.data).synthetic)
+        plot_ros(points, args.plot, args.mode, synthetic=load_stance(args.data).synthetic,
+                 design=args.design)
     print(f"roll-over shape ({args.mode} replay)")
     print(f"{'E [GPa]':>8}  {'radius [cm]':>11}  {'rms residual [mm]':>17}")
     for p in points:

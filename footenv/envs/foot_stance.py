@@ -675,12 +675,15 @@ class FootStanceEnv(gymnasium.Env):
         c0 = m.geometry.bodies[0].centre_m
         pylon = [tuple(m.base.local_to_world((p[0] - c0[0], p[1] - c0[1]))) for p in
                  (base.axis_bottom_m, base.axis_top_m)]
+        # the pylon's adapter: rigid from the pylon's axis bottom to the keel's proximal node
+        attachment = [pylon[0], segments[0][0]] if m.design.base.kind == "pylon" else []
         s = self._last_sensors
-        return {"segments": segments, "pylon": pylon, "ground_y": m.ground_height_m,
+        return {"segments": segments, "pylon": pylon, "pylon_attachment": attachment,
+                "ground_y": m.ground_height_m,
                 "cop_x": s.cop_x_m, "grf": (s.grf_horizontal_N, s.grf_vertical_N),
                 "body_weight_N": self.body_weight_N, "time_s": m.time_s,
                 "phase": self._times[self._k] / self.stance.duration_s,
-                "markers": dict(s.markers_m)}
+                "markers": dict(s.markers_m), "synthetic": self.stance.synthetic}
 
 
 # ==================================================================== helpers

@@ -64,7 +64,14 @@ class FootRenderer:
             ax.plot((a[0], b[0]), (a[1], b[1]), color=colour, solid_capstyle="round", zorder=3,
                     lw=max(1.0, thickness / metres_per_point))
         (x0, y0), (x1, y1) = scene["pylon"]
-        ax.plot((x0, x1), (y0, y1), color="#777777", lw=6, solid_capstyle="butt", zorder=2)
+        ax.plot((x0, x1), (y0, y1), color="#777777", lw=6, solid_capstyle="butt", zorder=2,
+                label="pylon")
+        attachment = scene.get("pylon_attachment") or []
+        if len(attachment) == 2:          # the adapter joining the pylon to the keel, one rigid body
+            (ax0, ay0), (ax1, ay1) = attachment
+            ax.plot((ax0, ax1), (ay0, ay1), color="#555555", lw=5, solid_capstyle="round", zorder=2)
+            ax.plot(ax0, ay0, "s", color="#555555", ms=7, zorder=2)
+            ax.plot(ax1, ay1, "o", color="#555555", ms=6, zorder=4)
         for x, y in scene["markers"].values():
             ax.plot(x, y, "o", color="#d62728", ms=3, zorder=4)
         cop = scene["cop_x"]
@@ -73,9 +80,14 @@ class FootRenderer:
             k = GRF_ARROW_M_PER_BW / scene["body_weight_N"]
             ax.annotate("", xy=(cop + k * fx, ground + k * fy), xytext=(cop, ground), zorder=5,
                         arrowprops=dict(arrowstyle="-|>", color="#ff7f0e", lw=2))
-            ax.plot(cop, ground, "v", color="#ff7f0e", ms=8, zorder=6)
+            ax.plot(cop, ground, "v", color="#d62728", ms=8, zorder=6, label="COP")
+            ax.plot([], [], color="#ff7f0e", lw=2, label=f"GRF ({GRF_ARROW_M_PER_BW:g} m = 1 BW)")
+        ax.legend(loc="upper right", fontsize=7, frameon=False)
         ax.text(0.02, 0.97, f"t = {scene['time_s']:.2f} s   stance {100 * scene['phase']:.0f} %",
                 transform=ax.transAxes, va="top", fontsize=9, family="monospace")
+        if scene.get("synthetic"):
+            ax.text(0.98, 0.03, "SYNTHETIC DATA", transform=ax.transAxes, ha="right", va="bottom",
+                    fontsize=8, color="#b00020", fontweight="bold")
         self._canvas.draw()
         rgba = np.asarray(self._canvas.buffer_rgba())
         return np.ascontiguousarray(rgba[: self.height, : self.width, :3], dtype=np.uint8)
@@ -97,6 +109,7 @@ class FootRenderer:
         plt.pause(1.0 / self.fps)
 
     def close(self) -> None:
+        """Close the window, if one was opened."""
         if self._window is not None:
             import matplotlib.pyplot as plt
 

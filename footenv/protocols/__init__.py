@@ -1,0 +1,1 @@
+"""Protocols: the cantilever validation, bench tests, stance replay and stiffness fitting."""

@@ -265,7 +265,8 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
         ankle = np.array(result.ankle_m)
         ros_x, ros_y, fit = rollover_shape(cop[loaded], model.ground_height_m, ankle[loaded, 0],
                                            ankle[loaded, 1], angle[loaded])
-        result.ros = {**fit.to_dict(), "points_m": [[float(a), float(b)] for a, b in zip(ros_x, ros_y)]}
+        result.ros = {**fit.to_dict(), "points_m": [[float(a), float(b)] for a, b in zip(ros_x, ros_y)],
+                      "time_s": [float(t) for t in np.array(result.time_s)[loaded]]}   # the fit window
         cop_foot = np.array([c if c is not None else np.nan for c in result.cop_foot_m])
         err = cop_foot[loaded] - np.array(result.cop_reference_m)[loaded]
         metrics["cop_rmse_percent_foot"] = float(100 * np.sqrt(np.mean(err**2)) / (toe_x - heel_x))

@@ -1,0 +1,78 @@
+"""Figures follow biomechanics conventions: % stance, GRF in % BW, COP from the heel,
+round roll-over circles, the SYNTHETIC label and a title naming design and E."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from footenv.plots import SYNTHETIC_LABEL, animate_replay, replay_figure, ros_figure
+from footenv.protocols.replay import ReplayResult, RosPoint
+
+BW = 784.8
+HEEL_X, TOE_X = -0.075, 0.19
+
+
+def fake_replay(synthetic=True, n=50) -> ReplayResult:
+    """A replay-shaped result with known curves (drawing only, no physics)."""
+    t = np.linspace(0.0123, 1.23, n)
+    s = t / t[-1]
+    r = ReplayResult("contact", "variflex", 55e9, 0.01, BW, synthetic, "test", 0.01, 7e-6)
+    r.time_s = t.tolist()
+    r.applied_vertical_N = (-0.8 * BW * np.sin(np.pi * s)).tolist()
+    r.applied_horizontal_N = [0.0] * n
+    r.grf_vertical_N = (0.8 * BW * np.sin(np.pi * s)).tolist()
+    r.grf_horizontal_N = [0.0] * n
+    cop = HEEL_X + s * (TOE_X - HEEL_X)
+    r.cop_m = cop.tolist()
+    r.cop_reference_m = cop.tolist()
+    r.cop_foot_m = cop.tolist()
+    r.deflection_m = {k: (0.001 * s).tolist() for k in ("back", "mid", "front")}
+    angles = np.linspace(-0.5, 0.5, 20)
+    r.ros = {"radius_m": 0.3, "center_m": [0.05, 0.2], "rms_residual_m": 0.0,
+             "points_m": [[0.05 + 0.3 * np.sin(a), 0.2 - 0.3 * np.cos(a)] for a in angles],
+             "time_s": r.time_s[5:45]}
+    r.metrics = {"foot_heel_x_m": HEEL_X, "foot_toe_x_m": TOE_X}
+    r.poses_m = [[[[x, 0.01], [x + 0.02, 0.01]] for x in np.linspace(HEEL_X, TOE_X, 5)]] * n
+    return r
+
+
+def _texts(fig):
+    return [t.get_text() for t in fig.texts] + [fig._suptitle.get_text() if fig._suptitle else ""]
+
+
+@pytest.mark.parametrize("synthetic", [True, False])
+def test_replay_figure_conventions(synthetic):
+    fig = replay_figure(fake_replay(synthetic))
+    grf, cop, deflection, ros = fig.axes[:4]
+    for ax in (grf, cop, deflection):
+        assert ax.get_xlabel() == "stance [%]" and ax.get_xlim() == (0, 100)
+    assert "% body weight" in grf.get_ylabel()
+    peak = max(line.get_ydata().max() for line in grf.get_lines() if line.get_label() == "GRF vertical")
+    assert peak == pytest.approx(80.0, rel=1e-3)               # 0.8 BW drawn as 80 %
+    assert "0 % = heel end" in cop.get_ylabel()
+    sim = next(line for line in cop.get_lines() if line.get_label() == "simulated")
+    assert sim.get_ydata()[0] == pytest.approx(1.0)      # s = 0.01 of the way from the heel
+    assert sim.get_ydata()[-1] == pytest.approx(100.0)                                # toe at 100 %
+    assert ros.get_aspect() == 1.0                              # equal aspect: circles are round
+    assert any(p.get_label() == "ROS fit window" for p in grf.patches)
+    assert (SYNTHETIC_LABEL in _texts(fig)) == synthetic
+    title = _texts(fig)[-1]
+    assert "variflex" in title and "E = 55 GPa" in title
+
+
+def test_ros_figure_is_round_and_names_design_and_moduli():
+    points = [RosPoint(e, 0.3, [0.05, 0.2], 0.0, [[0.05, -0.1], [0.1, -0.09], [0.0, -0.09]], 1.0)
+              for e in (55e9, 75e9)]
+    fig = ros_figure(points, design="lowprofile")
+    ax = fig.axes[0]
+    assert ax.get_aspect() == 1.0
+    assert "lowprofile" in ax.get_title() and "E = 55, 75 GPa" in ax.get_title()
+    assert SYNTHETIC_LABEL in _texts(fig)
+
+
+def test_gif_is_written_with_one_frame_per_step_group(tmp_path):
+    from PIL import Image
+    path = animate_replay(fake_replay(), tmp_path / "r.gif")
+    with Image.open(path) as im:
+        assert im.n_frames == 50 and im.size == (640, 440)
