@@ -19,7 +19,9 @@ ROOT = Path(__file__).resolve().parent.parent
 def _modules():
     names = ["footenv"]
     for info in pkgutil.walk_packages(footenv.__path__, "footenv."):
-        if info.name.endswith("__main__") or info.name.startswith("footenv.commands"):
+        # commands: argparse wiring (documented by --help); fmu: FMI callbacks, documented by
+        # the FMI standard and the variable table of the module doc
+        if info.name.endswith("__main__") or info.name.startswith(("footenv.commands", "footenv.fmu.")):
             continue
         names.append(info.name)
     return names
