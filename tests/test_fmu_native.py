@@ -269,3 +269,35 @@ def test_unknown_guid_and_missing_interpreter_fail_with_messages(master, fmu):
                      env={"FOOTENV_FMU_PYTHON": "/no/such/python"})
     assert "inst null" in run.stdout and run.returncode == 0
     assert "cannot start the Python interpreter /no/such/python" in run.stderr
+
+
+def test_lower_limb_cosimulation_with_fmpy_and_the_c_master(tmp_path):
+    """examples/lowerlimb: the foot FMU under the stance-body FMU. The C master (from
+    env -i) and FMPy give the same run; the foot's GRF carries the body's leg load
+    (impulse balance over the run, the foot's own weight included); the body vaults
+    forward over the foot (shank angle falls) while the COP moves toward the toe."""
+    pytest.importorskip("fmpy")
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "lowerlimb_example", Path(__file__).resolve().parents[1] / "examples" / "lowerlimb" / "lowerlimb.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    foot_fmu, body_fmu = example.build_fmus(tmp_path)
+    from fmpy.validation import validate_fmu
+    assert validate_fmu(str(body_fmu)) == []
+    run = example.cosimulate_fmpy(foot_fmu, body_fmu, duration_s=0.15, step_s=0.005)
+    c_run = example.cosimulate_c(foot_fmu, body_fmu, duration_s=0.15, step_s=0.005, workdir=tmp_path)
+    assert c_run["returncode"] == 0 and len(run["time_s"]) == 31
+    for name in example.COLUMNS:
+        assert np.array_equal(run[name], c_run[name]), name
+    t, h = run["time_s"], 0.005
+    # GRF impulse = leg-load impulse + foot weight x time (the foot's momentum is small)
+    foot_weight = FootModel("variflex", pylon="servo").total_mass_kg * 9.81
+    grf_impulse = np.sum(run["grf_vertical_N"][1:]) * h
+    load_impulse = np.sum(run["vertical_load_N"][:-1]) * h + foot_weight * t[-1]
+    assert grf_impulse == pytest.approx(load_impulse, rel=0.1)
+    assert run["vertical_load_N"][-1] > 0.5 * 9.81 * 80.0      # the body is on the leg
+    assert run["pylon_angle_rad"][-1] < run["pylon_angle_rad"][0] - np.radians(3.0)
+    contact = run["in_contact"]
+    assert run["cop_x_m"][contact][-1] > run["cop_x_m"][contact][0] + 0.03
+    assert example.plot(run, tmp_path / "lowerlimb.png").stat().st_size > 10_000
