@@ -512,3 +512,18 @@ def test_cosimulation_example_couples_the_foot_to_the_cop_controller(tmp_path, m
     assert error.mean() < 0.015
     assert np.all(np.isfinite(run["grf_vertical_N"]))
     assert example.plot(run, tmp_path / "cosim.png").stat().st_size > 10_000
+
+
+def test_bench_command_reports_the_fmu_timings(tmp_path, capsys):
+    """``footenv fmu bench`` runs (figures are measured, not checked: wall time is not
+    asserted); the state it saved is restored by repeating the steps."""
+    import json
+    out = tmp_path / "fmu_bench.json"
+    assert _run_command(["bench", "--steps", "3", "--repeats", "1", "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert r["steps"] == 3 and r["state_at_s"] == pytest.approx(0.03)
+    for key in ("instantiate_ms", "do_step_ms", "direct_step_ms", "real_time_factor", "state_restore_ms"):
+        assert r[key] > 0.0, key
+    assert "real-time factor" in capsys.readouterr().out
+    with pytest.raises(ValueError, match="--steps 0"):
+        _run_command(["bench", "--steps", "0"])
