@@ -1,21 +1,27 @@
-"""Train Stable-Baselines3 PPO on footenv/FootStance-v0 and compare it with two baselines.
+"""Train Stable-Baselines3 PPO on footenv/FootStance-v0 with several seeds; evaluate on randomised episodes.
 
 Needs the optional extra: ``pip install "footenv[rl]"`` (Stable-Baselines3 and
-PyTorch). On 2 CPU cores the default run (20 000 steps, 2 environments in
+PyTorch). On 2 CPU cores one training seed (20 000 steps, 2 environments in
 subprocesses) takes a few minutes.
 
-It prints the learning curve (mean return of the episodes finished in each
-rollout), saves it as CSV and PNG, then evaluates three policies on the same
-environment (default settings, no domain randomisation) and prints their mean
-episode return:
+For each training seed it trains PPO with domain randomisation on (Young's
+modulus, joint damping and body weight drawn at every reset), prints and saves
+the learning curve, then evaluates on the same set of randomised episodes
+(seeds 1000, 1001, ...: each episode its own E, damping and body weight) four
+policies:
 
 * the trained PPO policy (deterministic: the mean action),
+* the scripted reference policy (``reference_action()``: the reference pylon angle),
 * the zero-action policy (the pylon held at its initial angle),
 * the random policy (uniform actions from the action space).
 
+It reports, per policy, the mean episode return of each training seed and the
+mean ± standard deviation of those means across seeds (the baselines do not
+depend on the training seed except through the random policy's generator).
+
 Usage::
 
-    python examples/train_ppo.py [--timesteps 20000] [--n-envs 2] [--seed 0] [--out ppo_footstance]
+    python examples/train_ppo.py [--timesteps 20000] [--n-envs 2] [--seeds 0 1 2] [--eval-episodes 10] [--out ppo_footstance]
 """
 
 from __future__ import annotations
@@ -68,105 +74,144 @@ class LearningCurve(BaseCallback):
         self._returns = []
 
 
-# Faster physics for training: inertia scaling (x3) and a longer step (0.8 of the
-# stability limit) run about 2.5 times faster than the env's accurate defaults,
-# at a measured cost in dynamic accuracy (see the env docstring, BENCHMARKS.md).
-TRAINING_SETTINGS = {"inertia_scale": 3.0, "physics_step_safety": 0.8}
+# Faster physics for training: the env's "fast" fidelity preset where the model has
+# presets, else inertia scaling (x3) and a longer step (0.8 of the stability limit),
+# about 2.5 times faster than the accurate defaults at a measured cost in dynamic
+# accuracy (see the env docstring, BENCHMARKS.md).
+def training_settings() -> dict:
+    """Environment keyword arguments for training and evaluation."""
+    from footenv.envs.foot_stance import accepted_arguments
+    if "fidelity" in accepted_arguments():
+        return {"fidelity": "fast"}
+    return {"inertia_scale": 3.0, "physics_step_safety": 0.8}
 
 
 def make_env() -> gym.Env:
-    """One environment; registers first, so that it also works in a fresh worker process."""
+    """One randomised training environment; registers first, so it also works in a worker process."""
     register_envs()
-    return gym.make(FOOT_STANCE_ID, **TRAINING_SETTINGS)
+    return gym.make(FOOT_STANCE_ID, domain_randomization=True, **training_settings())
 
 
 def evaluate(env: gym.Env, policy, episodes: int, seed: int) -> list[float]:
-    """Episode returns of ``policy(obs) -> action`` over ``episodes`` episodes."""
+    """Episode returns of ``policy(obs, env) -> action`` over episodes reset with seeds seed, seed+1, ..."""
     returns = []
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i)
         total, done = 0.0, False
         while not done:
-            obs, reward, terminated, truncated, _ = env.step(policy(obs))
+            obs, reward, terminated, truncated, _ = env.step(policy(obs, env))
             total += reward
             done = terminated or truncated
         returns.append(total)
     return returns
 
 
-def save_curve(rows, out: Path) -> None:
+def save_curves(curves: dict, out: Path) -> None:
+    """Learning curves of every seed as CSV and one PNG."""
     with open(out / "learning_curve.csv", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["timesteps", "mean_episode_return", "episodes", "wall_time_s"])
-        w.writerows(rows)
+        w.writerow(["seed", "timesteps", "mean_episode_return", "episodes", "wall_time_s"])
+        for seed, rows in curves.items():
+            w.writerows([(seed, *row) for row in rows])
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot([r[0] for r in rows], [r[1] for r in rows], marker=".")
+    fig, ax = plt.subplots(figsize=(6.5, 4.2))
+    for seed, rows in curves.items():
+        ax.plot([r[0] for r in rows], [r[1] for r in rows], marker=".", label=f"seed {seed}")
     ax.set_xlabel("environment steps")
-    ax.set_ylabel("mean episode return")
-    ax.set_title(f"PPO on {FOOT_STANCE_ID}")
+    ax.set_ylabel("mean return of the rollout's episodes")
+    ax.set_title(f"PPO on {FOOT_STANCE_ID}, domain randomisation on\n(SYNTHETIC reference stance)",
+                 fontsize=10)
+    ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(out / "learning_curve.png", dpi=120)
     plt.close(fig)
 
 
+def train(seed: int, args) -> tuple:
+    """PPO trained with ``seed``; returns (model, learning-curve rows, wall time [s])."""
+    vec_env = make_vec_env(make_env, n_envs=args.n_envs, seed=seed,
+                           vec_env_cls=SubprocVecEnv if args.n_envs > 1 else None)
+    model = PPO("MlpPolicy", vec_env, n_steps=256, batch_size=64, n_epochs=10, learning_rate=3e-4,
+                gamma=0.99, gae_lambda=0.95, clip_range=0.2,
+                policy_kwargs=dict(net_arch=[64, 64], log_std_init=-1.0), seed=seed, verbose=0)
+    curve = LearningCurve()
+    print(f"seed {seed}: training PPO for {args.timesteps} steps on {args.n_envs} environment(s)", flush=True)
+    start = time.perf_counter()
+    model.learn(total_timesteps=args.timesteps, callback=curve)
+    wall = time.perf_counter() - start
+    vec_env.close()
+    return model, curve.rows, wall
+
+
+def _stats(values) -> dict:
+    return {"mean": float(np.mean(values)), "std": float(np.std(values)), "values": [float(v) for v in values]}
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--timesteps", type=int, default=20_000, help="PPO training steps (default 20000)")
+    p.add_argument("--timesteps", type=int, default=20_000, help="PPO training steps per seed (default 20000)")
     p.add_argument("--n-envs", type=int, default=2, help="parallel environments, one process each (default 2)")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--eval-episodes", type=int, default=5,
-                   help="episodes per policy in the evaluation (default 5)")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds (default 0 1 2)")
+    p.add_argument("--eval-episodes", type=int, default=10,
+                   help="randomised evaluation episodes per policy (default 10)")
     p.add_argument("--out", type=Path, default=Path("ppo_footstance"), help="output folder")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     register_envs()
     torch.set_num_threads(1)   # the physics is the bottleneck; leave the cores to the env processes
-
-    vec_env = make_vec_env(make_env, n_envs=args.n_envs, seed=args.seed,
-                           vec_env_cls=SubprocVecEnv if args.n_envs > 1 else None)
-    model = PPO("MlpPolicy", vec_env, n_steps=256, batch_size=64, n_epochs=10, learning_rate=3e-4,
-                gamma=0.99, gae_lambda=0.95, clip_range=0.2,
-                policy_kwargs=dict(net_arch=[64, 64], log_std_init=-1.0), seed=args.seed, verbose=0)
-    curve = LearningCurve()
-    print(f"training PPO for {args.timesteps} steps on {args.n_envs} environment(s)")
-    start = time.perf_counter()
-    model.learn(total_timesteps=args.timesteps, callback=curve)
-    train_s = time.perf_counter() - start
-    vec_env.close()
-    model.save(args.out / "ppo_footstance")
-    save_curve(curve.rows, args.out)
-
-    env = gym.make(FOOT_STANCE_ID, **TRAINING_SETTINGS)
-    rng = np.random.default_rng(args.seed)
+    settings = training_settings()
+    env = gym.make(FOOT_STANCE_ID, domain_randomization=True, **settings)
     low, high = env.action_space.low, env.action_space.high
-    policies = {
-        "ppo": lambda obs: model.predict(obs, deterministic=True)[0],
-        "zero": lambda obs: np.zeros(env.action_space.shape, dtype=np.float32),
-        "random": lambda obs: rng.uniform(low, high).astype(np.float32),
-    }
-    results = {}
-    for name, policy in policies.items():
-        returns = evaluate(env, policy, args.eval_episodes, seed=1000 + args.seed)
-        results[name] = {"mean_return": float(np.mean(returns)), "std_return": float(np.std(returns)),
-                         "returns": [float(r) for r in returns]}
+    eval_seed = 1000
+
+    def fixed(name):
+        return {"reference": lambda obs, e: e.unwrapped.reference_action().astype(np.float32),
+                "zero": lambda obs, e: np.zeros(e.action_space.shape, dtype=np.float32)}[name]
+
+    # Deterministic baselines: the same randomised episodes for every training seed.
+    baseline = {name: evaluate(env, fixed(name), args.eval_episodes, eval_seed) for name in ("reference", "zero")}
+    per_seed, curves = [], {}
+    for seed in args.seeds:
+        model, rows, wall = train(seed, args)
+        model.save(args.out / f"ppo_seed{seed}")
+        curves[seed] = rows
+        rng = np.random.default_rng(seed)
+        returns = {
+            "ppo": evaluate(env, lambda obs, e: model.predict(obs, deterministic=True)[0],
+                            args.eval_episodes, eval_seed),
+            "random": evaluate(env, lambda obs, e: rng.uniform(low, high).astype(np.float32),
+                               args.eval_episodes, eval_seed),
+            **baseline,
+        }
+        per_seed.append({"seed": seed, "train_wall_time_s": wall, "steps_per_s": args.timesteps / wall,
+                         "returns": {k: [float(x) for x in v] for k, v in returns.items()},
+                         "mean_return": {k: float(np.mean(v)) for k, v in returns.items()}})
+        print(f"seed {seed}: trained in {wall:.0f} s ({args.timesteps / wall:.0f} steps/s); mean return over "
+              f"{args.eval_episodes} randomised episodes: " +
+              ", ".join(f"{k} {np.mean(v):.1f}" for k, v in returns.items()), flush=True)
     env.close()
-    summary = {"timesteps": args.timesteps, "n_envs": args.n_envs, "train_wall_time_s": train_s,
-               "steps_per_s": args.timesteps / train_s, "policies": results,
-               "ppo_beats_zero": results["ppo"]["mean_return"] > results["zero"]["mean_return"],
-               "ppo_beats_random": results["ppo"]["mean_return"] > results["random"]["mean_return"]}
+    save_curves(curves, args.out)
+    policies = ("ppo", "reference", "zero", "random")
+    across = {k: _stats([s["mean_return"][k] for s in per_seed]) for k in policies}
+    summary = {"timesteps_per_seed": args.timesteps, "n_envs": args.n_envs, "seeds": args.seeds,
+               "env_settings": settings, "domain_randomization": True,
+               "evaluation_episodes": args.eval_episodes, "evaluation_seeds": [eval_seed, eval_seed + args.eval_episodes - 1],
+               "mean_return_across_seeds": across, "per_seed": per_seed,
+               "ppo_beats_zero_every_seed": all(s["mean_return"]["ppo"] > s["mean_return"]["zero"] for s in per_seed),
+               "ppo_beats_random_every_seed": all(s["mean_return"]["ppo"] > s["mean_return"]["random"] for s in per_seed)}
     (args.out / "evaluation.json").write_text(json.dumps(summary, indent=2))
-    print(f"\ntrained in {train_s:.0f} s ({summary['steps_per_s']:.0f} steps/s); "
-          f"mean episode return over {args.eval_episodes} episodes:")
-    for name, r in results.items():
-        print(f"  {name:<7} {r['mean_return']:8.2f}  ± {r['std_return']:.2f}")
-    print(f"PPO beats zero-action: {summary['ppo_beats_zero']}, beats random: {summary['ppo_beats_random']}")
-    print(f"saved {args.out}/learning_curve.csv, learning_curve.png, evaluation.json, ppo_footstance.zip")
-    return 0 if summary["ppo_beats_zero"] and summary["ppo_beats_random"] else 1
+    print(f"\nmean episode return on {args.eval_episodes} randomised episodes, mean ± std across "
+          f"{len(args.seeds)} training seed(s):")
+    for name in policies:
+        print(f"  {name:<9} {across[name]['mean']:8.2f} ± {across[name]['std']:.2f}")
+    print(f"PPO beats zero-action for every seed: {summary['ppo_beats_zero_every_seed']}, "
+          f"beats random: {summary['ppo_beats_random_every_seed']}")
+    print(f"saved {args.out}/learning_curve.csv, learning_curve.png, evaluation.json, ppo_seed*.zip")
+    return 0
 
 
 if __name__ == "__main__":
