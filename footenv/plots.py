@@ -36,7 +36,12 @@ def label_synthetic(fig, synthetic: bool = True) -> None:
 def run_title(what: str, design: str, young_modulus_Pa: float, fidelity: str | None = None) -> str:
     """'what, design, E = 55 GPa[, fidelity X]': every figure names what was simulated."""
     text = f"{what}: {design}, E = {young_modulus_Pa / 1e9:g} GPa"
-    return text + (f", fidelity {fidelity}" if fidelity else "")
+    return text + (f", fidelity {fidelity_name(fidelity)}" if fidelity else "")
+
+
+def fidelity_name(fidelity) -> str:
+    """The preset's name, given the name or a preset object with a ``name``."""
+    return str(getattr(fidelity, "name", fidelity))
 
 
 def _percent_stance(result) -> np.ndarray:
@@ -210,7 +215,7 @@ def ros_figure(points, mode: str = "contact", synthetic: bool = True, design: st
     _ros_panel(ax, fits)
     moduli = ", ".join(f"{p.young_modulus_Pa / 1e9:g}" for p in points)
     title = f"Roll-over shape ({mode} replay): {design or 'foot'}, E = {moduli} GPa"
-    title += f", fidelity {fidelity}" if fidelity else ""
+    title += f", fidelity {fidelity_name(fidelity)}" if fidelity else ""
     data = "SYNTHETIC reference stance" if synthetic else "user stance data"
     ax.set_title(f"{title}\n{data}; shank frame, equal scales", fontsize=10)
     label_synthetic(fig, synthetic)

@@ -73,6 +73,17 @@ def test_ros_figure_is_round_and_names_design_and_moduli():
 
 def test_gif_is_written_with_one_frame_per_step_group(tmp_path):
     from PIL import Image
-    path = animate_replay(fake_replay(), tmp_path / "r.gif")
+    path = animate_replay(fake_replay(n=12), tmp_path / "r.gif")
     with Image.open(path) as im:
-        assert im.n_frames == 50 and im.size == (640, 440)
+        assert im.n_frames == 12 and im.size == (640, 440)
+
+
+def test_titles_name_the_fidelity_preset_when_the_result_has_one():
+    result = fake_replay()
+    result.fidelity = "fast"
+    assert "fidelity fast" in _texts(replay_figure(result))[-1]
+
+    class Preset:
+        name = "thesis"
+    result.fidelity = Preset()
+    assert "fidelity thesis" in _texts(replay_figure(result))[-1]

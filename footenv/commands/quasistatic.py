@@ -117,8 +117,9 @@ def plot_curves(path, results) -> None:
         bottom.grid(True, alpha=0.3)
         bottom.legend(fontsize=8)
     first = results[0]
-    fig.suptitle(f"Quasi-static bench tests: {first.design}, E = {first.young_modulus_Pa / 1e9:g} GPa"
-                 + (f", fidelity {first.fidelity}" if getattr(first, "fidelity", None) else ""))
+    from ..plots import run_title
+    fig.suptitle(run_title("Quasi-static bench tests", first.design, first.young_modulus_Pa,
+                           getattr(first, "fidelity", None)))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
