@@ -116,6 +116,10 @@ def plot_curves(path, results) -> None:
         bottom.set_ylabel("contact x from the ankle [mm]")
         bottom.grid(True, alpha=0.3)
         bottom.legend(fontsize=8)
+    first = results[0]
+    from ..plots import run_title
+    fig.suptitle(run_title("Quasi-static bench tests", first.design, first.young_modulus_Pa,
+                           getattr(first, "fidelity", None)))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

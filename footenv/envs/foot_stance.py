@@ -165,10 +165,12 @@ class FootStanceEnv(gymnasium.Env):
     the episode early forfeits it. The default weights keep a healthy step's
     reward positive (e_cop² ≤ about 0.75 on the sole), so that ending early
     never pays; raise the tracking weights together with ``healthy_reward``.
-    For scale, one episode of the shipped reference at the defaults returns
-    about 121 with the scripted reference policy (``reference_action()``),
-    96 with the zero action (pylon held at heel strike: COP stays under the
-    heel) and 73–77 with uniform random actions.
+    For scale, one episode of the shipped reference at the defaults (no
+    randomisation) returns 120.4 with the scripted reference policy
+    (``reference_action()``), 95.9 with the zero action (pylon held at heel
+    strike: COP stays under the heel) and 87.3 ± 5.2 (76.3–97.5) with uniform
+    random actions over 10 episodes (``reset(seed=k)``, ``action_space.seed(k)``,
+    k = 0..9): random actions score close to holding the pylon still.
 
     ``info`` holds each term as the signed amount added to the reward: ``reward_healthy``, ``reward_cop_tracking``,
     ``reward_grf_tracking``, ``reward_ctrl``, ``reward_grf_smoothness`` (they sum
@@ -675,12 +677,15 @@ class FootStanceEnv(gymnasium.Env):
         c0 = m.geometry.bodies[0].centre_m
         pylon = [tuple(m.base.local_to_world((p[0] - c0[0], p[1] - c0[1]))) for p in
                  (base.axis_bottom_m, base.axis_top_m)]
+        # the pylon's adapter: rigid from the pylon's axis bottom to the keel's proximal node
+        attachment = [pylon[0], segments[0][0]] if m.design.base.kind == "pylon" else []
         s = self._last_sensors
-        return {"segments": segments, "pylon": pylon, "ground_y": m.ground_height_m,
+        return {"segments": segments, "pylon": pylon, "pylon_attachment": attachment,
+                "ground_y": m.ground_height_m,
                 "cop_x": s.cop_x_m, "grf": (s.grf_horizontal_N, s.grf_vertical_N),
                 "body_weight_N": self.body_weight_N, "time_s": m.time_s,
                 "phase": self._times[self._k] / self.stance.duration_s,
-                "markers": dict(s.markers_m)}
+                "markers": dict(s.markers_m), "synthetic": self.stance.synthetic}
 
 
 # ==================================================================== helpers

@@ -270,6 +270,7 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
             shape = rollover_by_window(window, result.cop_m, model.ground_height_m, ankle[:, 0],
                                        ankle[:, 1], angle)
             result.ros = shape.to_dict()
+            result.ros["time_s"] = [float(t) for t in result.time_s[window.start:window.end + 1]]
         except ValueError as exc:        # too few progressing samples: no shape, and why
             result.ros = {}
             metrics["ros_note"] = str(exc)
