@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.energy import energy_return
+from ..analysis.grf import grf_highpass
 from ..analysis.rollover import rollover_by_window, rollover_window
 from ..model import FootModel, Sensors
 from ..stance import StanceData, load_stance, validate_body_weight
@@ -286,6 +287,12 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
         weight = model.total_mass_kg * model.gravity_m_s2
         metrics["foot_weight_N"] = weight
         metrics["grf_vertical_mean_ratio_with_weight"] = float(np.mean(grf[mask]) / np.mean(applied[mask] + weight))
+        try:   # smoothness: the GRF's content above 30 Hz during loaded stance (footenv.analysis.grf)
+            hp = grf_highpass(result.time_s, grf, applied, result.body_weight_N)
+            metrics["grf_highpass_rms_percent_bw"] = hp.rms_percent_bw
+            metrics["grf_highpass_peak_percent_bw"] = hp.peak_percent_bw
+        except ValueError as exc:     # e.g. a control step too long for a 30 Hz high-pass
+            metrics["grf_highpass_note"] = str(exc)
     metrics["rocker_effect"] = _rocker(result, data)
     metrics["lamina_contact_fraction"] = float(np.mean(result.lamina_contact))
     metrics["foot_heel_x_m"], metrics["foot_toe_x_m"] = heel_x, toe_x
