@@ -47,6 +47,7 @@ import numpy as np
 import pymunk
 
 from .contact import COLLISION_SLOP_M, collision_bias
+from .damping import joint_damping
 from .design import Design, load_design
 from .geometry import BASE, FootGeometry, build_geometry
 from .stability import stability_estimate
@@ -124,6 +125,8 @@ class FootModel:
         (GRF, COP, plate force); None reads every substep. Reading a contact costs
         a Python callback, which dominates the cost of a substep; the benchmark
         measures the accuracy of the default against reading every substep.
+    structural_damping_ratio: ζ of the laminate's stiffness-proportional damping at the foot's
+        first mode, b_i = β·k_i added to the uniform damping (:mod:`footenv.damping`); default 0.
     lamina_contact: keel-heel contact on or off; default the design's ``lamina_contact``
         (off for the shipped foot, as the thesis' Single model; :mod:`footenv.contact`).
     stiffness_scale: joint stiffness factors by group, e.g. ``{"keel": 1.0, "heel": 1.0,
@@ -141,7 +144,8 @@ class FootModel:
                  inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
                  divergence_tolerance_m: float | None = None,
                  stiffness_scale: dict[str, float] | None = None,
-                 contact_samples: int | None | str = "default", lamina_contact: bool | None = None):
+                 contact_samples: int | None | str = "default", lamina_contact: bool | None = None,
+                 structural_damping_ratio: float = 0.0):
         self.design = load_design(design) if not isinstance(design, Design) else design
         if lamina_contact is not None:
             if not isinstance(lamina_contact, bool):
@@ -167,8 +171,11 @@ class FootModel:
                                  else float(young_modulus_Pa))
         self.damping = (self.design.material.damping_Nms_per_rad if damping_Nms_per_rad is None
                         else float(damping_Nms_per_rad))
+        self.structural_damping_ratio = v.non_negative("structural_damping_ratio", structural_damping_ratio)
+        self.joint_damping_Nms_per_rad = joint_damping(self.geometry, self.structural_damping_ratio,
+                                                       self.damping, density_scale=self.inertia_scale)
         self.stability = stability_estimate(self.geometry, safety=step_safety,
-                                            damping_Nms_per_rad=self.damping)
+                                            damping_Nms_per_rad=self.joint_damping_Nms_per_rad)
         self.physics_step_s = (self.stability.default_step_s if physics_step_s is None
                                else v.positive("physics_step_s", physics_step_s))
         self.iterations = v.positive_int("iterations", iterations)
@@ -234,12 +241,12 @@ class FootModel:
             self.shapes[seg.name] = shape
             space.add(shape)
         self.pivots, self.springs = [], []
-        for j in geo.joints:
+        for j, damping in zip(geo.joints, self.joint_damping_Nms_per_rad):
             a, b = self.bodies[j.parent], self.bodies[j.child]
             pivot = pymunk.PivotJoint(a, b, tuple(j.anchor_m))
             pivot.collide_bodies = False
             rest = a.angle - b.angle   # undeformed relative angle, as pymunk defines it
-            spring = pymunk.DampedRotarySpring(a, b, rest, j.stiffness_Nm_per_rad, self.damping)
+            spring = pymunk.DampedRotarySpring(a, b, rest, j.stiffness_Nm_per_rad, float(damping))
             self.pivots.append(pivot)
             self.springs.append(spring)
             space.add(pivot, spring)

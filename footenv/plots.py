@@ -116,7 +116,7 @@ def _ros_label(ros: dict) -> str:
     """Radius, centre, arc, residual and window of a roll-over fit, for a legend."""
     cx, cy = np.array(ros["center_m"]) * 1e3
     text = (f"R = {ros['radius_m'] * 100:.1f} cm, centre ({cx:.0f}, {cy:.0f}) mm,\n"
-            f"arc {ros.get('arc_length_m', 0.0) * 1e3:.0f} mm, RMS residual {ros['rms_residual_m'] * 1e3:.2f} mm")
+            f"arc {ros.get('arc_length_m', 0.0) * 1e3:.0f} mm, RMS residual {ros.get('rms_residual_m', 0.0) * 1e3:.2f} mm")
     w = ros.get("window")
     if w:
         text += (f"; window {w['start_time_s']:.2f}-{w['end_time_s']:.2f} s, {w['points']} points\n"
@@ -223,7 +223,9 @@ def ros_figure(points, mode: str = "contact", synthetic: bool = True, design: st
     """The figure of :func:`plot_ros` (matplotlib Figure, not saved)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 6))
-    fits = [(dict(points_m=p.points_m, center_m=p.center_m, radius_m=p.radius_m), f"C{i}",
+    fits = [(dict(points_m=p.points_m, center_m=p.center_m, radius_m=p.radius_m,
+                  rms_residual_m=p.rms_residual_m, arc_length_m=getattr(p, "arc_length_m", 0.0),
+                  window=getattr(p, "window", None)), f"C{i}",
              f"E = {p.young_modulus_Pa / 1e9:g} GPa") for i, p in enumerate(points)]
     _ros_panel(ax, fits)
     moduli = ", ".join(f"{p.young_modulus_Pa / 1e9:g}" for p in points)
@@ -261,6 +263,43 @@ def plot_scaling(rows, path) -> Path:
     ax.set_xlabel("segments N"), ax.set_ylabel("Vari-Flex deflection [mm]"), ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_grf_highpass(results, labels, path) -> Path:
+    """Vertical GRF and its high-pass residual above 30 Hz (% BW) for several contact
+    replays, e.g. before and after structural damping; RMS and peak over loaded stance
+    (footenv.analysis.grf) in the legend."""
+    from .analysis.grf import CUTOFF_HZ, ORDER, grf_highpass
+    from scipy.signal import butter, filtfilt
+    path = _check_target(path, (".png", ".pdf", ".svg"))
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    synthetic = False
+    for i, (result, label) in enumerate(zip(results, labels)):
+        bw = result.body_weight_N
+        pct = _percent_stance(result)
+        grf = np.array(result.grf_vertical_N)
+        hp = grf_highpass(result.time_s, grf, -np.array(result.applied_vertical_N), bw)
+        b, a = butter(ORDER, CUTOFF_HZ, btype="highpass", fs=hp.sample_rate_hz)
+        axes[0].plot(pct, 100 * grf / bw, color=f"C{i}", lw=1.0, label=label)
+        axes[1].plot(pct, 100 * filtfilt(b, a, grf) / bw, color=f"C{i}", lw=1.0,
+                     label=f"{label}: RMS {hp.rms_percent_bw:.2f} % BW, peak {hp.peak_percent_bw:.2f} % BW")
+        synthetic = synthetic or result.synthetic_data
+    axes[0].plot(pct, -100 * np.array(results[0].applied_vertical_N) / results[0].body_weight_N, "k--",
+                 lw=0.8, label="applied load")
+    axes[0].set_ylabel("vertical GRF [% body weight]")
+    axes[1].set_ylabel(f"GRF above {CUTOFF_HZ:g} Hz [% BW]\n(4th-order Butterworth, zero phase)")
+    axes[1].set_xlabel("stance [%]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_xlim(0, 100)
+    fig.suptitle(run_title("GRF smoothness (contact replay)", results[0].design, results[0].young_modulus_Pa))
+    label_synthetic(fig, synthetic)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path

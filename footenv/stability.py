@@ -21,7 +21,7 @@ b·dt·(1/I_a + 1/I_b) is much above 1 the iterative solver lets the pivots drif
 apart (measured on the Vari-Flex stance: b = 0.1 N·m·s/rad at dt = 7 µs drifts
 1.1 mm in 0.15 s; at 0.7 µs, 0.4 µm). So the step is also kept below
 
-    dt_damping = DAMPING_NUMBER / (b · max_joints(1/I_a + 1/I_b)),
+    dt_damping = DAMPING_NUMBER / max_joints(b · (1/I_a + 1/I_b)),
 
 with I the bodies' moments about their centres and DAMPING_NUMBER = 1.5.
 High damping therefore costs simulation time, as it did in the thesis
@@ -65,21 +65,23 @@ def natural_frequencies(geometry: FootGeometry) -> np.ndarray:
     return np.sqrt(np.clip(values, 0.0, None))
 
 
-def damping_step_limit(geometry: FootGeometry, damping_Nms_per_rad: float) -> float:
-    """Longest step [s] at which pymunk's joint damping keeps the pivots together."""
-    b = float(damping_Nms_per_rad)
-    if b < 0 or not np.isfinite(b):
-        raise ValueError(f"damping_Nms_per_rad = {damping_Nms_per_rad!r}: must be a finite number >= 0")
-    if b == 0.0:
+def damping_step_limit(geometry: FootGeometry, damping_Nms_per_rad) -> float:
+    """Longest step [s] at which pymunk's joint damping keeps the pivots together.
+
+    ``damping_Nms_per_rad``: one b for every joint, or one per joint (geometry.joints order)."""
+    b = np.broadcast_to(np.asarray(damping_Nms_per_rad, dtype=float), (len(geometry.joints),))
+    if np.any(b < 0) or not np.all(np.isfinite(b)):
+        raise ValueError(f"damping_Nms_per_rad = {damping_Nms_per_rad!r}: must be finite numbers >= 0")
+    if not np.any(b > 0.0):
         return float("inf")
     inv = [1.0 / body.moment_kg_m2 if body.moment_kg_m2 > 0 else 0.0 for body in geometry.bodies]
-    worst = max((0.0 if geometry.bodies[j.parent].moment_kg_m2 == 0 else inv[j.parent]) + inv[j.child]
-                for j in geometry.joints)
-    return DAMPING_NUMBER / (b * worst)
+    worst = max(bj * ((0.0 if geometry.bodies[j.parent].moment_kg_m2 == 0 else inv[j.parent]) + inv[j.child])
+                for bj, j in zip(b, geometry.joints))
+    return DAMPING_NUMBER / worst
 
 
 def stability_estimate(geometry: FootGeometry, safety: float = 0.5,
-                       damping_Nms_per_rad: float = 0.0) -> StabilityEstimate:
+                       damping_Nms_per_rad=0.0) -> StabilityEstimate:
     """Highest joint frequency and the default physics step derived from it and
     from the joint damping (see the module doc)."""
     positive("safety", safety)

@@ -16,6 +16,9 @@ def add_arguments(p) -> None:
     add_shared(p, "lamina_contact")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "damping")
+    p.add_argument("--structural-damping", type=float, default=0.0, metavar="ZETA",
+                   help="laminate damping ratio at the foot's first mode, as stiffness-proportional "
+                        "joint damping (e.g. 0.02; default 0)")
     add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
                help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
     p.add_argument("--no-ap", action="store_true", help="apply the vertical load only")
@@ -32,7 +35,7 @@ def run(args) -> int:
             _check_target(target, suffixes)     # fail before the simulation, not after
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, young_modulus_Pa=e,
-                    lamina_contact=args.lamina_contact,
+                    lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                     include_ap=not args.no_ap, record_poses=bool(args.gif),
                     progress=show_progress(args))
@@ -56,6 +59,9 @@ def run(args) -> int:
         print(f"  vertical GRF / applied load: mean ratio {m['grf_vertical_mean_ratio']:.4f} "
               f"({m['grf_vertical_mean_ratio_with_weight']:.4f} counting the foot's {m['foot_weight_N']:.1f} N weight), "
               f"RMS difference {m['grf_vertical_rms_error_N']:.1f} N ({m['grf_vertical_rms_error_percent_bw']:.2f} % BW)")
+    if "grf_highpass_rms_percent_bw" in m:
+        print(f"  vertical GRF above 30 Hz (loaded stance): RMS {m['grf_highpass_rms_percent_bw']:.3f} % BW, "
+              f"peak {m['grf_highpass_peak_percent_bw']:.3f} % BW")
     if "cop_rmse_percent_foot" in m:
         print(f"  COP RMSE against the reference: {m['cop_rmse_percent_foot']:.2f} % of foot length")
     if result.ros:

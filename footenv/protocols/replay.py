@@ -75,6 +75,7 @@ class ReplayResult:
     data_source: str
     control_step_s: float
     physics_step_s: float
+    structural_damping_ratio: float = 0.0
     time_s: list = field(default_factory=list)
     pylon_angle_rad: list = field(default_factory=list)
     applied_vertical_N: list = field(default_factory=list)
@@ -172,12 +173,14 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            control_step_s: float = 0.01, physics_step_s: float | None = None,
            inertia_scale: float = 1.0, record_poses: bool = False,
            solver: dict | None = None, stiffness_scale: dict[str, float] | None = None,
-           lamina_contact: bool | None = None, progress: bool = False) -> ReplayResult:
+           lamina_contact: bool | None = None, structural_damping_ratio: float = 0.0,
+           progress: bool = False) -> ReplayResult:
     """Replay one stance phase; see the module doc for the two modes.
 
     ``stiffness_scale`` multiplies joint stiffnesses by group (see :class:`FootModel`).
     ``lamina_contact`` switches keel-heel contact on or off (default: the design's,
-    off for the shipped foot).
+    off for the shipped foot). ``structural_damping_ratio``: the laminate's damping
+    ratio at the first mode (stiffness-proportional joint damping, :mod:`footenv.damping`).
 
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
     ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
@@ -194,13 +197,15 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     model = FootModel(design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping_Nms_per_rad,
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
                       physics_step_s=physics_step_s, inertia_scale=inertia_scale,
-                      stiffness_scale=stiffness_scale, lamina_contact=lamina_contact, **solver)
+                      stiffness_scale=stiffness_scale, lamina_contact=lamina_contact,
+                      structural_damping_ratio=structural_damping_ratio, **solver)
     n_steps = max(1, int(round(data.duration_s / dt_c)))
     times = np.linspace(0.0, data.duration_s, n_steps + 1)
     heel_x, toe_x = foot_length_m(model)
     model.place(float(data.pylon_angle_rad[0]))
     result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
-                          data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s)
+                          data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
+                          model.structural_damping_ratio)
     weights = sole_schedule(model, data, times) if mode == "prescribed-grf" else None
     sole = model.geometry.sole
     iterator = range(1, n_steps + 1)
