@@ -527,3 +527,86 @@ def test_bench_command_reports_the_fmu_timings(tmp_path, capsys):
     assert "real-time factor" in capsys.readouterr().out
     with pytest.raises(ValueError, match="--steps 0"):
         _run_command(["bench", "--steps", "0"])
+
+
+# ------------------------------------------------------------- FMI 3.0
+@pytest.fixture(scope="module")
+def fmu3_file(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("fmu3")
+    assert _run_command(["build", "--fmi-version", "3", "--out", str(folder)]) == 0
+    return folder / "FootProsthesis.fmu"
+
+
+def test_fmi3_fmu_validates_and_declares_the_same_interface(fmu3_file, unpacked):
+    assert validate_fmu(str(fmu3_file)) == []
+    md3, md2 = read_model_description(str(fmu3_file)), unpacked[1]
+    assert md3.fmiVersion == "3.0" and md3.coSimulation.canGetAndSetFMUstate
+    variables3 = {v.name: v for v in md3.modelVariables}
+    assert variables3.pop("time").causality == "independent"
+    for v2 in md2.modelVariables:
+        v3 = variables3[v2.name]
+        assert (v3.valueReference, v3.causality, v3.variability, v3.unit) == \
+            (v2.valueReference, v2.causality, v2.variability, v2.unit), v2.name
+    assert all(u.dependencies == [] for u in md3.outputs)
+
+
+def test_fmi3_stance_run_matches_the_direct_model_and_the_fmi2_run(fmu3_file, fmu_file):
+    signals = _stance_signals(duration_s=0.1)
+    run3 = simulate_fmu(str(fmu3_file), start_time=0.0, stop_time=0.1, output_interval=COMM_STEP_S, input=signals)
+    run2 = simulate_fmu(str(fmu_file), start_time=0.0, stop_time=0.1, output_interval=COMM_STEP_S, input=signals)
+    direct = _direct_run(signals)
+    for name in REAL_OUTPUTS:
+        scale = np.max(np.abs(direct[name]))
+        assert np.max(np.abs(run3[name] - direct[name])) / scale <= 1e-9, name
+        assert np.array_equal(run3[name], run2[name]), name
+    assert np.array_equal(run3["in_contact"], direct["in_contact"])
+
+
+def test_fmi3_errors_and_state_restore(fmu3_file):
+    """NaN input: fmi3Error, the instance goes on; a state saved, serialised and restored
+    in the same and in a fresh instance repeats the steps bit for bit."""
+    from fmpy.fmi3 import FMU3Slave
+    md = read_model_description(str(fmu3_file))
+    folder = extract(str(fmu3_file))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    outputs = [vr[n] for n in REAL_OUTPUTS]
+    messages = []
+    logger = lambda env, status, category, message: messages.append((status, message.decode()))
+    units = []
+    try:
+        def instance():
+            fmu = FMU3Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier="FootProsthesis", instanceName="a")
+            fmu.instantiate(logMessage=logger)
+            units.append(fmu)
+            return fmu
+
+        def run(fmu, first, last):
+            rows = []
+            for k in range(first, last):
+                fmu.setFloat64([vr["pylon_angle"], vr["vertical_load"], vr["horizontal_load"]], [0.2, 500.0, 0.0])
+                fmu.doStep(currentCommunicationPoint=k * 0.005, communicationStepSize=0.005)
+                rows.append(fmu.getFloat64(outputs) + [fmu.getBoolean([vr["in_contact"]])[0]])
+            return rows
+
+        foot = instance()
+        foot.enterInitializationMode(startTime=0.0)
+        foot.setFloat64([vr["pylon_angle"]], [0.2])
+        foot.exitInitializationMode()
+        with pytest.raises(FMICallException) as failure:
+            foot.setFloat64([vr["vertical_load"]], [math.nan])
+        assert failure.value.status == 3 and "vertical_load = nan" in messages[-1][1]
+        run(foot, 0, 3)
+        state = foot.getFMUState()
+        first = run(foot, 3, 6)
+        foot.setFMUState(state)
+        assert run(foot, 3, 6) == first
+        blob = foot.serializeFMUState(state)
+        fresh = instance()
+        fresh.setFMUState(fresh.deserializeFMUState(blob))
+        assert run(fresh, 3, 6) == first and first[-1][-1]     # in contact
+        assert fresh.getFloat64([0]) == [pytest.approx(0.03)]   # time
+    finally:
+        for fmu in units:
+            fmu.terminate()
+            fmu.freeInstance()
+        shutil.rmtree(folder, ignore_errors=True)

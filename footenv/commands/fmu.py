@@ -15,6 +15,8 @@ def add_arguments(p) -> None:
                                        "needs numpy, scipy and pymunk).")
     build.add_argument("--out", metavar="PATH", default="FootProsthesis.fmu",
                        help="FMU file (.fmu) or existing folder (default: ./FootProsthesis.fmu)")
+    build.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                       help="FMI 2.0 (default) or FMI 3.0 co-simulation; the same model behind either")
     bench = sub.add_parser("bench", help="time the FMU: worker start, 10 ms doStep, real-time factor, state",
                            description="Build the FMU in a temporary folder and time it through FMPy over "
                                        "the reference stance: worker start, the median 10 ms doStep against "
@@ -37,7 +39,7 @@ def run(args) -> int:
     from footenv.fmu.build import PYTHON_ENV, build_fmu
 
     try:
-        path = build_fmu(args.out)
+        path = build_fmu(args.out, fmi_version=args.fmi_version)
     except RuntimeError as exc:
         raise ValueError(str(exc)) from None
     print(f"wrote {path}")

@@ -32,14 +32,14 @@ from pathlib import Path
 
 import footenv
 
-from .interface import MODEL_NAME, model_description
+from .interface import MODEL_NAME, model_description, model_description3
 from .worker import REQUIREMENTS
 
 NATIVE = Path(__file__).resolve().parent / "native"
 WORKER_SCRIPT = "footprosthesis_worker.py"
 PYTHON_ENV = "FOOTENV_FMU_PYTHON"
 ENTRY_SCRIPT = '''"""Entry script of the FootProsthesis FMU's Python worker, started by the FMU's library as
-    <python> -E footprosthesis_worker.py <socket fd> <instance name>
+    <python> -E footprosthesis_worker.py <socket fd> <instance name> <fmi2|fmi3>
 It checks what the interpreter needs, then serves the library with the footenv packed beside it."""
 import os
 import socket
@@ -76,7 +76,7 @@ def main():
         from footenv.fmu.worker import serve
     except Exception as exc:
         fail("cannot import the footenv code packed in the FMU ({{}}: {{}})".format(type(exc).__name__, exc))
-    sys.exit(serve(int(sys.argv[1]), sys.argv[2]))
+    sys.exit(serve(int(sys.argv[1]), sys.argv[2], sys.argv[3] if len(sys.argv) > 3 else "fmi2"))
 
 
 main()
@@ -97,10 +97,11 @@ def fmu_destination(out: str | Path) -> Path:
     return out
 
 
-def platform_folder() -> str:
-    """The FMI 2.0 binaries folder of this machine; only linux64 is built."""
+def platform_folder(fmi_version: int = 2) -> str:
+    """The binaries folder of this machine (FMI 2.0 linux64, FMI 3.0 x86_64-linux); only
+    Linux on x86-64 is built."""
     if sys.platform.startswith("linux") and platform.machine() in ("x86_64", "AMD64"):
-        return "linux64"
+        return "linux64" if fmi_version == 2 else "x86_64-linux"
     raise ValueError(f"building the FMU's native library is supported on Linux x86-64 only, not on "
                      f"{sys.platform} {platform.machine()} (it uses POSIX process and socket calls)")
 
@@ -120,15 +121,17 @@ def _c_string(text: str) -> str:
     return json.dumps(text, ensure_ascii=True)
 
 
-def compile_library(out: Path, guid: str, python: str) -> None:
-    """Compile native/footprosthesis.c into the shared library ``out``."""
+def compile_library(out: Path, guid: str, python: str, fmi_version: int = 2) -> None:
+    """Compile native/footprosthesis.c (FMI 2.0) or footprosthesis3.c (FMI 3.0) into the
+    shared library ``out``."""
+    source = NATIVE / ("footprosthesis.c" if fmi_version == 2 else "footprosthesis3.c")
     compiler = find_compiler()
     with tempfile.TemporaryDirectory(prefix="footenv_fmu_cc_") as folder:
         config = Path(folder) / "footprosthesis_config.h"
         config.write_text(f"#define FOOT_GUID {_c_string(guid)}\n#define FOOT_PYTHON {_c_string(python)}\n"
                           f"#define FOOT_WORKER_SCRIPT {_c_string(WORKER_SCRIPT)}\n", encoding="utf-8")
         command = [compiler, "-std=gnu11", "-O2", "-Wall", "-Wextra", "-fPIC", "-shared", "-fvisibility=hidden",
-                   "-I", str(NATIVE), "-I", folder, "-o", str(out), str(NATIVE / "footprosthesis.c")]
+                   "-I", str(NATIVE), "-I", folder, "-o", str(out), str(source)]
         run = subprocess.run(command, capture_output=True, text=True)
         if run.returncode != 0:
             raise RuntimeError(f"compiling the FMU library failed ({' '.join(command)}):\n{run.stderr}")
@@ -142,22 +145,25 @@ def _package_files():
             yield "resources/footenv/" + path.relative_to(root).as_posix(), path
 
 
-def build_fmu(out: str | Path = f"{MODEL_NAME}.fmu", python: str | None = None) -> Path:
+def build_fmu(out: str | Path = f"{MODEL_NAME}.fmu", python: str | None = None, fmi_version: int = 2) -> Path:
     """Write ``FootProsthesis.fmu`` to ``out`` (see :func:`fmu_destination`); return its path.
 
     ``python``: interpreter the FMU runs its worker with (default: this one,
-    :data:`sys.executable`). The file appears whole or not at all. Raises
-    ValueError for a bad ``out``, a missing compiler or an unsupported platform.
+    :data:`sys.executable`). ``fmi_version``: 2 (FMI 2.0) or 3 (FMI 3.0); the same
+    model and worker behind either. The file appears whole or not at all. Raises
+    ValueError for a bad ``out``, version, missing compiler or unsupported platform.
     """
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}: expected 2 or 3")
     dest = fmu_destination(out)
-    binaries = platform_folder()
+    binaries = platform_folder(fmi_version)
     python = python or sys.executable
-    text, guid = model_description()
+    text, guid = model_description() if fmi_version == 2 else model_description3()
     tmp = dest.with_name(f".{dest.stem}.{os.getpid()}.tmp.fmu")
     try:
         with tempfile.TemporaryDirectory(prefix="footenv_fmu_") as folder:
             library = Path(folder) / f"{MODEL_NAME}.so"
-            compile_library(library, guid, python)
+            compile_library(library, guid, python, fmi_version)
             script = ENTRY_SCRIPT.format(requirements=repr(REQUIREMENTS), env=PYTHON_ENV)
             with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as fmu:
                 fmu.writestr("modelDescription.xml", text)
@@ -176,9 +182,10 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m footenv.fmu.build", description=__doc__.splitlines()[0])
     parser.add_argument("--out", default=f"{MODEL_NAME}.fmu",
                         help=f"FMU file (.fmu) or existing folder (default: ./{MODEL_NAME}.fmu)")
+    parser.add_argument("--fmi-version", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     args = parser.parse_args(argv)
     try:
-        path = build_fmu(args.out)
+        path = build_fmu(args.out, fmi_version=args.fmi_version)
     except (ValueError, RuntimeError) as exc:
         print(f"python -m footenv.fmu.build: error: {exc}", file=sys.stderr)
         return 2

@@ -196,3 +196,64 @@ def model_description(guid: str | None = None, generation_tool: str | None = Non
                                      "dependencies": " ".join(map(str, sorted(at_start)))})
     indent(root)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="unicode") + "\n", guid
+
+
+_FMI3_TYPES = {"Real": "Float64", "Boolean": "Boolean", "String": "String"}
+
+
+def model_description3(token: str | None = None, generation_tool: str | None = None) -> tuple[str, str]:
+    """FMI 3.0 modelDescription.xml text and its instantiation token: the same variables and
+    value references as FMI 2.0, plus the independent variable ``time`` (value reference 0)."""
+    token = token or "{" + str(uuid.uuid4()) + "}"
+    root = Element("fmiModelDescription", {
+        "fmiVersion": "3.0", "modelName": MODEL_NAME, "instantiationToken": token,
+        "description": ("Passive carbon-fibre prosthetic foot (Vari-Flex-like design, lumped-parameter "
+                        "pymunk model) loaded through its pylon, on flat ground. The native FMI library "
+                        "runs the footenv model packed in resources/ in a Python worker process; the "
+                        "host needs a Python with numpy, scipy and pymunk."),
+        "author": "footenv", "version": footenv.__version__, "license": "MIT",
+        "generationTool": generation_tool or f"footenv {footenv.__version__}",
+        "variableNamingConvention": "flat"})
+    SubElement(root, "CoSimulation", {
+        "modelIdentifier": MODEL_NAME, "needsExecutionTool": "false",
+        "canBeInstantiatedOnlyOncePerProcess": "false", "canGetAndSetFMUState": "true",
+        "canSerializeFMUState": "true", "providesDirectionalDerivatives": "false",
+        "providesAdjointDerivatives": "false", "providesPerElementDependencies": "false",
+        "canHandleVariableCommunicationStepSize": "true", "maxOutputDerivativeOrder": "0",
+        "providesIntermediateUpdate": "false", "canReturnEarlyAfterIntermediateUpdate": "false",
+        "providesEvaluateDiscreteStates": "false", "hasEventMode": "false"})
+    units = SubElement(root, "UnitDefinitions")
+    for unit in sorted({var.unit for var in VARIABLES if var.unit} | {"s"}):
+        SubElement(SubElement(units, "Unit", {"name": unit}), "BaseUnit",
+                   {k: str(e) for k, e in UNITS[unit].items()})
+    categories = SubElement(root, "LogCategories")
+    for name, text in LOG_CATEGORIES.items():
+        SubElement(categories, "Category", {"name": name, "description": text})
+    SubElement(root, "DefaultExperiment", {"startTime": "0.0", "stepSize": "0.01"})
+    variables = SubElement(root, "ModelVariables")
+    SubElement(variables, "Float64", {"name": "time", "valueReference": "0", "causality": "independent",
+                                      "variability": "continuous", "unit": "s", "description": "Simulation time"})
+    starts = start_values()
+    for var in VARIABLES:
+        attrs = {"name": var.name, "valueReference": str(var.vr), "description": var.description,
+                 "causality": var.causality, "variability": var.variability}
+        if var.causality == "parameter":
+            attrs["initial"] = "exact"
+        if var.unit:
+            attrs["unit"] = var.unit
+        start = starts.get(var.name)
+        if start is not None and var.type != "String":
+            attrs["start"] = _fmi_real(start)
+        node = SubElement(variables, _FMI3_TYPES[var.type], attrs)
+        if var.type == "String" and start is not None:
+            SubElement(node, "Start", {"value": start})
+    outputs = [var for var in VARIABLES if var.causality == "output"]
+    at_start = [BY_NAME["pylon_angle"].vr] + [v.vr for v in VARIABLES if v.causality == "parameter"]
+    structure = SubElement(root, "ModelStructure")
+    for var in outputs:
+        SubElement(structure, "Output", {"valueReference": str(var.vr), "dependencies": ""})
+    for var in outputs:
+        SubElement(structure, "InitialUnknown", {"valueReference": str(var.vr),
+                                                 "dependencies": " ".join(map(str, sorted(at_start)))})
+    indent(root)
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + tostring(root, encoding="unicode") + "\n", token

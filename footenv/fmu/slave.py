@@ -37,6 +37,7 @@ from footenv.model import FootModel, SimulationDiverged
 from .interface import BY_NAME, BY_VR, MODEL_NAME, start_values
 
 STATE_MAGIC = b"FOOTFMU1"
+TIME_VR = 0            # FMI 3.0: the independent variable
 _DEFLECTION_KEYS = ("back", "mid", "front")
 _OUTPUTS = ("grf_vertical", "grf_horizontal", "cop_x", "deflection_back", "deflection_mid",
             "deflection_front", "pylon_moment", "ankle_x", "ankle_y", "in_contact")
@@ -73,8 +74,9 @@ class FootSlave:
     """One FMU instance (see module doc). ``log(status, category, message)`` receives
     warnings and information; errors travel as :class:`FmiError`."""
 
-    def __init__(self, instance_name: str = MODEL_NAME, log=None):
+    def __init__(self, instance_name: str = MODEL_NAME, log=None, fmi_version: int = 2):
         self.instance_name = instance_name
+        self.fmi_version = fmi_version
         self._log = log or (lambda status, category, message: None)
         self._reset()
 
@@ -210,12 +212,16 @@ class FootSlave:
         return found
 
     def get(self, kind: str, refs) -> list:
-        call = f"fmi2Get{kind}"
+        call = f"fmi{self.fmi_version}Get{kind}"
+        if self.fmi_version == 3 and kind == "Real" and TIME_VR in refs:   # the independent variable
+            return [self.time_s if vr == TIME_VR else self.get(kind, [vr])[0] for vr in refs]
         return [self.values[var.name] for var in self._variables(call, kind, refs)]
 
     def set(self, kind: str, refs, values) -> None:
         """Set all or nothing: every value is checked before any is taken."""
-        call = f"fmi2Set{kind}"
+        call = f"fmi{self.fmi_version}Set{kind}"
+        if self.fmi_version == 3 and kind == "Real" and TIME_VR in refs:
+            raise FmiError(f"{call}: time (value reference {TIME_VR}) is the independent variable; it cannot be set")
         variables = self._variables(call, kind, refs)
         checked = []
         for var, value in zip(variables, values):

@@ -1,7 +1,7 @@
 """The Python worker process behind the native FootProsthesis FMU library.
 
 ``fmi2Instantiate`` starts ``<python> -E <resources>/footprosthesis_worker.py
-<socket fd> <instance name>``; that script checks the dependencies, puts the
+<socket fd> <instance name> <fmi2|fmi3>``; that script checks the dependencies, puts the
 FMU's ``resources`` folder first on ``sys.path`` (so the footenv packed in the
 FMU is the one imported) and calls :func:`serve`. The worker then answers the
 library's requests on the socket until it is told to quit or the socket
@@ -148,11 +148,13 @@ def _handle(slave: FootSlave, op: int, r: _Reader) -> bytes:
     return b""
 
 
-def serve(fd: int, instance_name: str) -> int:
-    """Answer requests on the socket ``fd`` until QUIT or end of file; returns the exit code."""
+def serve(fd: int, instance_name: str, mode: str = "fmi2") -> int:
+    """Answer requests on the socket ``fd`` until QUIT or end of file; returns the exit code.
+    ``mode`` "fmi3": the FMI 3.0 library (value reference 0 is the independent variable time)."""
     channel = Channel(socket.socket(fileno=fd))
     logs: list[tuple[int, str]] = []
-    slave = FootSlave(instance_name, log=lambda status, category, message: logs.append((status, message)))
+    slave = FootSlave(instance_name, log=lambda status, category, message: logs.append((status, message)),
+                      fmi_version=3 if mode == "fmi3" else 2)
     import footenv
 
     channel.reply(Status.OK, [], _text(f"footenv {footenv.__version__} in {footenv.__file__}, "

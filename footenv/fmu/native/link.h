@@ -1,0 +1,681 @@
+/* The link between the FootProsthesis FMU's native library and its Python worker,
+ * shared by the FMI 2.0 (footprosthesis.c) and FMI 3.0 (footprosthesis3.c) libraries:
+ * starting the worker, the framed requests and replies (footenv/fmu/worker.py), the
+ * log messages, the resource location, and the FMU state blobs. Everything here is
+ * static: each library includes it once.
+ */
+#ifndef FOOTENV_LINK_H
+#define FOOTENV_LINK_H
+#define _GNU_SOURCE
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "footprosthesis_config.h"
+
+extern char **environ;
+
+enum {
+    OP_HELLO, OP_QUIT, OP_SETUP, OP_ENTER_INIT, OP_EXIT_INIT, OP_TERMINATE, OP_RESET, OP_DO_STEP,
+    OP_GET_REAL, OP_SET_REAL, OP_GET_INTEGER, OP_SET_INTEGER, OP_GET_BOOLEAN, OP_SET_BOOLEAN,
+    OP_GET_STRING, OP_SET_STRING, OP_GET_STATE, OP_SET_STATE, OP_STATUS
+};
+
+#define WORKER_FD 3
+#define STATE_MAGIC "FOOTFMU1"
+#define STATE_TAG 0x46535431u
+
+typedef struct {
+    unsigned char *data;
+    size_t len, cap;
+} Buffer;
+
+/* FMI status codes: the same numbers in FMI 2.0 and 3.0 */
+enum { S_OK, S_WARNING, S_DISCARD, S_ERROR, S_FATAL };
+
+typedef struct Instance Instance;
+/* hands one message to the master's logger (FMI 2.0 and 3.0 callbacks differ) */
+typedef void (*Deliver)(const Instance *inst, int status, const char *category, const char *message);
+
+struct Instance {
+    char *name;
+    Deliver deliver;
+    void *callback;            /* the master's logger function */
+    void *environment;
+    int logging_on;
+    unsigned categories;       /* enabled debug categories (bit per CATEGORIES entry) */
+    int fd;
+    pid_t pid;
+    char *gone;                /* why the worker is gone; every call is then S_FATAL */
+    Buffer out, in;            /* request being built, last reply */
+    size_t in_at;              /* read position in the last reply */
+    int in_bad;                /* the reply was shorter than its reader expected */
+    char *strings;             /* storage of the strings fmi2GetString returned */
+    const char **string_ptrs;
+};
+
+typedef struct {
+    unsigned tag;
+    size_t len;
+    unsigned char *data;
+} State;
+
+static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusError", "logStatusFatal", "logAll"};
+#define N_CATEGORIES (sizeof CATEGORIES / sizeof CATEGORIES[0])
+
+/* ------------------------------------------------------------------ logging */
+static const char *category_of(int status) {
+    switch (status) {
+    case S_WARNING: return "logStatusWarning";
+    case S_DISCARD:
+    case S_ERROR: return "logStatusError";
+    case S_FATAL: return "logStatusFatal";
+    default: return "logAll";
+    }
+}
+
+static int category_enabled(const Instance *inst, const char *category) {
+    for (size_t i = 0; i < N_CATEGORIES; i++)
+        if (strcmp(CATEGORIES[i], category) == 0) return (inst->categories >> i) & 1u;
+    return 0;
+}
+
+/* Warnings, errors and fatal messages always go to the master's logger (they are
+ * not debug logging); information only with logging on and its category enabled.
+ * With logging off, errors and fatal messages also go to stderr, so that no
+ * failure is silent. */
+static void emit(const Instance *inst, int status, const char *message) {
+    const char *category = category_of(status);
+    int deliver = status != S_OK || (inst->logging_on && category_enabled(inst, category));
+    if (deliver && inst->callback) inst->deliver(inst, status, category, message);
+    if (status >= S_ERROR && (!inst->logging_on || !inst->callback))
+        fprintf(stderr, "FootProsthesis %s: %s\n", inst->name ? inst->name : "", message);
+}
+
+static void logf_(const Instance *inst, int status, const char *format, ...)
+    __attribute__((format(printf, 3, 4)));
+
+static void logf_(const Instance *inst, int status, const char *format, ...) {
+    char message[2048];
+    va_list args;
+    va_start(args, format);
+    vsnprintf(message, sizeof message, format, args);
+    va_end(args);
+    emit(inst, status, message);
+}
+
+/* ------------------------------------------------------------------ buffers */
+static int reserve(Buffer *b, size_t extra) {
+    if (b->len + extra <= b->cap) return 1;
+    size_t cap = b->cap ? b->cap : 256;
+    while (cap < b->len + extra) cap *= 2;
+    unsigned char *data = realloc(b->data, cap);
+    if (!data) return 0;
+    b->data = data;
+    b->cap = cap;
+    return 1;
+}
+
+static int put(Buffer *b, const void *data, size_t size) {
+    if (!reserve(b, size)) return 0;
+    if (size) memcpy(b->data + b->len, data, size);
+    b->len += size;
+    return 1;
+}
+
+static int put_u32(Buffer *b, uint32_t value) { return put(b, &value, sizeof value); }
+static int put_i32(Buffer *b, int32_t value) { return put(b, &value, sizeof value); }
+static int put_f64(Buffer *b, double value) { return put(b, &value, sizeof value); }
+
+static void begin(Instance *inst, unsigned char op) {
+    inst->out.len = 0;
+    put_u32(&inst->out, 0); /* length, filled in by transact */
+    put(&inst->out, &op, 1);
+}
+
+static int take(Instance *inst, void *into, size_t size) {
+    if (inst->in_at + size > inst->in.len) {
+        inst->in_bad = 1;
+        memset(into, 0, size);
+        return 0;
+    }
+    memcpy(into, inst->in.data + inst->in_at, size);
+    inst->in_at += size;
+    return 1;
+}
+
+static uint32_t take_u32(Instance *inst) { uint32_t v; take(inst, &v, sizeof v); return v; }
+
+/* -------------------------------------------------------------- the worker */
+static void describe_exit(int wstatus, char *text, size_t size) {
+    if (WIFEXITED(wstatus))
+        snprintf(text, size, "exited with code %d", WEXITSTATUS(wstatus));
+    else if (WIFSIGNALED(wstatus))
+        snprintf(text, size, "was killed by signal %d (%s)", WTERMSIG(wstatus), strsignal(WTERMSIG(wstatus)));
+    else
+        snprintf(text, size, "stopped");
+}
+
+/* Wait up to timeout_ms for the worker to exit, then kill it; describe how it ended. */
+static void reap(Instance *inst, int timeout_ms, char *text, size_t size) {
+    snprintf(text, size, "ended");
+    if (inst->pid <= 0) return;
+    int wstatus = 0;
+    for (int waited = 0;; waited += 5) {
+        pid_t r = waitpid(inst->pid, &wstatus, WNOHANG);
+        if (r == inst->pid) { describe_exit(wstatus, text, size); break; }
+        if (r < 0) { snprintf(text, size, "ended (its exit status was collected elsewhere)"); break; }
+        if (waited >= timeout_ms) {
+            kill(inst->pid, SIGKILL);
+            if (waitpid(inst->pid, &wstatus, 0) == inst->pid) describe_exit(wstatus, text, size);
+            strncat(text, " (killed: it did not quit in time)", size - strlen(text) - 1);
+            break;
+        }
+        struct timespec pause = {0, 5 * 1000 * 1000};
+        nanosleep(&pause, NULL);
+    }
+    inst->pid = 0;
+}
+
+static void worker_gone(Instance *inst, const char *what) {
+    char how[256];
+    if (inst->fd >= 0) { close(inst->fd); inst->fd = -1; }
+    reap(inst, 2000, how, sizeof how);
+    char message[1024];
+    snprintf(message, sizeof message, "the Python worker process %s (%s); this instance can only be freed "
+             "(its own messages, if any, are on stderr)", how, what);
+    free(inst->gone);
+    inst->gone = strdup(message);
+    emit(inst, S_FATAL, inst->gone ? inst->gone : "the Python worker process is gone");
+}
+
+static int send_all(int fd, const unsigned char *data, size_t size) {
+    while (size) {
+        ssize_t n = send(fd, data, size, MSG_NOSIGNAL);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return 0;
+        data += n;
+        size -= (size_t)n;
+    }
+    return 1;
+}
+
+static int recv_all(int fd, unsigned char *data, size_t size) {
+    while (size) {
+        ssize_t n = recv(fd, data, size, 0);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return 0;
+        data += n;
+        size -= (size_t)n;
+    }
+    return 1;
+}
+
+/* Read one reply; deliver its log records; return its status (S_FATAL if the worker is gone). */
+static int receive_reply(Instance *inst, const char *call) {
+    uint32_t size;
+    if (!recv_all(inst->fd, (unsigned char *)&size, sizeof size)) {
+        char what[128];
+        snprintf(what, sizeof what, "no reply to %s", call);
+        worker_gone(inst, what);
+        return S_FATAL;
+    }
+    inst->in.len = 0;
+    if (!reserve(&inst->in, size) || !recv_all(inst->fd, inst->in.data, size)) {
+        worker_gone(inst, "its reply broke off");
+        return S_FATAL;
+    }
+    inst->in.len = size;
+    inst->in_at = 0;
+    inst->in_bad = 0;
+    unsigned char status = 0;
+    take(inst, &status, 1);
+    uint32_t count = take_u32(inst);
+    for (uint32_t i = 0; i < count && !inst->in_bad; i++) {
+        unsigned char level = 0;
+        take(inst, &level, 1);
+        uint32_t length = take_u32(inst);
+        if (inst->in_at + length > inst->in.len) { inst->in_bad = 1; break; }
+        char *text = malloc(length + 1);
+        if (!text) break;
+        memcpy(text, inst->in.data + inst->in_at, length);
+        text[length] = '\0';
+        inst->in_at += length;
+        emit(inst, (int)level, text);
+        free(text);
+    }
+    if (inst->in_bad || status > S_FATAL) {
+        logf_(inst, S_ERROR, "%s: the worker's reply is malformed", call);
+        return S_ERROR;
+    }
+    return (int)status;
+}
+
+/* Send the request built in inst->out and read the reply. */
+static int transact(Instance *inst, const char *call) {
+    if (inst->gone) {
+        logf_(inst, S_FATAL, "%s: %s", call, inst->gone);
+        return S_FATAL;
+    }
+    if (inst->out.len < 5) {
+        logf_(inst, S_ERROR, "%s: out of memory", call);
+        return S_ERROR;
+    }
+    uint32_t size = (uint32_t)(inst->out.len - 4);
+    memcpy(inst->out.data, &size, sizeof size);
+    if (!send_all(inst->fd, inst->out.data, inst->out.len)) {
+        char what[128];
+        snprintf(what, sizeof what, "it stopped accepting requests at %s: %s", call, strerror(errno));
+        worker_gone(inst, what);
+        return S_FATAL;
+    }
+    return receive_reply(inst, call);
+}
+
+/* ----------------------------------------------------------- resource URI */
+static int hex_value(char c) {
+    if (c >= '0' && c <= '9') return c - '0';
+    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+    return -1;
+}
+
+/* The folder of a file URI (RFC 8089): file:/p, file:///p, file://localhost/p, with
+ * %XX escapes decoded and any trailing slash dropped; a plain absolute path is taken
+ * as it is. Returns a malloc'd path, or NULL with *why set. */
+static char *uri_to_path(const char *uri, const char **why) {
+    const char *p = uri;
+    if (!uri || !*uri) { *why = "it is empty"; return NULL; }
+    if (strncasecmp(p, "file:", 5) == 0) {
+        p += 5;
+        if (strncmp(p, "//", 2) == 0) {
+            p += 2;
+            const char *slash = strchr(p, '/');
+            if (!slash) { *why = "it has no path after the host"; return NULL; }
+            size_t host = (size_t)(slash - p);
+            if (host && !(host == 9 && strncasecmp(p, "localhost", 9) == 0)) {
+                *why = "its host is not empty or localhost (a folder on another machine)";
+                return NULL;
+            }
+            p = slash;
+        }
+    }
+    if (*p != '/') { *why = "its path is not absolute"; return NULL; }
+    char *path = malloc(strlen(p) + 1), *q = path;
+    if (!path) { *why = "out of memory"; return NULL; }
+    for (; *p; p++) {
+        if (*p == '%' && hex_value(p[1]) >= 0 && hex_value(p[2]) >= 0) {
+            *q++ = (char)(hex_value(p[1]) * 16 + hex_value(p[2]));
+            p += 2;
+        } else if (*p == '?' || *p == '#') {
+            break;
+        } else {
+            *q++ = *p;
+        }
+    }
+    *q = '\0';
+    while (q - path > 1 && q[-1] == '/') *--q = '\0';
+    return path;
+}
+
+static void free_instance(Instance *inst) {
+    if (!inst) return;
+    if (inst->fd >= 0) close(inst->fd);
+    char how[256];
+    reap(inst, 5000, how, sizeof how);
+    free(inst->name);
+    free(inst->gone);
+    free(inst->out.data);
+    free(inst->in.data);
+    free(inst->strings);
+    free(inst->string_ptrs);
+    free(inst);
+}
+
+static int start_worker(Instance *inst, const char *resources, const char *mode) {
+    const char *call = strcmp(mode, "fmi3") == 0 ? "fmi3InstantiateCoSimulation" : "fmi2Instantiate";
+    const char *python = getenv("FOOTENV_FMU_PYTHON");
+    if (!python || !*python) python = FOOT_PYTHON;
+    size_t size = strlen(resources) + strlen(FOOT_WORKER_SCRIPT) + 2;
+    char *script = malloc(size);
+    if (!script) return 0;
+    snprintf(script, size, "%s/%s", resources, FOOT_WORKER_SCRIPT);
+    struct stat info;
+    if (stat(script, &info) != 0) {
+        logf_(inst, S_ERROR, "%s: the resources folder %s has no %s (%s): is "
+              "the resource location the FMU's resources folder?", call, resources, FOOT_WORKER_SCRIPT, strerror(errno));
+        free(script);
+        return 0;
+    }
+    int sv[2];
+    if (socketpair(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0, sv) != 0) {
+        logf_(inst, S_ERROR, "%s: socketpair failed: %s", call, strerror(errno));
+        free(script);
+        return 0;
+    }
+    if (sv[1] == WORKER_FD) { /* dup2 onto itself would keep close-on-exec */
+        int moved = fcntl(sv[1], F_DUPFD_CLOEXEC, WORKER_FD + 1);
+        close(sv[1]);
+        sv[1] = moved;
+    }
+    char fd_text[16];
+    snprintf(fd_text, sizeof fd_text, "%d", WORKER_FD);
+    char *argv[] = {(char *)python, "-E", script, fd_text, inst->name, (char *)mode, NULL};
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_adddup2(&actions, 2, 1); /* the worker's prints go to stderr */
+    posix_spawn_file_actions_adddup2(&actions, sv[1], WORKER_FD);
+    int failed = strchr(python, '/') ? posix_spawn(&inst->pid, python, &actions, NULL, argv, environ)
+                                     : posix_spawnp(&inst->pid, python, &actions, NULL, argv, environ);
+    posix_spawn_file_actions_destroy(&actions);
+    close(sv[1]);
+    free(script);
+    if (failed) {
+        inst->pid = 0;
+        close(sv[0]);
+        logf_(inst, S_ERROR, "%s: cannot start the Python interpreter %s: %s. Set "
+              "FOOTENV_FMU_PYTHON to a Python (3.10 or newer) with numpy, scipy and pymunk.",
+              call, python, strerror(failed));
+        return 0;
+    }
+    inst->fd = sv[0];
+    /* the worker announces itself (or says what it lacks) in a first reply */
+    int status = receive_reply(inst, "the worker's start");
+    if (status == S_OK) {
+        uint32_t length = take_u32(inst);
+        if (!inst->in_bad && inst->in_at + length <= inst->in.len)
+            logf_(inst, S_OK, "%s: Python worker %d started: %.*s", call, (int)inst->pid, (int)length,
+                  (const char *)inst->in.data + inst->in_at);
+        return 1;
+    }
+    if (status != S_FATAL) {
+        if (inst->fd >= 0) { close(inst->fd); inst->fd = -1; }
+        char how[256];
+        reap(inst, 5000, how, sizeof how);
+    }
+    logf_(inst, S_ERROR, "%s: the Python worker (%s) could not start; see the message above",
+          call, python);
+    return 0;
+}
+
+
+/* End the worker: ask it to quit, then close and reap it; free the instance. */
+static void quit_and_free(Instance *inst) {
+    if (!inst) return;
+    if (!inst->gone && inst->fd >= 0) {
+        begin(inst, OP_QUIT);
+        uint32_t size = (uint32_t)(inst->out.len - 4);
+        memcpy(inst->out.data, &size, sizeof size);
+        if (send_all(inst->fd, inst->out.data, inst->out.len)) {
+            uint32_t length;
+            if (recv_all(inst->fd, (unsigned char *)&length, sizeof length) && reserve(&inst->in, length))
+                recv_all(inst->fd, inst->in.data, length);
+        }
+    }
+    free_instance(inst);
+}
+
+static int require_array(Instance *inst, const char *call, const char *what, const void *ptr, size_t n) {
+    if (n > 0 && !ptr) {
+        logf_(inst, S_ERROR, "%s: %s is NULL with %zu elements", call, what, n);
+        return 0;
+    }
+    return 1;
+}
+
+static int simple_call(Instance *inst, unsigned char op, const char *call) {
+    begin(inst, op);
+    return transact(inst, call);
+}
+
+static void put_refs(Instance *inst, const unsigned int vr[], size_t nvr) {
+    put_u32(&inst->out, (uint32_t)nvr);
+    put(&inst->out, vr, nvr * sizeof *vr);
+}
+
+/* Get nvr values of item bytes each (the worker's Real is double, Integer and Boolean int32). */
+static int get_values(Instance *inst, unsigned char op, const char *call, const unsigned int vr[], size_t nvr,
+                      void *values, size_t item) {
+    if (!require_array(inst, call, "vr", vr, nvr) || !require_array(inst, call, "values", values, nvr))
+        return S_ERROR;
+    begin(inst, op);
+    put_refs(inst, vr, nvr);
+    int status = transact(inst, call);
+    if (status <= S_WARNING && !take(inst, values, nvr * item)) {
+        logf_(inst, S_ERROR, "%s: the worker's reply is short", call);
+        return S_ERROR;
+    }
+    return status;
+}
+
+static int set_values(Instance *inst, unsigned char op, const char *call, const unsigned int vr[], size_t nvr,
+                      const void *values, size_t item) {
+    if (!require_array(inst, call, "vr", vr, nvr) || !require_array(inst, call, "values", values, nvr))
+        return S_ERROR;
+    begin(inst, op);
+    put_refs(inst, vr, nvr);
+    put(&inst->out, values, nvr * item);
+    return transact(inst, call);
+}
+
+/* fmi2GetString / fmi3GetString: the strings stay valid until the next such call. */
+static int get_strings(Instance *inst, const char *call, const unsigned int vr[], size_t nvr, const char *value[]) {
+    if (!require_array(inst, call, "vr", vr, nvr) || !require_array(inst, call, "values", value, nvr))
+        return S_ERROR;
+    begin(inst, OP_GET_STRING);
+    put_refs(inst, vr, nvr);
+    int status = transact(inst, call);
+    if (status > S_WARNING) return status;
+    free(inst->strings);
+    free(inst->string_ptrs);
+    inst->strings = malloc(inst->in.len - inst->in_at + nvr + 1);
+    inst->string_ptrs = malloc((nvr + 1) * sizeof *inst->string_ptrs);
+    if (!inst->strings || !inst->string_ptrs) {
+        logf_(inst, S_ERROR, "%s: out of memory", call);
+        return S_ERROR;
+    }
+    char *q = inst->strings;
+    for (size_t i = 0; i < nvr; i++) {
+        uint32_t length = take_u32(inst);
+        if (inst->in_bad || inst->in_at + length > inst->in.len) {
+            logf_(inst, S_ERROR, "%s: the worker's reply is short", call);
+            return S_ERROR;
+        }
+        memcpy(q, inst->in.data + inst->in_at, length);
+        inst->in_at += length;
+        q[length] = '\0';
+        value[i] = inst->string_ptrs[i] = q;
+        q += length + 1;
+    }
+    return status;
+}
+
+static int set_strings(Instance *inst, const char *call, const unsigned int vr[], size_t nvr, const char *const value[]) {
+    if (!require_array(inst, call, "vr", vr, nvr) || !require_array(inst, call, "values", value, nvr))
+        return S_ERROR;
+    begin(inst, OP_SET_STRING);
+    put_refs(inst, vr, nvr);
+    for (size_t i = 0; i < nvr; i++) {
+        if (!value[i]) {
+            logf_(inst, S_ERROR, "%s: value[%zu] (value reference %u) is NULL", call, i, vr[i]);
+            return S_ERROR;
+        }
+        size_t length = strlen(value[i]);
+        put_u32(&inst->out, (uint32_t)length);
+        put(&inst->out, value[i], length);
+    }
+    return transact(inst, call);
+}
+
+static int do_step(Instance *inst, const char *call, double t, double h, int no_set_prior) {
+    begin(inst, OP_DO_STEP);
+    put_f64(&inst->out, t);
+    put_f64(&inst->out, h);
+    put_i32(&inst->out, no_set_prior);
+    return transact(inst, call);
+}
+
+/* The worker's last successful time and whether the simulation cannot go on (diverged). */
+static int query_status(Instance *inst, const char *call, double *last_time, int *terminated) {
+    begin(inst, OP_STATUS);
+    int status = transact(inst, call);
+    if (status <= S_WARNING) {
+        take(inst, last_time, sizeof *last_time);
+        int32_t flag = 0;
+        take(inst, &flag, sizeof flag);
+        *terminated = flag;
+    }
+    return status;
+}
+
+/* ----------------------------------------------------------------- state */
+static State *as_state(Instance *inst, const char *call, void *s) {
+    State *state = (State *)s;
+    if (!state || state->tag != STATE_TAG) {
+        logf_(inst, S_ERROR, "%s: not an FMU state of FootProsthesis (NULL, freed, or another FMU's)", call);
+        return NULL;
+    }
+    return state;
+}
+
+static int get_state(Instance *inst, const char *call, void **slot) {
+    if (!require_array(inst, call, "the state pointer", slot, 1)) return S_ERROR;
+    begin(inst, OP_GET_STATE);
+    int status = transact(inst, call);
+    if (status > S_WARNING) return status;
+    uint32_t length = take_u32(inst);
+    if (inst->in_bad || inst->in_at + length > inst->in.len) {
+        logf_(inst, S_ERROR, "%s: the worker's reply is short", call);
+        return S_ERROR;
+    }
+    State *state = *slot ? as_state(inst, call, *slot) : calloc(1, sizeof *state);
+    if (!state) return S_ERROR;
+    unsigned char *data = realloc(state->data, length ? length : 1);
+    if (!data) {
+        if (!*slot) free(state);
+        logf_(inst, S_ERROR, "%s: out of memory for a state of %u bytes", call, length);
+        return S_ERROR;
+    }
+    memcpy(data, inst->in.data + inst->in_at, length);
+    state->tag = STATE_TAG;
+    state->data = data;
+    state->len = length;
+    *slot = state;
+    return status;
+}
+
+static int set_state(Instance *inst, const char *call, void *s) {
+    State *state = as_state(inst, call, s);
+    if (!state) return S_ERROR;
+    begin(inst, OP_SET_STATE);
+    put_u32(&inst->out, (uint32_t)state->len);
+    put(&inst->out, state->data, state->len);
+    return transact(inst, call);
+}
+
+static int free_state(Instance *inst, const char *call, void **slot) {
+    if (!slot || !*slot) return S_OK;
+    State *state = as_state(inst, call, *slot);
+    if (!state) return S_ERROR;
+    state->tag = 0;
+    free(state->data);
+    free(state);
+    *slot = NULL;
+    return S_OK;
+}
+
+static int state_size(Instance *inst, const char *call, void *s, size_t *size) {
+    if (!require_array(inst, call, "size", size, 1)) return S_ERROR;
+    State *state = as_state(inst, call, s);
+    if (!state) return S_ERROR;
+    *size = state->len;
+    return S_OK;
+}
+
+static int serialize_state(Instance *inst, const char *call, void *s, void *bytes, size_t size) {
+    State *state = as_state(inst, call, s);
+    if (!state || !require_array(inst, call, "the serialised state", bytes, size)) return S_ERROR;
+    if (size < state->len) {
+        logf_(inst, S_ERROR, "%s: size %zu is smaller than the state's %zu bytes", call, size, state->len);
+        return S_ERROR;
+    }
+    memcpy(bytes, state->data, state->len);
+    return S_OK;
+}
+
+static int deserialize_state(Instance *inst, const char *call, const void *bytes, size_t size, void **slot) {
+    if (!require_array(inst, call, "the serialised state", bytes, size) ||
+        !require_array(inst, call, "the state pointer", slot, 1))
+        return S_ERROR;
+    if (size < strlen(STATE_MAGIC) || memcmp(bytes, STATE_MAGIC, strlen(STATE_MAGIC)) != 0) {
+        logf_(inst, S_ERROR, "%s: these %zu bytes are not a serialised FootProsthesis state (they do not start "
+              "with " STATE_MAGIC ")", call, size);
+        return S_ERROR;
+    }
+    State *state = calloc(1, sizeof *state);
+    unsigned char *data = malloc(size);
+    if (!state || !data) {
+        free(state);
+        free(data);
+        logf_(inst, S_ERROR, "%s: out of memory", call);
+        return S_ERROR;
+    }
+    memcpy(data, bytes, size);
+    state->tag = STATE_TAG;
+    state->data = data;
+    state->len = size;
+    *slot = state;
+    return S_OK;
+}
+
+/* A new instance (not yet connected); NULL when out of memory. */
+static Instance *new_instance(const char *name, Deliver deliver, void *callback, void *environment, int logging_on) {
+    Instance *inst = calloc(1, sizeof *inst);
+    if (!inst) return NULL;
+    inst->fd = -1;
+    inst->name = strdup(name ? name : "FootProsthesis");
+    inst->deliver = deliver;
+    inst->callback = callback;
+    inst->environment = environment;
+    inst->logging_on = logging_on;
+    inst->categories = (1u << N_CATEGORIES) - 1u;
+    if (!inst->name) {
+        free(inst);
+        return NULL;
+    }
+    return inst;
+}
+
+/* fmi2SetDebugLogging / fmi3SetDebugLogging */
+static int set_debug_logging(Instance *inst, const char *call, int on, size_t n, const char *const categories[]) {
+    if (!require_array(inst, call, "categories", categories, n)) return S_ERROR;
+    unsigned enabled = 0;
+    for (size_t i = 0; i < n; i++) {
+        size_t k = 0;
+        while (k < N_CATEGORIES && (!categories[i] || strcmp(categories[i], CATEGORIES[k]) != 0)) k++;
+        if (k == N_CATEGORIES) {
+            logf_(inst, S_ERROR, "%s: unknown log category '%s' (the categories are logStatusWarning, "
+                  "logStatusError, logStatusFatal, logAll)", call, categories[i] ? categories[i] : "(null)");
+            return S_ERROR;
+        }
+        enabled |= 1u << k;
+    }
+    inst->logging_on = on != 0;
+    inst->categories = n ? enabled : (1u << N_CATEGORIES) - 1u;
+    return S_OK;
+}
+
+#endif
