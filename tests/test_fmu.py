@@ -610,3 +610,43 @@ def test_fmi3_errors_and_state_restore(fmu3_file):
             fmu.terminate()
             fmu.freeInstance()
         shutil.rmtree(folder, ignore_errors=True)
+
+
+def test_fidelity_parameter_selects_the_model_preset(unpacked):
+    """The FMU's fidelity parameter is FootModel's ``fidelity``: a run at each non-default
+    preset equals the direct model at that preset; an unknown name is an fmi2Error
+    naming the presets, and the instance resets."""
+    _, md = unpacked
+    variables = {v.name: v for v in md.modelVariables}
+    if "fidelity" not in variables:
+        pytest.skip("FootModel takes no fidelity preset in this version")
+    from footenv import fidelity
+    assert variables["fidelity"].start == fidelity.DEFAULT_FIDELITY
+    for name in fidelity.FIDELITY_NAMES:
+        if name == fidelity.DEFAULT_FIDELITY:
+            continue
+        foot = Instance(unpacked, fidelity=name)
+        try:
+            foot.initialise(pylon_angle=0.2)
+            model = FootModel("variflex", pylon="servo", fidelity=name)
+            model.place(0.2)
+            for k in range(3):
+                foot.set(pylon_angle=0.2, vertical_load=500.0, horizontal_load=0.0)
+                foot.fmu.doStep(currentCommunicationPoint=k * 0.005, communicationStepSize=0.005)
+                model.set_pylon_angle(0.2)
+                model.set_pylon_force((0.0, -500.0))
+                s = model.step(0.005)
+            out = foot.outputs()
+            assert out["grf_vertical"] == pytest.approx(s.grf_vertical_N, rel=1e-9), name
+            assert out["deflection_back"] == pytest.approx(s.deflection_m["back"], rel=1e-9), name
+        finally:
+            foot.close()
+    foot = Instance(unpacked, fidelity="no-such-preset")
+    try:
+        with pytest.raises(FMICallException) as failure:
+            foot.initialise()
+        assert failure.value.status == fmi2Error
+        assert "'no-such-preset'" in foot.errors()[0] and fidelity.DEFAULT_FIDELITY in foot.errors()[0]
+        foot.fmu.reset()
+    finally:
+        foot.close()

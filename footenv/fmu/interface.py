@@ -115,7 +115,7 @@ def _table() -> tuple[Variable, ...]:
     choices = fidelity_choices()
     if choices is not None:
         rows.append(("fidelity", "String", "parameter", None,
-                     "Fidelity preset of the model: " + ", ".join(choices) + " (default standard)."))
+                     "Fidelity preset of the model: " + ", ".join(choices) + f" (default {default_fidelity()})."))
     return tuple(Variable(name, vr, kind, causality, unit, text)
                  for vr, (name, kind, causality, unit, text) in enumerate(rows, start=1))
 
@@ -133,7 +133,7 @@ def start_values() -> dict[str, float | str | bool]:
               "damping": float(material.damping_Nms_per_rad),
               "physics_step": 0.0, "design": REFERENCE_DESIGN}
     if "fidelity" in BY_NAME:
-        values["fidelity"] = "standard"
+        values["fidelity"] = default_fidelity()
     return values
 
 
