@@ -46,11 +46,17 @@ import pymunk
 from .design import Design, load_design
 from .geometry import BASE, FootGeometry, build_geometry
 from .stability import stability_estimate
+from . import budget
+from .warm_start import WarmStart
 from . import validation as v
 
 GRAVITY_M_S2 = 9.81
 SERVO_STEP_NUMBER = 0.4   # servo natural frequency times the stability limit of the step
 PYLON_MODES = ("clamped", "servo", "free")
+# A step shorter than this fraction of the physics step only advances the clock
+# (see FootModel.step): its effect on the state is below the solver's tolerance,
+# while a substep that short divides the solver's velocity corrections by it.
+MIN_SUBSTEP_FRACTION = 1e-3
 
 # collision types and categories
 _GROUND, _FOOT, _PLATE = 1, 2, 3
@@ -161,6 +167,8 @@ class FootModel:
                                             damping_Nms_per_rad=self.damping)
         self.physics_step_s = (self.stability.default_step_s if physics_step_s is None
                                else v.positive("physics_step_s", physics_step_s))
+        budget.check_physics_step(self.physics_step_s, len(self.geometry.bodies),
+                                  self._step_reason(physics_step_s is not None))
         self.iterations = v.positive_int("iterations", iterations)
         self.drag_rate_per_s = v.non_negative("drag_rate_per_s", drag_rate_per_s)
         if self.drag_rate_per_s > 700.0:
@@ -181,6 +189,17 @@ class FootModel:
         self._last_rate = None
         self._unloaded_distance = self._marker_distances()
         self._last_dt = self.physics_step_s
+
+    def _step_reason(self, given: bool) -> str:
+        """What set the physics step, for messages."""
+        est = self.stability
+        if given:
+            return "given as physics_step_s"
+        n = len(self.geometry.segments)
+        if est.damping_step_limit_s <= est.default_step_s:
+            return (f"limited by the joint damping {self.damping:g} N·m·s/rad; the stability limit "
+                    f"of the {n} segments is {est.stable_step_limit_s:.3g} s")
+        return f"stability limit of {n} segments"
 
     # ------------------------------------------------------------------ build
     def _build(self, ground: bool, ground_height: float) -> None:
@@ -231,6 +250,7 @@ class FootModel:
             self.pivots.append(pivot)
             self.springs.append(spring)
             space.add(pivot, spring)
+        self._warm_start = WarmStart(space, self.pivots)
         self._rest_angles = np.array([s.rest_angle for s in self.springs])
         self._k = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
         self.servo_body = None
@@ -329,7 +349,7 @@ class FootModel:
     def set_pylon_force(self, force_N) -> None:
         """Force [N] (x, y, world frame) applied at the design's load point on the pylon."""
         self._require_pylon("set_pylon_force")
-        fx, fy = v.finite("force_N[0]", force_N[0]), v.finite("force_N[1]", force_N[1])
+        fx, fy = v.vector("force_N", force_N, 2)
         if self.pylon_mode == "clamped" and (fx or fy):
             raise ValueError("set_pylon_force: the pylon is 'clamped'; use pylon='servo' or 'free'")
         self._pylon_force = (fx, fy)
@@ -407,10 +427,20 @@ class FootModel:
     # --------------------------------------------------------------- step
     def step(self, duration_s: float) -> Sensors:
         """Advance by ``duration_s`` in equal substeps no longer than the physics
-        step; returns the sensors at the end. Raises :class:`SimulationDiverged`."""
+        step; returns the sensors at the end. Raises :class:`SimulationDiverged`.
+
+        Any duration gives the forces that act: when the substep length changes,
+        the solver's warm start is rescaled (:mod:`footenv.warm_start`), so a
+        step of 1 µs after steps of 10 ms reports the same standing GRF. A
+        duration below ``MIN_SUBSTEP_FRACTION`` (1e-3) physics steps only
+        advances the clock: the state and the readings of the last step stay.
+        """
         duration = v.positive("duration_s", duration_s)
-        n_sub = max(1, math.ceil(duration / self.physics_step_s - 1e-9))
+        n_sub = budget.check_step(duration, self.physics_step_s, len(self.bodies))   # before any work
         dt = duration / n_sub
+        if dt < MIN_SUBSTEP_FRACTION * self.physics_step_s:
+            return self._advance_clock(duration)
+        self._warm_start.prepare(dt)   # substeps of a new length: keep the solver's warm start consistent
         self._acc = acc = self._zero_accumulators()
         space, base = self.space, self.base
         loads = list(self._loads.values())
@@ -472,6 +502,13 @@ class FootModel:
         self._last = acc
         self._last_dt = dt
         self._check_divergence()
+        return self.sensors()
+
+    def _advance_clock(self, duration: float) -> Sensors:
+        """A step too short for a physics substep: the clock moves, the state and the
+        readings (forces over the last step) stay; loads, pylon angle and plate
+        targets apply over the next step."""
+        self.time_s += duration
         return self.sensors()
 
     def _drive_clamped(self, angle: float, rate: float, pose: bool = True) -> None:

@@ -7,17 +7,32 @@ and never clamps.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, Iterable
+
+import numpy as np
+
+
+def real(name: str, value: Any) -> float:
+    """Return ``value`` as a float if it is a real number (int, float, NumPy real
+    scalar or 0-d array); strings, booleans, complex numbers and sequences are
+    refused rather than converted."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name} = {value!r}: expected a finite number, not a boolean")
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} = {value!r}: expected a finite number, not a string")
+    if isinstance(value, (complex, np.complexfloating)):
+        raise ValueError(f"{name} = {value!r}: expected a real number, not a complex one")
+    if not isinstance(value, numbers.Real):
+        raise ValueError(f"{name} = {value!r}: expected a finite number, not {type(value).__name__}")
+    return float(value)
 
 
 def finite(name: str, value: Any) -> float:
     """Return ``value`` as a float, or raise if it is not a finite real number."""
-    if isinstance(value, bool):
-        raise ValueError(f"{name} = {value!r}: expected a finite number, not a boolean")
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} = {value!r}: expected a finite number") from None
+    number = real(name, value)
     if not math.isfinite(number):
         raise ValueError(f"{name} = {value!r}: expected a finite number (NaN and inf are not allowed)")
     return number
@@ -41,8 +56,8 @@ def non_negative(name: str, value: Any) -> float:
 
 def positive_int(name: str, value: Any, minimum: int = 1) -> int:
     """An integer >= ``minimum`` (booleans and floats with a fraction are refused)."""
-    if isinstance(value, bool) or not isinstance(value, (int,)) and not (
-        isinstance(value, float) and value.is_integer()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) and not (
+        isinstance(value, (float, np.floating)) and float(value).is_integer()
     ):
         raise ValueError(f"{name} = {value!r}: expected an integer >= {minimum}")
     number = int(value)
@@ -59,8 +74,20 @@ def choice(name: str, value: Any, allowed: Iterable[str]) -> str:
     return value
 
 
+def vector(name: str, value: Any, length: int) -> tuple[float, ...]:
+    """A sequence (list, tuple or 1-d array) of exactly ``length`` finite numbers."""
+    if isinstance(value, np.ndarray):
+        if value.ndim != 1:
+            raise ValueError(f"{name} = {value!r}: expected {length} numbers, got an array of shape {value.shape}")
+    elif not isinstance(value, (list, tuple)):
+        raise ValueError(f"{name} = {value!r}: expected a sequence of {length} numbers")
+    if len(value) != length:
+        raise ValueError(f"{name} = {value!r}: expected {length} numbers, got {len(value)}")
+    return tuple(finite(f"{name}[{i}]", x) for i, x in enumerate(value))
+
+
 def point(name: str, value: Any) -> tuple[float, float]:
-    """A 2D point given as two finite numbers."""
-    if not isinstance(value, (list, tuple)) or len(value) != 2:
+    """A 2D point given as two finite numbers (list, tuple or 1-d array)."""
+    if not isinstance(value, (list, tuple, np.ndarray)) or len(np.shape(value)) != 1 or len(value) != 2:
         raise ValueError(f"{name} = {value!r}: expected a point [x, y] of two numbers")
     return finite(f"{name}[0]", value[0]), finite(f"{name}[1]", value[1])
