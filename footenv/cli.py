@@ -1,7 +1,9 @@
 """The footenv command line: a thin layer over the library.
 
 Each sub-command lives with the code it runs and provides
-``add_arguments(parser)`` and ``run(args) -> int``; this module only wires them.
+``add_arguments(parser)`` and ``run(args) -> int``; this module only wires them
+and turns every expected failure into one line (:func:`main`). Output files go
+through :mod:`footenv.outputs` (checked before the run, written atomically).
 """
 
 from __future__ import annotations
@@ -9,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+import warnings
 
 # name -> (module, help)
 COMMANDS = {
@@ -32,17 +35,52 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _expected_errors() -> tuple[type[BaseException], ...]:
+    """Failures that are the input's or the environment's, not a bug: one line, exit 2."""
+    from .model import SimulationDiverged
+    from .protocols.quasistatic import QuasiStaticError
+    from .statics import StaticSolverError
+    return (ValueError, OSError, SimulationDiverged, QuasiStaticError, StaticSolverError)
+
+
+def describe_error(exc: BaseException) -> str:
+    """The one line shown for an expected failure."""
+    from .model import SimulationDiverged
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f": {exc.filename}" if exc.filename else ""
+        return f"{exc.strerror}{where}"
+    if isinstance(exc, SimulationDiverged):
+        return f"the simulation diverged: {exc}"
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
 def main(argv=None) -> int:
+    """Run one command. Expected failures (bad values, missing or unreadable files,
+    a diverging simulation, solver failures) print ``footenv <cmd>: error: ...``
+    and return 2; warnings print ``footenv <cmd>: warning: ...``; Ctrl-C returns
+    130; anything else is a bug and keeps its traceback."""
     parser = build_parser()
     args = parser.parse_args(argv)
     if not args.command:
         parser.print_help()
         return 2
+    prog = f"footenv {args.command}"
     module = importlib.import_module(COMMANDS[args.command][0])
+    expected = _expected_errors()
+
+    def show_warning(message, category, filename, lineno, file=None, line=None):
+        print(f"{prog}: warning: {message}", file=sys.stderr)
+
     try:
-        return int(module.run(args) or 0)
-    except ValueError as exc:
-        print(f"footenv {args.command}: error: {exc}", file=sys.stderr)
+        with warnings.catch_warnings():
+            warnings.showwarning = show_warning
+            return int(module.run(args) or 0)
+    except KeyboardInterrupt:
+        print(f"\n{prog}: interrupted (files written before stay as they were)", file=sys.stderr)
+        return 130
+    except expected as exc:
+        print(f"{prog}: error: {describe_error(exc)}", file=sys.stderr)
         return 2
 
 

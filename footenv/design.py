@@ -46,6 +46,7 @@ from pathlib import Path
 from typing import Any
 
 from . import validation as v
+from .plausibility import check_design
 from .stiffness import LAWS
 
 FORMAT = "footenv-design/1"
@@ -338,8 +339,10 @@ def design_from_dict(raw: dict, source: str = "design") -> Design:
     desc = raw.get("description", "")
     if not isinstance(desc, str):
         raise ValueError(f"{source}: description: expected a string")
-    return Design(name, desc, law, material, tuple(laminas), rigid, junction, sole, base,
-                  tuple(markers), contact, source)
+    design = Design(name, desc, law, material, tuple(laminas), rigid, junction, sole, base,
+                    tuple(markers), contact, source)
+    check_design(design, source)   # geometry and material that pass the format but cannot be a foot
+    return design
 
 
 def _list(source: str, raw: dict, key: str) -> list:

@@ -47,6 +47,7 @@ from .design import Design, load_design
 from .geometry import BASE, FootGeometry, build_geometry
 from .stability import stability_estimate
 from . import budget
+from .plausibility import check_young_modulus
 from .warm_start import WarmStart
 from . import validation as v
 
@@ -148,7 +149,7 @@ class FootModel:
         iterations = defaults["iterations"] if iterations is None else iterations
         contact_samples = defaults["contact_samples"] if contact_samples == "default" else contact_samples
         if young_modulus_Pa is not None:
-            v.positive("young_modulus_Pa", young_modulus_Pa)
+            check_young_modulus(v.positive("young_modulus_Pa", young_modulus_Pa))
         if damping_Nms_per_rad is not None:
             v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad)
         self.pylon_mode = v.choice("pylon", pylon, PYLON_MODES)
@@ -189,6 +190,7 @@ class FootModel:
         self._last_rate = None
         self._unloaded_distance = self._marker_distances()
         self._last_dt = self.physics_step_s
+        self._diverged = False
 
     def _step_reason(self, given: bool) -> str:
         """What set the physics step, for messages."""
@@ -200,6 +202,35 @@ class FootModel:
             return (f"limited by the joint damping {self.damping:g} N·m·s/rad; the stability limit "
                     f"of the {n} segments is {est.stable_step_limit_s:.3g} s")
         return f"stability limit of {n} segments"
+
+    # ------------------------------------------------------------ copies
+    def __getstate__(self) -> dict:
+        """State for :mod:`copy` and :mod:`pickle`.
+
+        ``copy.deepcopy(model)`` and ``pickle.loads(pickle.dumps(model))`` give a
+        model that continues bit-identically (same sensors step after step).
+        pymunk pickles the space with its bodies, constraints, collision
+        handlers (bound to this model's methods, so they follow the copy) and
+        the contacts' cached impulses; the pivot joints' accumulated impulses,
+        which pymunk keeps private, are added here (:mod:`footenv.warm_start`).
+        Taking a copy re-inserts the original's shapes into its collision
+        index in the order a copy builds it (see
+        :meth:`footenv.warm_start.WarmStart.canonical_collision_order`): the
+        original's state is unchanged, but from then on it solves its contacts
+        in the copy's order, so its later steps can differ from a run that was
+        never copied by the solver's tolerance (about 0.1 % of the GRF).
+        Pickles are for the same footenv and pymunk versions (pymunk checks
+        its own). A saved FMU state is such a pickle.
+        """
+        self._warm_start.canonical_collision_order()
+        state = self.__dict__.copy()
+        state["_pivot_warm_start"] = self._warm_start.pivot_state()
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        pivots = state.pop("_pivot_warm_start")
+        self.__dict__.update(state)
+        self._warm_start.restore_pivot_state(pivots)
 
     # ------------------------------------------------------------------ build
     def _build(self, ground: bool, ground_height: float) -> None:
@@ -417,6 +448,7 @@ class FootModel:
         self.space.add(body, shape)
         self.plate_body, self.plate_shape, self._plate_normal = body, shape, n
         self._plate_offset = float(offset_m)
+        self._plate_args = (tuple(n), float(offset_m), friction, float(half_length_m))
 
     def move_plate(self, offset_m: float) -> None:
         """Move the plate along its normal to ``offset_m`` over the next :meth:`step`."""
@@ -511,6 +543,21 @@ class FootModel:
         self.time_s += duration
         return self.sensors()
 
+    def _rebuild(self) -> None:
+        """A new pymunk space for a model that diverged (its bodies, contacts and
+        the solver's warm start are garbage); loads and the plate are kept."""
+        loads = {name: (self.bodies.index(body), local, force)
+                 for name, (body, local, force) in self._loads.items()}
+        plate = getattr(self, "_plate_args", None) if self.plate_body is not None else None
+        plate_offset = getattr(self, "_plate_offset", None)
+        self._build(self.ground_shape is not None, self.ground_height_m)
+        self._loads = {name: (self.bodies[i], local, force) for name, (i, local, force) in loads.items()}
+        if plate is not None:
+            normal, _, friction, half_length = plate
+            self.add_plate(normal, plate_offset, friction, half_length)
+        self._plate_target = None
+        self._diverged = False
+
     def _drive_clamped(self, angle: float, rate: float, pose: bool = True) -> None:
         """Velocity (and, with ``pose``, the pose) of a kinematic pylon rotating about
         the ankle point at ``rate`` through ``angle``."""
@@ -533,6 +580,8 @@ class FootModel:
         self._require_pylon("place")
         angle = v.finite("pylon_angle_rad", pylon_angle_rad)
         clearance = v.non_negative("clearance_m", clearance_m)
+        if self._diverged:
+            self._rebuild()
         ankle = np.array(self.design.base.ankle_m)
         c, s = math.cos(angle), math.sin(angle)
         rot = np.array([[c, -s], [s, c]])
@@ -644,22 +693,36 @@ class FootModel:
     _impulse_sign = -1.0
 
     def _check_divergence(self) -> None:
+        message = self._divergence()
+        if message is not None:
+            self._diverged = True     # place() rebuilds the space before the model is used again
+            raise SimulationDiverged(f"t = {self.time_s:.6f} s: {message}{self._divergence_hint()}")
+
+    def _divergence_hint(self) -> str:
+        """The likely cause, when the loads are far above what a foot carries."""
+        forces = [self._pylon_force] + [force for _, _, force in self._loads.values()]
+        largest = max(math.hypot(*f) for f in forces)
+        if largest > 10 * 3000.0:
+            return f"; likely cause: an applied load of {largest:.3g} N, far above what a foot carries"
+        return ""
+
+    def _divergence(self) -> str | None:
         for i, body in enumerate(self.bodies):
             x, y = body.position
             vx, vy = body.velocity
             if not all(map(math.isfinite, (x, y, vx, vy, body.angle, body.angular_velocity))):
-                raise SimulationDiverged(f"t = {self.time_s:.6f} s: body {i} has a non-finite state")
+                return f"body {i} has a non-finite state"
             if abs(x) > 10.0 or abs(y) > 10.0:
-                raise SimulationDiverged(f"t = {self.time_s:.6f} s: body {i} left the 10 m box at ({x:.3g}, {y:.3g}) m")
+                return f"body {i} left the 10 m box at ({x:.3g}, {y:.3g}) m"
         tol = self.divergence_tolerance_m
         for joint, pivot in zip(self.geometry.joints, self.pivots):
             pa = pivot.a.local_to_world(pivot.anchor_a)
             pb = pivot.b.local_to_world(pivot.anchor_b)
             gap = math.hypot(pa.x - pb.x, pa.y - pb.y)
             if gap > tol:
-                raise SimulationDiverged(
-                    f"t = {self.time_s:.6f} s: joint {joint.name} drifted {gap * 1e3:.3f} mm apart "
-                    f"(tolerance {tol * 1e3:.3f} mm); try a smaller physics_step_s or more iterations")
+                return (f"joint {joint.name} drifted {gap * 1e3:.3f} mm apart "
+                        f"(tolerance {tol * 1e3:.3f} mm); try a smaller physics_step_s or more iterations")
+        return None
 
     def joint_separation_max_m(self) -> float:
         """Largest distance between the two anchors of any pivot joint [m]."""

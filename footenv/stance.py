@@ -32,6 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .plausibility import check_stance
+
 MIN_SAMPLES = 10
 REFERENCE_RESOURCE = "data/stance_reference.csv"
 _REFERENCE_LABEL = "footenv/data/stance_reference.csv"
@@ -432,7 +434,9 @@ def load_stance(path=None) -> StanceData:
         return _stance_from_text(text, _REFERENCE_LABEL, f"{_REFERENCE_LABEL} (embedded reference)")
     path = Path(path)
     text = path.read_text(encoding="utf-8")
-    return _stance_from_text(text, str(path), str(path))
+    stance = _stance_from_text(text, str(path), str(path))
+    check_stance(stance, str(path))   # unit mistakes (COP fraction, milliseconds) that pass the format
+    return stance
 
 
 if __name__ == "__main__":  # python -m footenv.stance OUT.csv : regenerate the reference file

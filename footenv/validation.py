@@ -30,6 +30,14 @@ def real(name: str, value: Any) -> float:
     return float(value)
 
 
+def parse_number(name: str, text: str) -> float:
+    """A number written as text (command-line values); ``ValueError`` naming it otherwise."""
+    try:
+        return float(str(text).strip())
+    except ValueError:
+        raise ValueError(f"{name} = {text!r}: expected a number") from None
+
+
 def finite(name: str, value: Any) -> float:
     """Return ``value`` as a float, or raise if it is not a finite real number."""
     number = real(name, value)

@@ -106,6 +106,27 @@ class WarmStart:
         lib.cpSpaceSetCurrentTimeStep(space._space, dt)
 
     # state for copies: pymunk's own pickling keeps contacts, not the pivots' accumulators
+    def canonical_collision_order(self) -> None:
+        """Re-insert every shape into the space's collision index as a copy of the
+        space inserts them (same order, same ids, cached contacts kept).
+
+        Chipmunk solves contacts in the order its bounding-box tree reports the
+        pairs, and the tree's shape depends on its whole history; a copy of the
+        space builds a fresh tree. Calling this on the original before a copy is
+        taken gives both the same tree, so both solve in the same order from then on.
+        """
+        from pymunk.arbiter import _arbiter_from_dict, _arbiter_to_dict
+        space = self.space
+        arbiters = [_arbiter_to_dict(a, space) for a in space._get_arbiters()]
+        shapes = list(space.shapes)
+        counter = lib.cpSpaceGetShapeIDCounter(space._space)
+        space.remove(*shapes)
+        lib.cpSpaceSetShapeIDCounter(space._space, 0)
+        space.add(*shapes)
+        lib.cpSpaceSetShapeIDCounter(space._space, counter)
+        for d in arbiters:
+            lib.cpSpaceAddCachedArbiter(space._space, _arbiter_from_dict(d, space))
+
     def pivot_state(self) -> list[tuple[float, float]]:
         return [pivot_impulse(j) for j in self.pivots]
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..protocols.beam import run_beam
 from ..stiffness import LAWS
-from ._io import write_json
+from ..outputs import Outputs
 
 
 def add_arguments(p) -> None:
@@ -17,9 +17,9 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    out = Outputs({"--json": (args.json, None)})
     result = run_beam(args.segments, args.law, args.load, progress=True)
-    if args.json:
-        write_json(args.json, result.to_dict())
+    out.write_json("--json", result.to_dict())
     print(f"cantilever L = {result.length_m} m, E = {result.young_modulus_Pa / 1e9:g} GPa, "
           f"P = {result.load_N:g} N, law = {result.law}")
     print(f"theory tip deflection P·L³/(3·E·J) = {result.theory_tip_deflection_m * 1e3:.5f} mm")

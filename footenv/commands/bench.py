@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ._io import write_json
+from ..outputs import FIGURE_SUFFIXES, Outputs
 
 
 def add_arguments(p) -> None:
@@ -18,21 +18,19 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from ..bench import run_bench, scaling_study
+    out_files = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)})
     if args.plot:
-        from ..plots import _check_target
-        _check_target(args.plot, (".png", ".pdf", ".svg"))
         if not args.scaling:
             raise ValueError("--plot: needs --scaling (the plot is of the scaling study)")
     out = run_bench(quick=args.quick, baseline=args.baseline)
-    if args.json:
-        write_json(args.json, out)          # the main table is kept even if the study fails
+    out_files.write_json("--json", out)          # the main table is kept even if the study fails
     if args.scaling:
         out["scaling"] = scaling_study()
         if args.plot:
             from ..plots import plot_scaling
-            plot_scaling(out["scaling"], args.plot)
-    if args.json:
-        write_json(args.json, out)
+            with out_files.target("--plot") as tmp:
+                plot_scaling(out["scaling"], tmp)
+    out_files.write_json("--json", out)
     m, r = out["machine"], out["results"]
     print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, pymunk {m['pymunk']}")
     rows = [("stance replay, contact [s]", r["replay_contact_s"], "<= 1.0"),

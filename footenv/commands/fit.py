@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from ..protocols.fit import FIT_METHODS, fit_stiffness, load_curves
 from .. import validation as v
-from ._io import write_json
-from .quasistatic import check_output
+from ..outputs import Outputs
 
 
 def add_arguments(p) -> None:
@@ -32,20 +31,19 @@ def parse_initial(items) -> dict[str, float]:
         name, sep, value = item.partition("=")
         if not sep or not name:
             raise ValueError(f"--initial {item!r}: expected GROUP=FACTOR, e.g. keel=1.2")
-        out[name] = v.positive(f"--initial {name}", value)
+        out[name] = v.positive(f"--initial {name}", v.parse_number(f"--initial {name}", value))
     return out
 
 
 def run(args) -> int:
-    check_output("--json", args.json)
+    out = Outputs({"--json": (args.json, None)}, inputs={"--curves": args.curves, "--design": args.design})
     curves = load_curves(args.curves)
     young = (None if args.young_modulus_GPa is None
              else v.positive("--young-modulus-GPa", args.young_modulus_GPa) * 1e9)
     result = fit_stiffness(curves, parameters=args.parameters, initial=parse_initial(args.initial),
                            method=args.method, design=args.design, young_modulus_Pa=young,
                            max_iterations=args.max_iterations, progress=args.progress)
-    if args.json:
-        write_json(args.json, result.to_dict())
+    out.write_json("--json", result.to_dict())
     print(f"fit ({result.method}) of {', '.join(result.tests)}: {result.points} points, "
           f"{result.evaluations} evaluations, {result.wall_time_s:.1f} s; {result.message}")
     for group in result.parameters:

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 
 from ..protocols.quasistatic import BENCH_TESTS, LOADINGS, run_quasistatic
 from .. import validation as v
-from ._io import write_json
+from ..outputs import FIGURE_SUFFIXES, Outputs
 
 METHOD_CHOICES = ("contact", "fixed-point", "both")
 
@@ -37,20 +36,9 @@ def add_arguments(p) -> None:
     p.add_argument("--csv", metavar="FILE", help="write the curves as a curves CSV (input of footenv fit)")
 
 
-def check_output(flag: str, path) -> None:
-    """Refuse an output path whose folder does not exist, before a long run."""
-    if path is None:
-        return
-    target = Path(path)
-    if target.is_dir():
-        raise ValueError(f"{flag} {path}: is a directory; give a file name")
-    if not (target.parent if str(target.parent) else Path(".")).is_dir():
-        raise ValueError(f"{flag} {path}: folder {target.parent} does not exist")
-
-
 def run(args) -> int:
-    for flag, path in (("--json", args.json), ("--plot", args.plot), ("--csv", args.csv)):
-        check_output(flag, path)
+    out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
+                   "--csv": (args.csv, None)}, inputs={"--design": args.design})
     if args.csv and args.method == "both":
         raise ValueError("--csv: the curves CSV holds one curve per test; give --method contact or "
                          "--method fixed-point")
@@ -71,13 +59,14 @@ def run(args) -> int:
             if method == "fixed-point":
                 opts.pop("friction")   # no plate
             results.append(run_quasistatic(name, method=method, progress=args.progress, **opts))
-    if args.json:
-        write_json(args.json, {"tests": [r.to_dict() for r in results]})
-    if args.csv:
+    out.write_json("--json", {"tests": [r.to_dict() for r in results]})
+    if "--csv" in out:
         from ..protocols.fit import write_curves
-        write_curves(args.csv, results)
-    if args.plot:
-        plot_curves(args.plot, results)
+        with out.target("--csv") as tmp:
+            write_curves(tmp, results)
+    if "--plot" in out:
+        with out.target("--plot") as tmp:
+            plot_curves(tmp, results)
     print(f"{'test':>7}  {'method':>11}  {'F max [N]':>9}  {'δ max [mm]':>10}  {'secant [N/mm]':>13}  "
           f"{'k90/k20':>8}  {'contact x [mm]':>17}  {'wall [s]':>8}")
     for r in results:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, replay
-from ._io import write_json
+from ..outputs import FIGURE_SUFFIXES, Outputs
 
 
 def add_arguments(p) -> None:
@@ -23,24 +23,24 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..plots import _check_target
-    for target, suffixes in ((args.plot, (".png", ".pdf", ".svg")), (args.gif, (".gif",))):
-        if target:
-            _check_target(target, suffixes)     # fail before the simulation, not after
+    out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
+                   "--gif": (args.gif, (".gif",))},
+                  inputs={"--data": args.data, "--design": args.design})   # before the simulation
     e = None if args.young_modulus_gpa is None else args.young_modulus_gpa * 1e9
     result = replay(args.mode, args.data, design=args.design, young_modulus_Pa=e,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                     include_ap=not args.no_ap, record_poses=bool(args.gif), progress=True)
     data = result.to_dict()
     data.pop("poses_m", None)
-    if args.json:
-        write_json(args.json, data)
-    if args.plot:
+    out.write_json("--json", data)
+    if "--plot" in out:
         from ..plots import plot_replay
-        plot_replay(result, args.plot)
-    if args.gif:
+        with out.target("--plot") as tmp:
+            plot_replay(result, tmp)
+    if "--gif" in out:
         from ..plots import animate_replay
-        animate_replay(result, args.gif)
+        with out.target("--gif") as tmp:
+            animate_replay(result, tmp)
     m = result.metrics
     synthetic = "SYNTHETIC reference data" if result.synthetic_data else f"data: {result.data_source}"
     print(f"stance replay ({result.mode}), {result.design}, E = {result.young_modulus_Pa / 1e9:g} GPa, "

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, ros_vs_modulus
-from ._io import write_json
+from ..outputs import FIGURE_SUFFIXES, Outputs
 
 
 def add_arguments(p) -> None:
@@ -18,17 +18,16 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..plots import _check_target
-    if args.plot:
-        _check_target(args.plot, (".png", ".pdf", ".svg"))
+    out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)},
+                  inputs={"--data": args.data, "--design": args.design})
     points = ros_vs_modulus([e * 1e9 for e in args.young_modulus_gpa], args.mode, args.data,
                             design=args.design, body_weight_N=args.body_weight, progress=True)
-    if args.json:
-        write_json(args.json, {"mode": args.mode, "results": [p.to_dict() for p in points]})
-    if args.plot:
+    out.write_json("--json", {"mode": args.mode, "results": [p.to_dict() for p in points]})
+    if "--plot" in out:
         from ..plots import plot_ros
         from ..stance import load_stance
-        plot_ros(points, args.plot, args.mode, synthetic=load_stance(args.data).synthetic)
+        with out.target("--plot") as tmp:
+            plot_ros(points, tmp, args.mode, synthetic=load_stance(args.data).synthetic)
     print(f"roll-over shape ({args.mode} replay)")
     print(f"{'E [GPa]':>8}  {'radius [cm]':>11}  {'rms residual [mm]':>17}")
     for p in points:

@@ -21,6 +21,7 @@ from gymnasium import spaces
 from ..design import Design, load_design
 from ..model import FootModel, Sensors, SimulationDiverged
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, cop_in_foot_frame, foot_length_m, pylon_load_N
+from ..plausibility import check_body_weight, check_stance
 from ..stance import StanceData, load_stance, validate_body_weight
 from .. import validation as v
 
@@ -33,6 +34,7 @@ DEFAULT_MAX_PYLON_RATE_RAD_S = 2.0
 YOUNG_MODULUS_RANGE_PA = (55e9, 75e9)          # FEA study of the same foot (thesis 2.5)
 DAMPING_RANGE_NMS_PER_RAD = (0.002, 0.02)      # see the class doc: the solver limits b
 BODY_WEIGHT_RANGE_N = (60.0 * 9.81, 100.0 * 9.81)
+MIN_CONTROL_STEP_S = 1e-4   # 10 kHz control; below, an episode is more than 10,000 steps per second of stance
 
 DEFLECTION_SCALE_M = 0.02      # normalisation of the marker deflections
 ANGLE_SCALE_RAD = 0.5          # normalisation of the pylon angle
@@ -225,7 +227,7 @@ class FootStanceEnv(gymnasium.Env):
     | ``body_weight_N``           | float       | 784.8 (80 kg)      | body weight [N] scaling the stance's GRF |
     | ``stance``                  | StanceData, path, None | None    | reference stance; None = shipped (synthetic) reference |
     | ``include_ap_load``         | bool        | True               | apply the AP body load too (as ``replay(include_ap=...)``) |
-    | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz) |
+    | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz), >= 1e-4 s |
     | ``physics_step_s``          | float, None | None               | physics substep [s] for every episode; None = ``physics_step_safety`` × the stability limit 2/ω_max of each episode's model (follows a randomised E) |
     | ``physics_step_safety``     | float       | 0.5                | fraction (< 1) of the stability limit used when ``physics_step_s`` is None |
     | ``inertia_scale``           | float       | 1.0                | segment mass and inertia multiplier (``FootModel``); speeds the physics, costs accuracy |
@@ -317,7 +319,7 @@ class FootStanceEnv(gymnasium.Env):
         self._young_modulus_Pa = None if young_modulus_Pa is None else v.positive("young_modulus_Pa", young_modulus_Pa)
         self._damping = (None if damping_Nms_per_rad is None
                          else v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad))
-        self._body_weight_N = validate_body_weight(body_weight_N)
+        self._body_weight_N = check_body_weight(validate_body_weight(body_weight_N))
         self._stance = _stance(stance)
         self._domain_randomization = _flag("domain_randomization", domain_randomization)
         self._ranges = {
@@ -329,6 +331,9 @@ class FootStanceEnv(gymnasium.Env):
         # -- simulation settings (fixed for the env's life)
         self.include_ap_load = _flag("include_ap_load", include_ap_load)
         self.control_step_s = v.positive("control_step_s", control_step_s)
+        if self.control_step_s < MIN_CONTROL_STEP_S:
+            raise ValueError(f"control_step_s = {control_step_s!r}: must be >= {MIN_CONTROL_STEP_S:g} s "
+                             f"(a 1 s stance would be {1.0 / self.control_step_s:.3g} steps per episode)")
         self.physics_step_s = None if physics_step_s is None else v.positive("physics_step_s", physics_step_s)
         self.physics_step_safety = v.positive("physics_step_safety", physics_step_safety)
         if self.physics_step_safety >= 1.0:
@@ -579,9 +584,15 @@ class FootStanceEnv(gymnasium.Env):
     # ================================================================ pieces
     def _checked_action(self, action) -> np.ndarray:
         try:
-            a = np.asarray(action, dtype=np.float64)
+            raw = np.asarray(action)
         except (TypeError, ValueError):
-            raise ValueError(f"action = {action!r}: expected an array of shape {self.action_space.shape}") from None
+            raw = None
+        if raw is None or raw.dtype.kind not in "iuf":   # no strings, booleans, complex or objects
+            kind = "" if raw is None else {"U": ", not strings", "S": ", not strings", "b": ", not booleans",
+                                           "c": ", not complex numbers"}.get(raw.dtype.kind, "")
+            raise ValueError(f"action = {action!r}: expected an array of shape {self.action_space.shape} "
+                             f"of real numbers{kind}")
+        a = raw.astype(np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action has shape {a.shape}: expected {self.action_space.shape} "
                              f"({'pylon rate, load scale' if self.load_scale_action else 'pylon rate'})")
@@ -708,6 +719,7 @@ def _range(name: str, value, positive: bool) -> tuple[float, float]:
 
 def _stance(value) -> StanceData:
     if isinstance(value, StanceData):
+        check_stance(value, value.source or "stance")
         return value
     if value is None or isinstance(value, (str, Path)):
         return load_stance(value)

@@ -30,6 +30,7 @@ import numpy as np
 from ..analysis.energy import energy_return
 from ..analysis.rollover import rollover_shape
 from ..model import FootModel, Sensors
+from ..plausibility import check_body_weight, check_stance
 from ..stance import StanceData, load_stance, validate_body_weight
 from .. import validation as v
 
@@ -185,7 +186,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
         raise ValueError(f"solver: unknown option(s) {sorted(unknown)}; allowed: {sorted(SOLVER_OPTIONS)}")
     v.choice("mode", mode, MODES)
     data = stance if isinstance(stance, StanceData) else load_stance(stance)
-    bw = validate_body_weight(body_weight_N)
+    check_stance(data, data.source or "stance")
+    bw = check_body_weight(validate_body_weight(body_weight_N))
     dt_c = v.positive("control_step_s", control_step_s)
     start = time.perf_counter()
     model = FootModel(design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping_Nms_per_rad,

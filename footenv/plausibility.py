@@ -1,0 +1,165 @@
+"""Plausibility checks: inputs that are valid numbers but most likely a mistake.
+
+The validation in :mod:`footenv.validation`, :mod:`footenv.design` and
+:mod:`footenv.stance` refuses what is not a number or outside what the format
+allows. The checks here catch inputs that pass those rules yet would give a
+wrong or endless run without a word: a unit mistake, broken geometry, a
+physically absurd value. They are plausibility checks, not laws: each limit
+below is chosen for a passive carbon-fibre foot and a walking stance, and says
+so in its message.
+
+Refused (``ValueError``), because no run of the model on them can be valid:
+
+* a stance whose COP never exceeds 1 % of the foot length: a 0–1 fraction
+  given in the percent column (``cop_percent_foot``);
+* a stance shorter than 0.2 s or longer than 5 s (walking stance lasts about
+  0.5–1.5 s); above 100 s the message says the time column looks like
+  milliseconds;
+* a design whose lamina mid-line crosses itself or doubles back (a turn of more
+  than 135° between consecutive polyline edges);
+* an ankle or load point farther than ``PYLON_POINT_DISTANCE_M`` (5 cm) from
+  the pylon axis segment;
+* a sole segment listed twice;
+* a Young's modulus below 0.1 GPa or above 10 TPa, a body weight above 30 kN.
+
+Warned (:class:`ImplausibleInputWarning`), because the model runs but the
+value is far from any carbon-fibre foot: a Young's modulus outside
+1 GPa–1 TPa (carbon-fibre laminates are 20–150 GPa), a body weight above
+3,000 N (about 300 kg).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+STANCE_DURATION_RANGE_S = (0.2, 5.0)
+STANCE_MS_HINT_S = 100.0
+COP_PERCENT_FLOOR = 1.0
+MAX_TURN_DEG = 135.0
+PYLON_POINT_DISTANCE_M = 0.05
+YOUNG_MODULUS_WARN_PA = (1e9, 1e12)
+YOUNG_MODULUS_REFUSE_PA = (1e8, 1e13)
+BODY_WEIGHT_WARN_N = 3000.0
+BODY_WEIGHT_REFUSE_N = 30000.0
+
+
+class ImplausibleInputWarning(UserWarning):
+    """A value the model accepts but that is far from any carbon-fibre foot or walking stance."""
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, ImplausibleInputWarning, stacklevel=3)
+
+
+# ------------------------------------------------------------------ stance
+def check_stance(stance, where: str = "stance") -> None:
+    """Refuse a stance with a COP given as a fraction, or an implausible duration."""
+    cop_percent = 100.0 * np.asarray(stance.cop_fraction)
+    if cop_percent.size and float(np.max(cop_percent)) <= COP_PERCENT_FLOOR:
+        raise ValueError(
+            f"{where}: cop_percent_foot never exceeds {COP_PERCENT_FLOOR:g} % "
+            f"(largest {float(np.max(cop_percent)):.3g}): this looks like a 0-1 fraction of the foot "
+            "length in the percent column; multiply it by 100 (0 = heel end, 100 = toe end)")
+    duration = float(stance.duration_s)
+    low, high = STANCE_DURATION_RANGE_S
+    if not low <= duration <= high:
+        hint = ""
+        if duration > STANCE_MS_HINT_S:
+            hint = f"; the time column looks like milliseconds (as seconds: {duration / 1e3:.3g} s)"
+        raise ValueError(f"{where}: the stance lasts {duration:.6g} s; a walking stance lasts "
+                         f"{low:g}-{high:g} s (plausibility check){hint}")
+
+
+# ------------------------------------------------------------------ design
+def _segments_cross(p1, p2, q1, q2) -> bool:
+    """Whether the closed segments p1-p2 and q1-q2 share a point (touching included)."""
+    def orient(a, b, c):
+        return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+    def on(a, b, c):   # c on segment a-b, given collinear
+        return min(a[0], b[0]) <= c[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= c[1] <= max(a[1], b[1])
+
+    d1, d2 = orient(q1, q2, p1), orient(q1, q2, p2)
+    d3, d4 = orient(p1, p2, q1), orient(p1, p2, q2)
+    if ((d1 > 0) != (d2 > 0)) and d1 != 0 and d2 != 0 and ((d3 > 0) != (d4 > 0)) and d3 != 0 and d4 != 0:
+        return True
+    return ((d1 == 0 and on(q1, q2, p1)) or (d2 == 0 and on(q1, q2, p2))
+            or (d3 == 0 and on(p1, p2, q1)) or (d4 == 0 and on(p1, p2, q2)))
+
+
+def check_polyline(where: str, points) -> None:
+    """Refuse a mid-line that doubles back or crosses itself."""
+    p = np.asarray(points, dtype=float)
+    edges = np.diff(p, axis=0)
+    lengths = np.linalg.norm(edges, axis=1)
+    for i in range(len(edges) - 1):
+        if lengths[i] == 0 or lengths[i + 1] == 0:
+            continue   # repeated points are the design loader's to refuse
+        cos = float(np.dot(edges[i], edges[i + 1]) / (lengths[i] * lengths[i + 1]))
+        turn = math.degrees(math.acos(max(-1.0, min(1.0, cos))))
+        if turn > MAX_TURN_DEG:
+            raise ValueError(f"{where}: the mid-line doubles back at point {i + 1} {tuple(p[i + 1])} "
+                             f"(turns {turn:.0f}°, more than {MAX_TURN_DEG:g}°)")
+    for i in range(len(edges)):
+        for j in range(i + 2, len(edges)):
+            if _segments_cross(p[i], p[i + 1], p[j], p[j + 1]):
+                raise ValueError(f"{where}: the mid-line crosses itself (edge {i}-{i + 1} meets "
+                                 f"edge {j}-{j + 1} of the polyline)")
+
+
+def _distance_to_segment(q, a, b) -> float:
+    q, a, b = (np.asarray(x, dtype=float) for x in (q, a, b))
+    ab = b - a
+    t = float(np.clip(np.dot(q - a, ab) / np.dot(ab, ab), 0.0, 1.0))
+    return float(np.linalg.norm(a + t * ab - q))
+
+
+def check_design(design, where: str | None = None) -> None:
+    """Refuse broken geometry (crossing or doubling-back mid-lines, an ankle or load
+    point off the pylon, duplicate sole segments); check the modulus."""
+    where = where or design.source or f"design {design.name!r}"
+    for lam in design.laminas:
+        check_polyline(f"{where}: laminas[{lam.name}].polyline_m", lam.polyline_m)
+    seen = set()
+    for name in design.sole_segments:
+        if name in seen:
+            raise ValueError(f"{where}: sole_segments lists {name!r} twice; each segment once")
+        seen.add(name)
+    base = design.base
+    if base.kind == "pylon":
+        for key in ("ankle_m", "load_point_m"):
+            point = getattr(base, key)
+            distance = _distance_to_segment(point, base.axis_bottom_m, base.axis_top_m)
+            if distance > PYLON_POINT_DISTANCE_M:
+                raise ValueError(f"{where}: base.{key} = {list(point)} is {distance * 1e3:.0f} mm from the "
+                                 f"pylon axis (axis_bottom_m to axis_top_m); it must lie within "
+                                 f"{PYLON_POINT_DISTANCE_M * 1e3:.0f} mm of it")
+    check_young_modulus(design.material.young_modulus_Pa, f"{where}: material.young_modulus_Pa")
+
+
+# ------------------------------------------------------------------ values
+def check_young_modulus(young_modulus_Pa: float, where: str = "young_modulus_Pa") -> float:
+    e = float(young_modulus_Pa)
+    low, high = YOUNG_MODULUS_REFUSE_PA
+    if not low <= e <= high:
+        raise ValueError(f"{where} = {e:g} Pa: outside {low / 1e9:g} GPa-{high / 1e12:g} TPa, where the "
+                         "lumped model of a carbon-fibre foot cannot be valid (carbon-fibre laminates: "
+                         "20-150 GPa)")
+    low, high = YOUNG_MODULUS_WARN_PA
+    if not low <= e <= high:
+        _warn(f"{where} = {e:g} Pa is outside {low / 1e9:g} GPa-{high / 1e12:g} TPa "
+              "(carbon-fibre laminates: 20-150 GPa); check the unit (Pa, not GPa)")
+    return e
+
+
+def check_body_weight(body_weight_N: float, where: str = "body_weight_N") -> float:
+    w = float(body_weight_N)
+    if w > BODY_WEIGHT_REFUSE_N:
+        raise ValueError(f"{where} = {w:g} N: above {BODY_WEIGHT_REFUSE_N:g} N, no foot of this kind "
+                         "carries it (the simulation would diverge); give the weight in newtons")
+    if w > BODY_WEIGHT_WARN_N:
+        _warn(f"{where} = {w:g} N is above {BODY_WEIGHT_WARN_N:g} N (about 300 kg); check the unit (N)")
+    return w
