@@ -52,7 +52,7 @@ from .geometry import BASE, FootGeometry, build_geometry
 from .stability import stability_estimate
 from . import budget
 from .plausibility import check_young_modulus
-from .warm_start import WarmStart
+from .solver_state import SolverState
 from . import validation as v
 
 GRAVITY_M_S2 = 9.81
@@ -221,26 +221,27 @@ class FootModel:
         model that continues bit-identically (same sensors step after step).
         pymunk pickles the space with its bodies, constraints, collision
         handlers (bound to this model's methods, so they follow the copy) and
-        the contacts' cached impulses; the pivot joints' accumulated impulses,
-        which pymunk keeps private, are added here (:mod:`footenv.warm_start`).
+        the contacts' cached impulses; the pivot joints' accumulated impulses
+        and the bodies' bias velocities, which pymunk keeps private, are added
+        here (:mod:`footenv.solver_state`).
         Taking a copy re-inserts the original's shapes into its collision
         index in the order a copy builds it (see
-        :meth:`footenv.warm_start.WarmStart.canonical_collision_order`): the
+        :meth:`footenv.solver_state.SolverState.canonical_collision_order`): the
         original's state is unchanged, but from then on it solves its contacts
         in the copy's order, so its later steps can differ from a run that was
-        never copied by the solver's tolerance (about 0.1 % of the GRF).
+        never copied, by the solver's tolerance.
         Pickles are for the same footenv and pymunk versions (pymunk checks
         its own). A saved FMU state is such a pickle.
         """
-        self._warm_start.canonical_collision_order()
+        self._solver_state.canonical_collision_order()
         state = self.__dict__.copy()
-        state["_pivot_warm_start"] = self._warm_start.pivot_state()
+        state["_private_solver_state"] = self._solver_state.private_state()
         return state
 
     def __setstate__(self, state: dict) -> None:
-        pivots = state.pop("_pivot_warm_start")
+        private = state.pop("_private_solver_state")
         self.__dict__.update(state)
-        self._warm_start.restore_pivot_state(pivots)
+        self._solver_state.restore(private)
 
     # ------------------------------------------------------------------ build
     def _build(self, ground: bool, ground_height: float) -> None:
@@ -293,7 +294,7 @@ class FootModel:
             self.pivots.append(pivot)
             self.springs.append(spring)
             space.add(pivot, spring)
-        self._warm_start = WarmStart(space, self.pivots)
+        self._solver_state = SolverState(space, self.pivots, self.bodies)
         self._rest_angles = np.array([s.rest_angle for s in self.springs])
         self._k = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
         self.servo_body = None
@@ -479,7 +480,7 @@ class FootModel:
         step; returns the sensors at the end. Raises :class:`SimulationDiverged`.
 
         Any duration gives the forces that act: when the substep length changes,
-        the solver's warm start is rescaled (:mod:`footenv.warm_start`), so a
+        the solver's warm start is rescaled (:mod:`footenv.solver_state`), so a
         step of 1 µs after steps of 10 ms reports the same standing GRF. A
         duration below ``MIN_SUBSTEP_FRACTION`` (1e-3) physics steps only
         advances the clock: the state and the readings of the last step stay.
@@ -489,7 +490,7 @@ class FootModel:
         dt = duration / n_sub
         if dt < MIN_SUBSTEP_FRACTION * self.physics_step_s:
             return self._advance_clock(duration)
-        self._warm_start.prepare(dt)   # substeps of a new length: keep the solver's warm start consistent
+        self._solver_state.prepare(dt)   # substeps of a new length: keep the solver's warm start consistent
         self._acc = acc = self._zero_accumulators()
         space, base = self.space, self.base
         loads = list(self._loads.values())

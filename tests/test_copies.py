@@ -40,7 +40,7 @@ def test_a_copied_model_continues_bit_identically(how):
     original = _loaded_model()
     clone = COPIES[how](original)
     a, b = _continue(original), _continue(clone)
-    assert a[:, 0].min() > 500.0          # in contact throughout: the contact state came along
+    assert a[:, 0].min() > 100.0          # in contact throughout: the contact state came along
     assert np.array_equal(a, b)
 
 

@@ -1,4 +1,10 @@
-"""Chipmunk's warm start when the substep length changes.
+"""Solver state that pymunk keeps private: the warm start and the bias velocities.
+
+Two jobs need it: forces that are right at any step length (the warm start
+when the substep length changes) and copies that continue bit-identically.
+
+Warm start when the substep length changes
+------------------------------------------
 
 Chipmunk (pymunk's engine) warm-starts its iterative solver: each substep first
 re-applies the impulses that contacts and pivot joints accumulated in the
@@ -17,7 +23,7 @@ large (1/dt with ever shorter steps). The next substep of normal length then
 warm-starts from the unscaled accumulator times 7, a kick the solver cannot
 remove in its few iterations.
 
-:func:`rescale_warm_start` removes the inconsistency at its source: before a
+:meth:`SolverState.prepare` removes the inconsistency at its source: before a
 substep of a new length it scales every accumulator (cached contacts and pivot
 joints) by ``dt / dt_previous`` itself and tells Chipmunk that the previous
 length was ``dt``, so Chipmunk re-applies the scaled accumulators as they are
@@ -25,12 +31,25 @@ and the accumulators equal what was applied. Other constraints the model uses
 (``DampedRotarySpring``) recompute their impulse every substep and keep no
 warm start.
 
-pymunk exposes the contacts' accumulators but keeps the pivot joint's private.
-:class:`PivotImpulses` reads them at a fixed offset in Chipmunk's
-``cpPivotJoint`` struct and checks that offset against the joint's public
-anchors and impulse before trusting it (:func:`check_layout`); when the check
-fails (another pymunk build) it warns and rescales only the contacts, and
-copies of a model lose the pivots' warm start.
+Copies
+------
+pymunk pickles a space with its bodies, constraints, handlers and the contacts'
+accumulators, but not the pivot joints' accumulated impulses nor the bodies'
+bias velocities (the pseudo-velocities by which Chipmunk pushes overlapping
+shapes apart; the position update of the next substep uses them). Without them
+a copy solves its first substep differently. And Chipmunk solves contacts in
+the order its bounding-box tree reports the pairs, a tree whose shape depends
+on its whole history, while a copy builds a fresh one.
+:meth:`SolverState.private_state` and :meth:`SolverState.restore` carry the
+first two; :meth:`SolverState.canonical_collision_order` gives the original the
+tree a copy builds.
+
+pymunk exposes the contacts' accumulators but keeps the pivot joint's and the
+body's fields private. They are read at fixed offsets in Chipmunk's
+``cpPivotJoint`` and ``cpBody`` structs, checked against the public anchors,
+impulse, mass, position, velocity and angle before they are trusted
+(:func:`check_layout`); when the check fails (another pymunk build) the model
+warns and rescales only the contacts, and copies may differ slightly.
 """
 
 from __future__ import annotations
@@ -43,6 +62,9 @@ from pymunk._chipmunk_cffi import ffi, lib
 
 # cpPivotJoint as doubles: ... anchorA [13:15], anchorB [15:17], r1, r2, k (2x2), jAcc [25:27], bias
 _ANCHOR_A, _ANCHOR_B, _J_ACC = 13, 15, 25
+# cpBody as doubles: 2 function pointers, m, m_inv, i, i_inv, cog, p [8:10], v [10:12], f, a [14],
+# w [15], t, transform [17:23], userData, v_bias [24:26], w_bias [26]
+_MASS, _POSITION, _VELOCITY, _ANGLE, _V_BIAS = 2, 8, 10, 14, 24
 
 
 def _doubles(joint: pymunk.PivotJoint):
@@ -61,31 +83,43 @@ def set_pivot_impulse(joint: pymunk.PivotJoint, impulse: tuple[float, float]) ->
     d[_J_ACC], d[_J_ACC + 1] = float(impulse[0]), float(impulse[1])
 
 
-def check_layout(joint: pymunk.PivotJoint) -> None:
+def _body_doubles(body: pymunk.Body):
+    return ffi.cast("double *", body._body)
+
+
+def check_layout(joint: pymunk.PivotJoint, body: pymunk.Body | None = None) -> None:
     """Raise ``RuntimeError`` unless the private offsets agree with the joint's
-    public anchors and impulse magnitude (call after at least one substep)."""
+    public anchors and impulse magnitude and the body's mass and pose."""
     d = _doubles(joint)
     a, b = joint.anchor_a, joint.anchor_b
     jx, jy = d[_J_ACC], d[_J_ACC + 1]
     ok = ((d[_ANCHOR_A], d[_ANCHOR_A + 1], d[_ANCHOR_B], d[_ANCHOR_B + 1]) == (a.x, a.y, b.x, b.y)
           and math.isclose(math.hypot(jx, jy), joint.impulse, rel_tol=1e-12, abs_tol=1e-300))
+    if ok and body is not None:
+        e = _body_doubles(body)
+        ok = ((e[_MASS], e[_POSITION], e[_POSITION + 1], e[_VELOCITY], e[_VELOCITY + 1], e[_ANGLE],
+               e[_ANGLE + 1], e[_ANGLE + 3], e[_ANGLE + 4])
+              == (body.mass, body.position.x, body.position.y, body.velocity.x, body.velocity.y,
+                  body.angle, body.angular_velocity, math.cos(body.angle), math.sin(body.angle)))
     if not ok:
-        raise RuntimeError(f"pymunk {pymunk.version}: the pivot joint's struct layout is not the "
-                           "one footenv knows; cannot keep the solver's warm start consistent")
+        raise RuntimeError(f"pymunk {pymunk.version}: the pivot joint's or body's struct layout is "
+                           "not the one footenv knows; cannot keep the solver's private state")
 
 
-class WarmStart:
-    """Keeps a space's warm start consistent with its substep length (see module doc)."""
+class SolverState:
+    """A space's private solver state: warm start kept consistent with the substep
+    length, and saved and restored for copies (see the module doc)."""
 
-    def __init__(self, space: pymunk.Space, pivots: list[pymunk.PivotJoint]):
+    def __init__(self, space: pymunk.Space, pivots: list[pymunk.PivotJoint], bodies: list[pymunk.Body]):
         self.space = space
         self.pivots = list(pivots)
+        self.bodies = [b for b in bodies if b.body_type == pymunk.Body.DYNAMIC]
         try:
-            for joint in self.pivots[:1]:
-                check_layout(joint)
+            if self.pivots:
+                check_layout(self.pivots[0], self.bodies[0] if self.bodies else None)
         except RuntimeError as exc:
             warnings.warn(f"{exc}; rescaling contact impulses only", RuntimeWarning, stacklevel=3)
-            self.pivots = []
+            self.pivots, self.bodies = [], []
 
     def prepare(self, dt: float) -> None:
         """Call before ``space.step(dt)`` whenever ``dt`` may differ from the last substep."""
@@ -127,13 +161,22 @@ class WarmStart:
         for d in arbiters:
             lib.cpSpaceAddCachedArbiter(space._space, _arbiter_from_dict(d, space))
 
-    def pivot_state(self) -> list[tuple[float, float]]:
-        return [pivot_impulse(j) for j in self.pivots]
+    def private_state(self) -> dict:
+        """The pivots' accumulated impulses and the bodies' bias velocities."""
+        bias = []
+        for body in self.bodies:
+            e = _body_doubles(body)
+            bias.append((e[_V_BIAS], e[_V_BIAS + 1], e[_V_BIAS + 2]))
+        return {"pivot_impulses": [pivot_impulse(j) for j in self.pivots], "bias_velocities": bias}
 
-    def restore_pivot_state(self, state: list[tuple[float, float]]) -> None:
-        if not self.pivots:
-            return
-        if len(state) != len(self.pivots):
-            raise ValueError(f"pivot warm start: {len(state)} values for {len(self.pivots)} joints")
-        for joint, impulse in zip(self.pivots, state):
+    def restore(self, state: dict) -> None:
+        """Put back what :meth:`private_state` returned (on the same model's copy)."""
+        pivots, bias = state["pivot_impulses"], state["bias_velocities"]
+        if len(pivots) != len(self.pivots) or len(bias) != len(self.bodies):
+            raise ValueError(f"solver state: {len(pivots)} pivots and {len(bias)} bodies for a model "
+                             f"with {len(self.pivots)} and {len(self.bodies)}")
+        for joint, impulse in zip(self.pivots, pivots):
             set_pivot_impulse(joint, impulse)
+        for body, values in zip(self.bodies, bias):
+            e = _body_doubles(body)
+            e[_V_BIAS], e[_V_BIAS + 1], e[_V_BIAS + 2] = values
