@@ -117,6 +117,7 @@ class Outputs:
         return flag in self.paths
 
     def path(self, flag: str) -> Path:
+        """The path given for the ``flag`` output (as given, not resolved)."""
         return self.paths[flag]
 
     def write_json(self, flag: str, data) -> Path | None:

@@ -142,6 +142,7 @@ def check_design(design, where: str | None = None) -> None:
 
 # ------------------------------------------------------------------ values
 def check_young_modulus(young_modulus_Pa: float, where: str = "young_modulus_Pa") -> float:
+    """Refuse a modulus outside 0.1 GPa-10 TPa, warn outside 1 GPa-1 TPa; returns it."""
     e = float(young_modulus_Pa)
     low, high = YOUNG_MODULUS_REFUSE_PA
     if not low <= e <= high:
@@ -156,6 +157,7 @@ def check_young_modulus(young_modulus_Pa: float, where: str = "young_modulus_Pa"
 
 
 def check_body_weight(body_weight_N: float, where: str = "body_weight_N") -> float:
+    """Refuse a body weight above 30 kN, warn above 3 kN; returns it."""
     w = float(body_weight_N)
     if w > BODY_WEIGHT_REFUSE_N:
         raise ValueError(f"{where} = {w:g} N: above {BODY_WEIGHT_REFUSE_N:g} N, no foot of this kind "
