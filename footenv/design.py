@@ -51,6 +51,7 @@ from typing import Any
 
 from . import validation as v
 from .contact import LAMINA_FRICTION_DEFAULT
+from .plausibility import check_design
 from .stiffness import LAWS
 
 FORMAT = "footenv-design/1"
@@ -348,8 +349,10 @@ def design_from_dict(raw: dict, source: str = "design") -> Design:
     desc = raw.get("description", "")
     if not isinstance(desc, str):
         raise ValueError(f"{source}: description: expected a string")
-    return Design(name, desc, law, material, tuple(laminas), rigid, junction, sole, base,
-                  tuple(markers), contact, source, lamina_friction)
+    design = Design(name, desc, law, material, tuple(laminas), rigid, junction, sole, base,
+                    tuple(markers), contact, source, lamina_friction)
+    check_design(design, source)   # geometry and material that pass the format but cannot be a foot
+    return design
 
 
 def _list(source: str, raw: dict, key: str) -> list:

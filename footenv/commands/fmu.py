@@ -50,6 +50,8 @@ def run(args) -> int:
 def _bench(args) -> int:
     from footenv.fmu.timing import measure
 
+    from ..outputs import Outputs
+    out = Outputs({"--json": (args.json, None)})
     if args.steps < 1 or args.repeats < 1:
         raise ValueError(f"--steps {args.steps} and --repeats {args.repeats}: both must be >= 1")
     r = measure(steps=args.steps, repeats=args.repeats, fidelity=args.fidelity)
@@ -62,7 +64,5 @@ def _bench(args) -> int:
           "faster than real time)")
     print(f"  state save / restore at {r['state_at_s']:.2f} s   {r['state_save_ms']:6.1f} / "
           f"{r['state_restore_ms']:.1f} ms")
-    if args.json:
-        from footenv.commands._io import write_json
-        write_json(args.json, r)
+    out.write_json("--json", r)
     return 0

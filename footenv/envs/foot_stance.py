@@ -21,6 +21,7 @@ from gymnasium import spaces
 from ..design import Design, load_design
 from ..model import FootModel, Sensors, SimulationDiverged
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, cop_in_foot_frame, foot_length_m, pylon_load_N
+from ..plausibility import check_body_weight, check_stance
 from ..stance import StanceData, load_stance, validate_body_weight
 from .. import validation as v
 
@@ -33,6 +34,7 @@ DEFAULT_MAX_PYLON_RATE_RAD_S = 2.0
 YOUNG_MODULUS_RANGE_PA = (55e9, 75e9)          # FEA study of the same foot (thesis 2.5)
 DAMPING_RANGE_NMS_PER_RAD = (0.002, 0.02)      # see the class doc: the solver limits b
 BODY_WEIGHT_RANGE_N = (60.0 * 9.81, 100.0 * 9.81)
+MIN_CONTROL_STEP_S = 1e-4   # 10 kHz control; below, an episode is more than 10,000 steps per second of stance
 
 DEFLECTION_SCALE_M = 0.02      # normalisation of the marker deflections
 ANGLE_SCALE_RAD = 0.5          # normalisation of the pylon angle
@@ -165,10 +167,12 @@ class FootStanceEnv(gymnasium.Env):
     the episode early forfeits it. The default weights keep a healthy step's
     reward positive (e_cop² ≤ about 0.75 on the sole), so that ending early
     never pays; raise the tracking weights together with ``healthy_reward``.
-    For scale, one episode of the shipped reference at the defaults returns
-    about 121 with the scripted reference policy (``reference_action()``),
-    96 with the zero action (pylon held at heel strike: COP stays under the
-    heel) and 73–77 with uniform random actions.
+    For scale, one episode of the shipped reference at the defaults (no
+    randomisation) returns 120.4 with the scripted reference policy
+    (``reference_action()``), 95.9 with the zero action (pylon held at heel
+    strike: COP stays under the heel) and 87.3 ± 5.2 (76.3–97.5) with uniform
+    random actions over 10 episodes (``reset(seed=k)``, ``action_space.seed(k)``,
+    k = 0..9): random actions score close to holding the pylon still.
 
     ``info`` holds each term as the signed amount added to the reward: ``reward_healthy``, ``reward_cop_tracking``,
     ``reward_grf_tracking``, ``reward_ctrl``, ``reward_grf_smoothness`` (they sum
@@ -225,7 +229,7 @@ class FootStanceEnv(gymnasium.Env):
     | ``body_weight_N``           | float       | 784.8 (80 kg)      | body weight [N] scaling the stance's GRF |
     | ``stance``                  | StanceData, path, None | None    | reference stance; None = shipped (synthetic) reference |
     | ``include_ap_load``         | bool        | True               | apply the AP body load too (as ``replay(include_ap=...)``) |
-    | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz) |
+    | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz), >= 1e-4 s |
     | ``physics_step_s``          | float, None | None               | physics substep [s] for every episode; None = ``physics_step_safety`` × the stability limit 2/ω_max of each episode's model (follows a randomised E) |
     | ``physics_step_safety``     | float       | 0.5                | fraction (< 1) of the stability limit used when ``physics_step_s`` is None |
     | ``inertia_scale``           | float       | 1.0                | segment mass and inertia multiplier (``FootModel``); speeds the physics, costs accuracy |
@@ -317,7 +321,7 @@ class FootStanceEnv(gymnasium.Env):
         self._young_modulus_Pa = None if young_modulus_Pa is None else v.positive("young_modulus_Pa", young_modulus_Pa)
         self._damping = (None if damping_Nms_per_rad is None
                          else v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad))
-        self._body_weight_N = validate_body_weight(body_weight_N)
+        self._body_weight_N = check_body_weight(validate_body_weight(body_weight_N))
         self._stance = _stance(stance)
         self._domain_randomization = _flag("domain_randomization", domain_randomization)
         self._ranges = {
@@ -329,6 +333,9 @@ class FootStanceEnv(gymnasium.Env):
         # -- simulation settings (fixed for the env's life)
         self.include_ap_load = _flag("include_ap_load", include_ap_load)
         self.control_step_s = v.positive("control_step_s", control_step_s)
+        if self.control_step_s < MIN_CONTROL_STEP_S:
+            raise ValueError(f"control_step_s = {control_step_s!r}: must be >= {MIN_CONTROL_STEP_S:g} s "
+                             f"(a 1 s stance would be {1.0 / self.control_step_s:.3g} steps per episode)")
         self.physics_step_s = None if physics_step_s is None else v.positive("physics_step_s", physics_step_s)
         self.physics_step_safety = v.positive("physics_step_safety", physics_step_safety)
         if self.physics_step_safety >= 1.0:
@@ -579,9 +586,15 @@ class FootStanceEnv(gymnasium.Env):
     # ================================================================ pieces
     def _checked_action(self, action) -> np.ndarray:
         try:
-            a = np.asarray(action, dtype=np.float64)
+            raw = np.asarray(action)
         except (TypeError, ValueError):
-            raise ValueError(f"action = {action!r}: expected an array of shape {self.action_space.shape}") from None
+            raw = None
+        if raw is None or raw.dtype.kind not in "iuf":   # no strings, booleans, complex or objects
+            kind = "" if raw is None else {"U": ", not strings", "S": ", not strings", "b": ", not booleans",
+                                           "c": ", not complex numbers"}.get(raw.dtype.kind, "")
+            raise ValueError(f"action = {action!r}: expected an array of shape {self.action_space.shape} "
+                             f"of real numbers{kind}")
+        a = raw.astype(np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action has shape {a.shape}: expected {self.action_space.shape} "
                              f"({'pylon rate, load scale' if self.load_scale_action else 'pylon rate'})")
@@ -711,6 +724,7 @@ def _range(name: str, value, positive: bool) -> tuple[float, float]:
 
 def _stance(value) -> StanceData:
     if isinstance(value, StanceData):
+        check_stance(value, value.source or "stance")
         return value
     if value is None or isinstance(value, (str, Path)):
         return load_stance(value)
