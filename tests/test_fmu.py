@@ -413,6 +413,11 @@ def test_state_restored_in_the_same_and_in_a_fresh_instance_repeats_the_run_bit_
         with pytest.raises(FMICallException) as failure:    # not a state of this FMU
             fresh.fmu.deSerializeFMUstate(b"not a state")
         assert failure.value.status == fmi2Error
+        broken = fresh.fmu.deSerializeFMUstate(blob[:len(blob) // 2])   # the right start, cut short
+        with pytest.raises(FMICallException) as failure:
+            fresh.fmu.setFMUstate(broken)
+        assert failure.value.status == fmi2Error and "not a FootProsthesis FMU state" in fresh.errors()[-1]
+        assert run(fresh, 12, 13)[0]["in_contact"]     # the instance kept its state and goes on
     finally:
         foot.close()
         if fresh is not None:

@@ -16,12 +16,15 @@ each ``doStep`` hands the inputs to the model (``set_pylon_angle``,
 model, so a run through the FMU is the same computation as the same calls made
 directly.
 
-FMU state (``fmi2GetFMUstate``/``fmi2SetFMUstate``, serialisable): the phase,
-the variables' values and the inputs of every step since initialisation;
-restoring rebuilds the model and repeats those steps, which gives the saved
-model bit for bit (pymunk keeps contact caches that a copy of its space does
-not carry, so a copied space would continue differently). Restoring therefore
-costs the simulated time since initialisation.
+FMU state (``fmi2GetFMUstate``/``fmi2SetFMUstate``, serialisable): the phase
+and the variables' values (JSON) and the model, pickled: a pickled
+``FootModel`` continues bit-identically (see ``FootModel.__getstate__``), so a
+restored state, in this instance or a fresh one, repeats the saved run bit for
+bit. Taking the copy makes the original solve its contacts in the copy's order
+from then on, which changes a run that saves states from one that never does by
+the solver's rounding only (measured: 2e-16 relative over 40 steps). A state is
+for the same footenv and pymunk versions, and, being a pickle, is to be restored
+only from a trusted source (as any FMU state: the master saved it).
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ from __future__ import annotations
 import inspect
 import json
 import math
+import pickle
 import struct
 from enum import IntEnum
 
@@ -36,7 +40,7 @@ from footenv.model import FootModel, SimulationDiverged
 
 from .interface import BY_NAME, BY_VR, MODEL_NAME, start_values
 
-STATE_MAGIC = b"FOOTFMU1"
+STATE_MAGIC = b"FOOTFMU2"
 TIME_VR = 0            # FMI 3.0: the independent variable
 _DEFLECTION_KEYS = ("back", "mid", "front")
 _OUTPUTS = ("grf_vertical", "grf_horizontal", "cop_x", "deflection_back", "deflection_mid",
@@ -88,8 +92,6 @@ class FootSlave:
         self.phase = Phase.INSTANTIATED
         self.start_time_s = 0.0
         self.model: FootModel | None = None
-        self.placed_angle = 0.0
-        self.history: list[tuple[float, float, float, float]] = []   # angle, v load, h load, step
         self.diverged: str | None = None
 
     def reset(self) -> None:
@@ -122,7 +124,7 @@ class FootSlave:
         if missing:
             raise FmiError(f"fmi2ExitInitializationMode: design {model.design.name!r} lacks the markers "
                            "TibiaUpFront, FootBack, FootMid and FootFront that the deflection outputs need")
-        self.model, self.placed_angle, self.history, self.diverged = model, self.values["pylon_angle"], [], None
+        self.model, self.diverged = model, None
         self._publish(sensors)
         self.phase = Phase.STEP
 
@@ -171,7 +173,6 @@ class FootSlave:
             self.diverged = str(exc)
             raise FmiError(f"fmi2DoStep: the simulation diverged ({exc}); outputs keep the values of "
                            f"t = {now!r} s. Restore an earlier FMU state or reset the FMU.") from None
-        self.history.append((*inputs, float(step_size)))
         self._publish(sensors)
 
     @staticmethod
@@ -248,47 +249,37 @@ class FootSlave:
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> bytes:
-        """The FMU state as bytes (see module doc): a JSON header and the step inputs as doubles."""
+        """The FMU state as bytes (see module doc): magic, a JSON header, the pickled model."""
         header = {"model": MODEL_NAME, "phase": int(self.phase), "start_time_s": self.start_time_s,
-                  "values": self.values, "placed_angle": self.placed_angle, "diverged": self.diverged,
-                  "steps": len(self.history)}
+                  "values": self.values, "diverged": self.diverged}
         text = json.dumps(header, allow_nan=False).encode()
-        steps = struct.pack(f"<{4 * len(self.history)}d", *(x for row in self.history for x in row))
-        return STATE_MAGIC + struct.pack("<I", len(text)) + text + steps
+        model = pickle.dumps(self.model, protocol=pickle.HIGHEST_PROTOCOL) if self.model is not None else b""
+        return STATE_MAGIC + struct.pack("<I", len(text)) + text + model
 
     def set_state(self, state: bytes) -> None:
         """Restore a state from :meth:`get_state`, of this or of another instance; all or nothing."""
         try:
             if state[:len(STATE_MAGIC)] != STATE_MAGIC:
-                raise ValueError("it does not start with " + STATE_MAGIC.decode())
+                raise ValueError(f"it does not start with {STATE_MAGIC.decode()} (another footenv version?)")
             at = len(STATE_MAGIC)
             (size,) = struct.unpack_from("<I", state, at)
             header = json.loads(bytes(state[at + 4:at + 4 + size]))
-            n = int(header["steps"])
-            flat = struct.unpack_from(f"<{4 * n}d", state, at + 4 + size)
-            if len(state) != at + 4 + size + 32 * n:
-                raise ValueError(f"its length {len(state)} does not match its {n} steps")
-            history = [tuple(flat[4 * i:4 * i + 4]) for i in range(n)]
             phase = Phase(header["phase"])
             values = header["values"]
             if set(values) != set(self.values):
                 raise ValueError("its variables are not this FMU's (built by another footenv version?)")
-        except (ValueError, KeyError, TypeError, struct.error) as exc:
-            raise FmiError(f"fmi2SetFMUstate: not a FootProsthesis FMU state: {exc}") from None
-        model = None
-        if phase in (Phase.STEP, Phase.TERMINATED):
-            saved = self.values
-            self.values = dict(values)
-            try:
-                model = self._build_model()
-            finally:
-                self.values = saved
-            model.place(header["placed_angle"])
-            for row in history:
-                self._advance(model, *row)
+            rest = bytes(state[at + 4 + size:])
+            model = pickle.loads(rest) if rest else None
+            if (phase == Phase.STEP and model is None) or \
+                    (phase in (Phase.INSTANTIATED, Phase.INITIALIZATION) and model is not None) or \
+                    (model is not None and not isinstance(model, FootModel)):
+                raise ValueError("its model does not match its phase")
+        except (ValueError, KeyError, TypeError, struct.error, pickle.UnpicklingError, EOFError,
+                AttributeError, ImportError) as exc:
+            call = "fmi2SetFMUstate" if self.fmi_version == 2 else "fmi3SetFMUState"
+            raise FmiError(f"{call}: not a FootProsthesis FMU state: {exc}") from None
         self.values, self.phase, self.model = dict(values), phase, model
-        self.start_time_s, self.placed_angle = float(header["start_time_s"]), float(header["placed_angle"])
-        self.history, self.diverged = history, header["diverged"]
+        self.start_time_s, self.diverged = float(header["start_time_s"]), header["diverged"]
 
     # ----------------------------------------------------------------- status
     def last_successful_time(self) -> float:

@@ -34,7 +34,7 @@ enum {
 };
 
 #define WORKER_FD 3
-#define STATE_MAGIC "FOOTFMU1"
+#define STATE_MAGIC "FOOTFMU2"
 #define STATE_TAG 0x46535431u
 
 typedef struct {
