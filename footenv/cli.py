@@ -20,6 +20,7 @@ COMMANDS = {
     "fmu": ("footenv.commands.fmu", "build the FMI 2.0 co-simulation FMU (FootProsthesis.fmu)"),
     "bench": ("footenv.commands.bench", "benchmarks: wall times and accuracy of the defaults"),
     "beam": ("footenv.commands.beam", "cantilever validation against beam theory"),
+    "sweep": ("footenv.commands.sweep", "design studies: many cases on a process pool or Ray, resumable"),
 }
 
 

@@ -123,13 +123,20 @@ class Design:
 
     def with_changes(self, *, young_modulus_Pa: float | None = None,
                      damping_Nms_per_rad: float | None = None,
-                     segments: dict[str, int] | None = None) -> "Design":
-        """A copy with a new material or segment count (re-validated).
+                     segments: dict[str, int] | None = None,
+                     thickness_scale: float | None = None) -> "Design":
+        """A copy with a new material, segment count or lamina thickness (re-validated).
 
         Changing a lamina's segment count needs uniform width and thickness,
-        or per-segment lists are resampled by arc position.
+        or per-segment lists are resampled by arc position. ``thickness_scale``
+        multiplies the thickness of every lamina segment (mass, bending stiffness
+        ∝ h³ and contact radius follow; the mid-lines stay where they are).
         """
         raw = self.to_dict()
+        if thickness_scale is not None:
+            factor = v.positive("thickness_scale", thickness_scale)
+            for lam in raw["laminas"]:
+                lam["thickness_m"] = [h * factor for h in lam["thickness_m"]]
         if young_modulus_Pa is not None:
             raw["material"]["young_modulus_Pa"] = young_modulus_Pa
         if damping_Nms_per_rad is not None:

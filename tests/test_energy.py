@@ -10,6 +10,8 @@ from footenv.protocols.beam import beam_load_cycle
 from footenv.statics import solve_static
 from footenv.model import FootModel
 
+trapezoid = getattr(np, "trapezoid", None) or np.trapz     # numpy < 2 calls it trapz
+
 E_SOFT_PA = 1e9          # a soft cantilever: first mode ~12 Hz, so a 1 s pulse is slow
 LOAD_N = 100.0
 PERIOD_S = 1.0
@@ -26,8 +28,8 @@ def test_single_joint_sine_matches_the_closed_form():
     assert er.damping_loss_J == pytest.approx(loss, rel=1e-5)
     power = k * q0**2 * np.sin(math.pi * t / period) ** 2 * (math.pi / period) * np.sin(2 * math.pi * t / period) \
         + b * (q0 * math.pi / period * np.sin(2 * math.pi * t / period)) ** 2
-    stored = np.trapezoid(np.clip(power, 0, None), t)
-    returned = np.trapezoid(np.clip(-power, 0, None), t)
+    stored = trapezoid(np.clip(power, 0, None), t)
+    returned = trapezoid(np.clip(-power, 0, None), t)
     assert er.stored_J == pytest.approx(stored, rel=1e-4)
     assert er.returned_J == pytest.approx(returned, rel=1e-4)
     assert er.stored_J - er.returned_J == pytest.approx(loss, rel=1e-5)   # ends where it started
@@ -46,7 +48,7 @@ def _analytic_cycle(cycle):
     s, ds = np.sin(w * t) ** 2, w * np.sin(2 * w * t)
     power = np.sum(k * q_max**2) * s * ds + cycle.damping_Nms_per_rad * np.sum(q_max**2) * ds**2
     loss = cycle.damping_Nms_per_rad * np.sum(q_max**2) * math.pi**2 / (2 * cycle.duration_s)
-    return (np.trapezoid(np.clip(-power, 0, None), t) / np.trapezoid(np.clip(power, 0, None), t),
+    return (trapezoid(np.clip(-power, 0, None), t) / trapezoid(np.clip(power, 0, None), t),
             loss, 0.5 * np.sum(k * q_max**2))
 
 

@@ -1,0 +1,242 @@
+"""The results table of a sweep: one row per case, kept safe while the sweep runs.
+
+Every finished row is appended at once to a journal next to the output
+(``F.journal.jsonl``: one JSON line per row, flushed and fsynced), so a killed
+worker, a killed sweep or Ctrl-C loses no finished row. The output itself (CSV
+or parquet) is rewritten from all rows atomically (a temporary file, then
+``os.replace``) every ``flush_every_s`` and at the end, after which the journal
+is removed. Reading a sweep's results takes the output and any journal
+together, so a run can resume from either.
+
+Metadata (the spec, the software versions, the time): in the parquet file's
+key-value metadata under ``footenv_sweep``; for CSV in a sidecar JSON file
+``F.csv.meta.json`` (the CSV itself stays plain, one header line).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import platform
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+FORMATS = (".csv", ".parquet")
+METADATA_KEY = "footenv_sweep"
+
+
+def output_format(path) -> str:
+    suffix = Path(path).suffix.lower()
+    if suffix not in FORMATS:
+        raise ValueError(f"--out {path}: unknown table format {suffix or '(none)'!r}; allowed: "
+                         f"{', '.join(FORMATS)}")
+    if suffix == ".parquet":
+        _pyarrow(f"--out {path}")
+    return suffix
+
+
+def _pyarrow(where: str):
+    try:
+        import pyarrow
+        import pyarrow.parquet
+    except ImportError:
+        raise ValueError(f"{where}: parquet needs pyarrow (pip install 'footenv[scale]'), or write .csv") from None
+    return pyarrow
+
+
+def journal_path(path) -> Path:
+    return Path(str(path) + ".journal.jsonl")
+
+
+def meta_path(path) -> Path:
+    return Path(str(path) + ".meta.json")
+
+
+def software_versions(extra=()) -> dict:
+    """Versions of footenv, Python and the libraries a sweep's numbers depend on."""
+    from importlib import metadata
+    out = {"python": platform.python_version(), "platform": platform.platform()}
+    for name in ("footenv", "pymunk", "numpy", "scipy", *extra):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out
+
+
+def _clean(value):
+    """JSON- and table-safe value: NaN and inf become None (missing)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _atomic_write(path: Path, write) -> None:
+    folder = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        write(tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+class ResultsStore:
+    """Rows of one output file: read what is there, append, write atomically."""
+
+    def __init__(self, path, columns: list[str], metadata: dict, flush_every_s: float = 10.0):
+        self.path = Path(path)
+        self.format = output_format(self.path)
+        self.columns = list(columns)
+        self.metadata = metadata
+        self.flush_every_s = flush_every_s
+        self.rows: dict[str, dict] = {}
+        self._journal = None
+        self._last_write = time.monotonic()
+        self._dirty = False
+
+    # ------------------------------------------------------------ reading
+    def load(self) -> dict[str, dict]:
+        """Rows already on disk (output and journal), by case id."""
+        rows = {}
+        if self.path.exists():
+            table, _ = read_table(self.path)
+            for row in table:
+                rows[row["case_id"]] = row
+        for row in read_journal(journal_path(self.path)):
+            rows[row["case_id"]] = row
+        self.rows = rows
+        return rows
+
+    # ------------------------------------------------------------ writing
+    def append(self, row: dict) -> None:
+        """Record one finished row: journal it now (durable), rewrite the output when due."""
+        row = {k: _clean(row.get(k)) for k in self.columns}
+        self.rows[row["case_id"]] = row
+        if self._journal is None:
+            self._journal = open(journal_path(self.path), "a", encoding="utf-8")
+        self._journal.write(json.dumps(row, allow_nan=False) + "\n")
+        self._journal.flush()
+        os.fsync(self._journal.fileno())
+        self._dirty = True
+        if time.monotonic() - self._last_write >= self.flush_every_s:
+            self.write()
+
+    def write(self) -> None:
+        """Rewrite the output from every row (atomically), then drop the journal."""
+        rows = sorted(self.rows.values(), key=lambda r: (r.get("case_index") is None, r.get("case_index")))
+        meta = dict(self.metadata, written_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
+                    rows=len(rows))
+        if self.format == ".csv":
+            def write_csv(tmp):
+                with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                    w = csv.DictWriter(fh, fieldnames=self.columns, extrasaction="ignore")
+                    w.writeheader()
+                    for r in rows:
+                        w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in self.columns})
+            _atomic_write(self.path, write_csv)
+            _atomic_write(meta_path(self.path), lambda tmp: Path(tmp).write_text(
+                json.dumps(meta, indent=2, allow_nan=False) + "\n", encoding="utf-8"))
+        else:
+            pa = _pyarrow(f"--out {self.path}")
+            import pyarrow.parquet as pq
+            table = pa.Table.from_pylist([{k: _typed(k, r.get(k)) for k in self.columns} for r in rows],
+                                         schema=_schema(pa, self.columns, rows))
+            table = table.replace_schema_metadata({METADATA_KEY: json.dumps(meta, allow_nan=False)})
+            _atomic_write(self.path, lambda tmp: pq.write_table(table, tmp))
+        if self._journal is not None:
+            self._journal.close()
+            self._journal = None
+        journal_path(self.path).unlink(missing_ok=True)
+        self._last_write = time.monotonic()
+        self._dirty = False
+
+    def close(self) -> None:
+        if self._dirty or not self.path.exists():
+            self.write()
+
+
+TEXT_COLUMNS = {"case_id", "status", "error", "design", "stance", "fidelity"}
+INT_COLUMNS = {"case_index"}
+BOOL_COLUMNS = {"rocker_effect_shown"}
+
+
+def _typed(column: str, value):
+    """A value of the column's type (CSV rows come back as text)."""
+    if value is None or value == "":
+        return None if column not in ("error",) else ""
+    if column in TEXT_COLUMNS:
+        return str(value)
+    if column in INT_COLUMNS:
+        return int(value)
+    if column in BOOL_COLUMNS:
+        return value if isinstance(value, bool) else str(value) == "True"
+    return float(value)
+
+
+def _schema(pa, columns, rows):
+    def kind(c):
+        if c in TEXT_COLUMNS:
+            return pa.string()
+        if c in INT_COLUMNS:
+            return pa.int64()
+        if c in BOOL_COLUMNS:
+            return pa.bool_()
+        return pa.float64()
+    return pa.schema([(c, kind(c)) for c in columns])
+
+
+def read_journal(path: Path) -> list[dict]:
+    """Rows of a journal; a torn last line (a crash while writing) is ignored."""
+    if not path.exists():
+        return []
+    rows = []
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if not line.endswith("\n"):
+                break
+            try:
+                rows.append(json.loads(line))
+            except json.JSONDecodeError:
+                break
+    return rows
+
+
+def read_table(path) -> tuple[list[dict], dict]:
+    """Rows (typed) and metadata of a sweep output, CSV or parquet (the journal not included)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"{path}: no such results file")
+    fmt = output_format(p)
+    if fmt == ".csv":
+        with open(p, encoding="utf-8", newline="") as fh:
+            rows = [{k: _typed(k, val) for k, val in r.items()} for r in csv.DictReader(fh)]
+        meta = json.loads(meta_path(p).read_text(encoding="utf-8")) if meta_path(p).exists() else {}
+        return rows, meta
+    _pyarrow(str(path))
+    import pyarrow.parquet as pq
+    table = pq.read_table(p)
+    raw = (table.schema.metadata or {}).get(METADATA_KEY.encode())
+    return table.to_pylist(), (json.loads(raw) if raw else {})
+
+
+def read_results(path) -> tuple[list[dict], dict]:
+    """Every row of a sweep (output plus journal of an unfinished run) and its metadata."""
+    p = Path(path)
+    rows, meta = read_table(p) if p.exists() else ([], {})
+    by_id = {r["case_id"]: r for r in rows}
+    for r in read_journal(journal_path(p)):
+        by_id[r["case_id"]] = {k: _typed(k, val) for k, val in r.items()}
+    if not by_id:
+        raise ValueError(f"{path}: no results (no such file, or no finished case)")
+    return sorted(by_id.values(), key=lambda r: r["case_index"]), meta

@@ -1,0 +1,274 @@
+"""footenv sweep: specs, cases, the local executor, resuming, failures, plots."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from footenv.cli import main
+from footenv.protocols.quasistatic import run_quasistatic
+from footenv.protocols.replay import replay
+from footenv.sweep import SpecError, evaluate_case, load_spec, read_results, run_sweep, spec_from_dict
+from footenv.sweep.store import journal_path, meta_path
+
+BENCH_ONLY = {"bench": {"tests": ["heel10"], "method": "fixed-point", "points": 3}}
+
+
+def write_spec(tmp_path, spec: dict, name="spec.json") -> Path:
+    path = tmp_path / name
+    path.write_text(json.dumps(spec))
+    return path
+
+
+# ------------------------------------------------------------------ spec
+@pytest.mark.parametrize("raw, message", [
+    ({"colour": 1}, "unknown field"),
+    ({"designs": ["nope"]}, "designs: 'nope' is neither a shipped design"),
+    ({"designs": []}, "designs"),
+    ({"sampling": {"method": "random"}}, "sampling.method = 'random': unknown; allowed: grid, lhs, sobol"),
+    ({"sampling": {"method": "lhs"}, "parameters": {"thickness_scale": {"min": 0.9, "max": 1.1}}},
+     "sampling.samples: required"),
+    ({"sampling": {"method": "sobol", "samples": 10, "seed": 1},
+      "parameters": {"thickness_scale": {"min": 0.9, "max": 1.1}}}, "power of 2"),
+    ({"sampling": {"method": "grid", "seed": 1}}, "sampling.seed: only for method"),
+    ({"parameters": {"young_modulus_GPa": -3}}, "parameters.young_modulus_GPa = -3: must be > 0"),
+    ({"parameters": {"young_modulus_GPa": [55, "x"]}}, r"parameters.young_modulus_GPa\[1\]"),
+    ({"parameters": {"young_modulus_GPa": [55, 55]}}, "levels must be distinct"),
+    ({"parameters": {"thickness_scale": {"min": 1.1, "max": 0.9, "num": 2}}}, "max = 0.9 must be > min"),
+    ({"parameters": {"thickness_scale": {"min": 0.9, "max": 1.1}}}, "thickness_scale.num: required"),
+    ({"parameters": {"thickness_scale": {"min": 0.9, "max": 1.1, "num": 3, "scale": "cubic"}}},
+     "scale = 'cubic': unknown; allowed: linear, log"),
+    ({"parameters": {"stiffness": 1}}, "parameters.stiffness: unknown parameter; allowed: young_modulus_GPa"),
+    ({"parameters": {"body_weight_N": 0}}, "parameters.body_weight_N = 0: must be > 0"),
+    ({"parameters": {"stance": "missing.csv"}}, "no such stance file"),
+    ({"designs": ["beam"], "parameters": {"heel_stiffness_scale": 0.9}},
+     "design 'beam' has no stiffness group 'heel'"),
+    ({"protocols": {"bench": {"tests": ["heel30"]}}}, "protocols.bench.tests: 'heel30' unknown; allowed: heel20"),
+    ({"protocols": {"bench": {"method": "magic"}}}, "protocols.bench.method = 'magic'"),
+    ({"protocols": {"replay": {"mode": "walk"}}}, "protocols.replay.mode = 'walk'"),
+    ({"protocols": {"gait": {}}}, "protocols.gait: unknown protocol; allowed: bench, replay, energy_return"),
+    ({"protocols": {"replay": {"speed": 1}}}, r"protocols.replay: unknown option\(s\) \['speed'\]"),
+])
+def test_bad_specs_name_the_field(raw, message, tmp_path):
+    with pytest.raises(SpecError, match=message):
+        spec_from_dict(raw, base_dir=str(tmp_path))
+
+
+def test_bad_files(tmp_path):
+    (tmp_path / "s.yaml").write_text("designs: [variflex]")
+    with pytest.raises(SpecError, match="allowed: .json, .toml"):
+        load_spec(tmp_path / "s.yaml")
+    (tmp_path / "s.toml").write_text("designs = [variflex")
+    with pytest.raises(SpecError, match="not valid TOML"):
+        load_spec(tmp_path / "s.toml")
+
+
+def test_grid_crosses_levels_and_ranges():
+    spec = spec_from_dict({"designs": ["variflex"], "parameters": {
+        "young_modulus_GPa": [55, 65, 75], "thickness_scale": {"min": 0.9, "max": 1.1, "num": 3},
+        "body_weight_N": 700}, "protocols": BENCH_ONLY})
+    cases = spec.cases()
+    assert len(cases) == 9
+    pairs = {(c.parameters["young_modulus_GPa"], round(c.parameters["thickness_scale"], 12)) for c in cases}
+    assert pairs == {(e, t) for e in (55.0, 65.0, 75.0) for t in (0.9, 1.0, 1.1)}
+    assert all(c.parameters["body_weight_N"] == 700 for c in cases)
+    assert len({c.id for c in cases}) == 9
+
+
+@pytest.mark.parametrize("method, samples", [("lhs", 7), ("sobol", 8)])
+def test_sampled_cases_are_seeded_and_in_range(method, samples):
+    raw = {"sampling": {"method": method, "samples": samples, "seed": 3},
+           "parameters": {"young_modulus_GPa": {"min": 50, "max": 80},
+                          "damping_Nms_per_rad": {"min": 0.001, "max": 0.1, "scale": "log"},
+                          "design_levels_are_crossed": None} if False else
+           {"young_modulus_GPa": {"min": 50, "max": 80},
+            "damping_Nms_per_rad": {"min": 0.001, "max": 0.1, "scale": "log"},
+            "body_weight_N": [600, 900]},
+           "protocols": BENCH_ONLY}
+    cases = spec_from_dict(raw).cases()
+    assert len(cases) == 2 * samples              # the sample is crossed with the two weights
+    e = np.array([c.parameters["young_modulus_GPa"] for c in cases[:samples]])
+    b = np.array([c.parameters["damping_Nms_per_rad"] for c in cases[:samples]])
+    assert np.all((50 <= e) & (e <= 80)) and np.all((1e-3 <= b) & (b <= 0.1))
+    # one point per stratum of the (log-)range: the sample fills it
+    if method == "lhs":
+        assert sorted(np.floor((e - 50) / 30 * samples).astype(int)) == list(range(samples))
+        assert sorted(np.floor(np.log(b / 1e-3) / np.log(100) * samples).astype(int)) == list(range(samples))
+    again = spec_from_dict(raw).cases()
+    assert [c.id for c in again] == [c.id for c in cases]
+    other = spec_from_dict({**raw, "sampling": {**raw["sampling"], "seed": 4}}).cases()
+    assert {c.id for c in other}.isdisjoint({c.id for c in cases})
+
+
+def test_case_hash_follows_every_input(tmp_path):
+    base = {"parameters": {"young_modulus_GPa": 60}, "protocols": BENCH_ONLY}
+    ref = spec_from_dict(base).cases()[0].id
+    changed = [
+        {"parameters": {"young_modulus_GPa": 60.0000001}, "protocols": BENCH_ONLY},
+        {"parameters": {"young_modulus_GPa": 60}, "protocols": {"bench": {**BENCH_ONLY["bench"], "points": 4}}},
+        {"parameters": {"young_modulus_GPa": 60, "body_weight_N": 700}, "protocols": BENCH_ONLY},
+    ]
+    ids = {spec_from_dict(raw).cases()[0].id for raw in changed}
+    assert ref not in ids and len(ids) == 3
+    # the same inputs written differently hash the same
+    assert spec_from_dict({"parameters": {"young_modulus_GPa": 60.0}, "protocols": BENCH_ONLY}).cases()[0].id == ref
+
+
+# ------------------------------------------------------------------ running
+def test_case_row_is_the_protocols_result():
+    """A sweep row carries exactly what the bench test and replay return for its inputs."""
+    spec = spec_from_dict({"parameters": {"young_modulus_GPa": 60, "heel_stiffness_scale": 0.8,
+                                          "thickness_scale": 1.05, "body_weight_N": 700},
+                           "protocols": {**BENCH_ONLY, "replay": {"mode": "prescribed-grf"},
+                                         "energy_return": {}}})
+    row = evaluate_case(spec.cases()[0])
+    assert row["status"] == "ok", row["error"]
+    from footenv.design import load_design
+    design = load_design("variflex").with_changes(thickness_scale=1.05)
+    foot = dict(design=design, young_modulus_Pa=60e9, damping_Nms_per_rad=0.01,
+                stiffness_scale={"keel": 1.0, "heel": 0.8, "junction": 1.0})
+    bench = run_quasistatic("heel10", method="fixed-point", points=3, **foot)
+    assert row["bench_heel10_secant_stiffness_N_per_m"] == bench.secant_stiffness_N_per_m
+    assert row["bench_heel10_k90_k20_ratio"] == bench.tangent_stiffness_ratio
+    r = replay("prescribed-grf", body_weight_N=700, **foot)
+    assert row["ros_radius_m"] == r.ros["radius_m"]
+    assert row["energy_return_percent"] == pytest.approx(100 * r.energy["energy_return"], rel=1e-12)
+    assert row["deflection_front_peak_m"] in r.deflection_m["front"]
+
+
+def test_tiny_grid_local_then_skipped(tmp_path, capsys):
+    spec = write_spec(tmp_path, {"designs": ["variflex", "beam"],
+                                 "parameters": {"young_modulus_GPa": [55, 75]}, "protocols": BENCH_ONLY})
+    out = tmp_path / "r.csv"
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--workers", "2", "--no-progress"]) == 0
+    rows, meta = read_results(out)
+    assert [r["case_index"] for r in rows] == [0, 1, 2, 3]
+    by = {(r["design"], r["young_modulus_GPa"]): r for r in rows}
+    # the beam has a wall base: its bench tests fail, are recorded, and do not stop the sweep
+    assert by[("beam", 55.0)]["status"] == "error"
+    assert "the bench tests need a pylon base" in by[("beam", 55.0)]["error"]
+    assert by[("beam", 55.0)]["bench_heel10_secant_stiffness_N_per_m"] is None
+    soft, stiff = by[("variflex", 55.0)], by[("variflex", 75.0)]
+    assert soft["status"] == stiff["status"] == "ok"
+    # stiffness ∝ E for this fixed-point test (a linear chain; contact geometry is fixed)
+    ratio = stiff["bench_heel10_secant_stiffness_N_per_m"] / soft["bench_heel10_secant_stiffness_N_per_m"]
+    assert ratio == pytest.approx(75 / 55, rel=0.05)
+    assert not journal_path(out).exists()
+    assert meta["spec"]["parameters"]["young_modulus_GPa"] == [55.0, 75.0]
+    assert meta["software"]["footenv"] and meta["software"]["pymunk"]
+    assert meta_path(out).exists()
+    header = out.read_text().splitlines()[0]
+    assert "bench_heel10_secant_stiffness_N_per_m" in header and "young_modulus_GPa" in header
+    capsys.readouterr()
+    before = out.read_text()
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--no-progress"]) == 0
+    assert "4 cases: 4 already in" in capsys.readouterr().out
+    assert out.read_text() == before
+    # failed cases run again only when asked
+    result = run_sweep(str(spec), out, retry_failed=True, progress=False, workers=1)
+    assert (result.skipped, result.ran, result.failed) == (2, 2, 2)
+
+
+def test_output_refuses_another_spec(tmp_path):
+    out = tmp_path / "r.csv"
+    a = write_spec(tmp_path, {"parameters": {"young_modulus_GPa": 55}, "protocols": BENCH_ONLY}, "a.json")
+    b = write_spec(tmp_path, {"parameters": {"young_modulus_GPa": 65}, "protocols": BENCH_ONLY}, "b.json")
+    run_sweep(str(a), out, workers=1, progress=False)
+    with pytest.raises(ValueError, match="not in this spec"):
+        run_sweep(str(b), out, workers=1, progress=False)
+    assert main(["sweep", "run", str(a), "--out", str(tmp_path / "r.xlsx")]) == 2
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def _start(spec, out, *extra):
+    return subprocess.Popen([sys.executable, "-m", "footenv.cli", "sweep", "run", str(spec), "--out", str(out),
+                             "--workers", "2", "--no-progress", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+
+
+def _wait_rows(out, n, proc, timeout=120.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if journal_path(out).exists() and len(journal_path(out).read_text().splitlines()) >= n:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.05)
+    raise AssertionError("no rows appeared")
+
+
+@pytest.mark.parametrize("how", ["kill a worker", "Ctrl-C"])
+def test_interrupted_run_keeps_rows_and_resumes(tmp_path, how):
+    """Killing a worker (SIGKILL) or Ctrl-C (SIGINT) stops the sweep with every finished
+    row kept; the same command then runs only the rest, and the table equals an
+    uninterrupted run's."""
+    spec = write_spec(tmp_path, {"parameters": {"young_modulus_GPa": [50, 56, 62, 68, 74, 80]},
+                                 "protocols": BENCH_ONLY})
+    out = tmp_path / "r.parquet" if how == "Ctrl-C" else tmp_path / "r.csv"
+    if out.suffix == ".parquet":
+        pytest.importorskip("pyarrow")
+    proc = _start(spec, out)
+    _wait_rows(out, 2, proc)
+    if how == "kill a worker":
+        workers = _children(proc.pid)
+        assert workers
+        os.kill(workers[0], signal.SIGKILL)
+    else:
+        proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == (1 if how == "kill a worker" else 130), err
+    assert "run the same command again to resume" in err
+    kept, _ = read_results(out)
+    assert 2 <= len(kept) < 6
+    again = _start(spec, out)
+    stdout, err = again.communicate(timeout=300)
+    assert again.returncode == 0, err
+    assert f"6 cases: {len(kept)} already in" in stdout
+    rows, _ = read_results(out)
+    assert sorted(r["case_index"] for r in rows) == list(range(6))
+    if how == "Ctrl-C":
+        return
+    fresh = run_sweep(str(spec), tmp_path / "fresh.csv", workers=2, progress=False)
+    assert fresh.ran == 6
+    reference, _ = read_results(tmp_path / "fresh.csv")
+    for a, b in zip(rows, reference):
+        assert {k: val for k, val in a.items() if k != "wall_time_s"} == \
+            {k: val for k, val in b.items() if k != "wall_time_s"}
+
+
+def test_parquet_metadata_and_plot(tmp_path):
+    pytest.importorskip("pyarrow")
+    spec = write_spec(tmp_path, {"name": "tiny", "parameters": {"young_modulus_GPa": [55, 75]},
+                                 "protocols": {**BENCH_ONLY, "replay": {"mode": "prescribed-grf"},
+                                               "energy_return": {}}}, "tiny.json")
+    out = tmp_path / "r.parquet"
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--no-progress"]) == 0
+    import pyarrow.parquet as pq
+    table = pq.read_table(out)
+    meta = json.loads(table.schema.metadata[b"footenv_sweep"])
+    assert meta["spec"]["name"] == "tiny" and meta["software"]["pyarrow"]
+    assert table.schema.field("ros_radius_m").type == "double"
+    rows = table.to_pylist()
+    # a stiffer laminate bends less under the same stance
+    assert abs(rows[1]["deflection_front_peak_m"]) < abs(rows[0]["deflection_front_peak_m"])
+    png = tmp_path / "r.png"
+    assert main(["sweep", "plot", str(out), "--out", str(png)]) == 0
+    assert png.stat().st_size > 20_000
