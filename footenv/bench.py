@@ -91,6 +91,7 @@ def truncated_stance(stance, duration_s: float):
 
 
 def bench_quasistatic(repeats: int) -> dict:
+    """Wall time of each bench test with the contact method (median of ``repeats``)."""
     from .protocols.quasistatic import BENCH_TESTS, run_quasistatic
     per_test = {name: timed(lambda name=name: run_quasistatic(name, method="contact"), repeats)
                 for name in BENCH_TESTS}
@@ -128,7 +129,7 @@ def bench_fmu(steps: int, repeats: int) -> dict:
     import tempfile
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
-    from fmu.build import build_fmu
+    from footenv.fmu.build import build_fmu
     from .model import FootModel
     from .protocols.replay import pylon_load_N, DEFAULT_BODY_WEIGHT_N
     from .stance import load_stance
