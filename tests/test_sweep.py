@@ -146,7 +146,7 @@ def test_tiny_grid_local_then_skipped(tmp_path, capsys):
     spec = write_spec(tmp_path, {"designs": ["variflex", "beam"],
                                  "parameters": {"young_modulus_GPa": [55, 75]}, "protocols": BENCH_ONLY})
     out = tmp_path / "r.csv"
-    assert main(["sweep", "run", str(spec), "--out", str(out), "--workers", "2", "--no-progress"]) == 0
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--workers", "2", "--quiet"]) == 0
     rows, meta = read_results(out)
     assert [r["case_index"] for r in rows] == [0, 1, 2, 3]
     by = {(r["design"], r["young_modulus_GPa"]): r for r in rows}
@@ -167,7 +167,7 @@ def test_tiny_grid_local_then_skipped(tmp_path, capsys):
     assert "bench_heel10_secant_stiffness_N_per_m" in header and "young_modulus_GPa" in header
     capsys.readouterr()
     before = out.read_text()
-    assert main(["sweep", "run", str(spec), "--out", str(out), "--no-progress"]) == 0
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--quiet"]) == 0
     assert "4 cases: 4 already in" in capsys.readouterr().out
     assert out.read_text() == before
     # failed cases run again only when asked
@@ -200,7 +200,7 @@ def _children(pid: int) -> list[int]:
 
 def _start(spec, out, *extra):
     return subprocess.Popen([sys.executable, "-m", "footenv.cli", "sweep", "run", str(spec), "--out", str(out),
-                             "--workers", "2", "--no-progress", *extra],
+                             "--workers", "2", "--quiet", *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
 
@@ -260,7 +260,7 @@ def test_parquet_metadata_and_plot(tmp_path):
                                  "protocols": {**BENCH_ONLY, "replay": {"mode": "prescribed-grf"},
                                                "energy_return": {}}}, "tiny.json")
     out = tmp_path / "r.parquet"
-    assert main(["sweep", "run", str(spec), "--out", str(out), "--no-progress"]) == 0
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--quiet"]) == 0
     import pyarrow.parquet as pq
     table = pq.read_table(out)
     meta = json.loads(table.schema.metadata[b"footenv_sweep"])

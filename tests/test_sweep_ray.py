@@ -26,7 +26,7 @@ def test_ray_gives_the_local_numbers(tmp_path, capsys):
     spec = tmp_path / "spec.json"
     spec.write_text(json.dumps(SPEC))
     assert main(["sweep", "run", str(spec), "--out", str(tmp_path / "ray.csv"), "--executor", "ray",
-                 "--workers", "2", "--no-progress"]) == 0
+                 "--workers", "2", "--quiet"]) == 0
     assert not ray.is_initialized()             # the Ray started for the sweep is stopped
     local = run_sweep(str(spec), tmp_path / "local.csv", workers=2, progress=False)
     assert local.ran == 4

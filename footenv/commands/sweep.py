@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sys
 
+from ._options import add_progress, show_progress
 from .quasistatic import check_output
 
 
@@ -23,7 +24,7 @@ def add_arguments(p) -> None:
     run.add_argument("--workers", type=int, metavar="N",
                      help="processes (local) or CPUs of the local Ray (default: every core)")
     run.add_argument("--retry-failed", action="store_true", help="run failed cases again")
-    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress(run)
 
     plot = sub.add_parser("plot", help="figures of a sweep's results",
                           description="ROS radius against E and thickness, bench stiffness against "
@@ -54,7 +55,7 @@ def _run(args) -> int:
     output_format(args.out)
     result = run_sweep(args.spec, args.out, executor=args.executor, workers=args.workers,
                        ray_address=args.ray_address, retry_failed=args.retry_failed,
-                       progress=not args.no_progress)
+                       progress=show_progress(args))
     print(f"{result.cases} cases: {result.skipped} already in {result.out}, {result.ran} run "
           f"({result.failed} failed) in {result.wall_time_s:.1f} s on {result.executor} "
           f"with {result.workers} worker(s)")
