@@ -1,0 +1,85 @@
+"""Find the keel and heel stiffness factors that give a target roll-over radius and heel stiffness.
+
+An optimisation on the sweep's API: each evaluation is one sweep case
+(``footenv.sweep.evaluate_case``: the heel10 bench test and a contact stance
+replay), scipy's ``least_squares`` moves the two factors, and the result is
+checked by a fresh stance replay and bench test run directly on the protocols.
+
+    python examples/optimise_stiffness.py [--ros-radius-m 0.44] [--heel10-n-per-mm 14] [--fidelity fast]
+
+Targets: a roll-over radius (contact replay of the reference stance, 80 kg)
+and the secant stiffness of the heel10 bench test (fixed-point, §3.2.1).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from footenv.protocols.quasistatic import run_quasistatic
+from footenv.protocols.replay import replay
+from footenv.sweep import evaluate_case, spec_from_dict
+from footenv.sweep.spec import fidelity_presets
+
+BENCH = {"tests": ["heel10"], "method": "fixed-point", "points": 4}
+
+
+def evaluate(keel: float, heel: float, fidelity: str | None) -> dict:
+    parameters = {"keel_stiffness_scale": keel, "heel_stiffness_scale": heel}
+    if fidelity:
+        parameters["fidelity"] = fidelity
+    spec = spec_from_dict({"parameters": parameters,
+                           "protocols": {"bench": BENCH, "replay": {"mode": "contact"}}})
+    row = evaluate_case(spec.cases()[0])
+    if row["status"] != "ok":
+        raise RuntimeError(f"keel {keel:.4f}, heel {heel:.4f}: {row['error']}")
+    return row
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--ros-radius-m", type=float, default=0.44, help="target roll-over radius [m]")
+    p.add_argument("--heel10-n-per-mm", type=float, default=14.0,
+                   help="target heel10 secant stiffness [N/mm]")
+    p.add_argument("--fidelity", help="fidelity preset of the evaluations (default: the model's)")
+    args = p.parse_args()
+    if args.fidelity and fidelity_presets() is None:
+        p.error("--fidelity: this footenv has no fidelity presets")
+    target = np.array([args.ros_radius_m, args.heel10_n_per_mm * 1e3])
+    log = []
+
+    def residuals(x):
+        row = evaluate(x[0], x[1], args.fidelity)
+        got = np.array([row["ros_radius_m"], row["bench_heel10_secant_stiffness_N_per_m"]])
+        log.append((*x, *got))
+        print(f"  keel {x[0]:.4f}  heel {x[1]:.4f}  ->  ROS {got[0] * 100:.2f} cm, "
+              f"heel10 {got[1] / 1e3:.3f} N/mm", flush=True)
+        return (got - target) / target
+
+    start = time.perf_counter()
+    print(f"target: ROS radius {target[0] * 100:.1f} cm, heel10 secant stiffness {target[1] / 1e3:.2f} N/mm")
+    # finite differences over 5 % steps: the contact replay is not smooth on a finer scale
+    fit = least_squares(residuals, x0=[1.0, 1.0], bounds=([0.3, 0.3], [3.0, 3.0]), diff_step=0.05,
+                        xtol=1e-3, ftol=1e-4, max_nfev=25)
+    keel, heel = fit.x
+    print(f"{len(log)} evaluations in {time.perf_counter() - start:.0f} s: keel {keel:.4f}, heel {heel:.4f} "
+          f"({fit.message})")
+
+    # the check: the protocols themselves, outside the sweep machinery
+    scale = {"keel": keel, "heel": heel}
+    extra = {"fidelity": args.fidelity} if args.fidelity else {}
+    r = replay("contact", stiffness_scale=scale, **extra)
+    b = run_quasistatic("heel10", method="fixed-point", points=BENCH["points"], stiffness_scale=scale, **extra)
+    got = np.array([r.ros["radius_m"], b.secant_stiffness_N_per_m])
+    err = 100 * (got - target) / target
+    print(f"check replay: ROS radius {got[0] * 100:.2f} cm ({err[0]:+.2f} %), "
+          f"heel10 {got[1] / 1e3:.3f} N/mm ({err[1]:+.2f} %)")
+    if np.max(np.abs(err)) > 2.0:
+        raise SystemExit("the optimum misses a target by more than 2 %")
+
+
+if __name__ == "__main__":
+    main()
