@@ -63,7 +63,7 @@ def main() -> None:
     print(f"target: ROS radius {target[0] * 100:.1f} cm, heel10 secant stiffness {target[1] / 1e3:.2f} N/mm")
     # finite differences over 5 % steps: the contact replay is not smooth on a finer scale
     fit = least_squares(residuals, x0=[1.0, 1.0], bounds=([0.3, 0.3], [3.0, 3.0]), diff_step=0.05,
-                        xtol=1e-3, ftol=1e-4, max_nfev=25)
+                        xtol=5e-3, ftol=1e-3, max_nfev=25)
     keel, heel = fit.x
     print(f"{len(log)} evaluations in {time.perf_counter() - start:.0f} s: keel {keel:.4f}, heel {heel:.4f} "
           f"({fit.message})")

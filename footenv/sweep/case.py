@@ -45,6 +45,7 @@ def result_columns(protocols: dict) -> list[str]:
 
 
 def spec_columns(spec: SweepSpec) -> list[str]:
+    """Every column of the spec's rows (see :func:`result_columns`)."""
     return result_columns(spec.protocols)
 
 

@@ -29,6 +29,7 @@ def _ignore_sigint() -> None:
 
 
 def default_workers() -> int:
+    """The cores this process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 

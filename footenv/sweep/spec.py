@@ -98,6 +98,7 @@ class SweepSpec:
                 "parameters": dict(self.parameters), "protocols": dict(self.protocols)}
 
     def cases(self) -> list["Case"]:
+        """Every case of the spec (see :func:`expand_cases`)."""
         return expand_cases(self)
 
 

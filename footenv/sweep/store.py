@@ -31,6 +31,7 @@ METADATA_KEY = "footenv_sweep"
 
 
 def output_format(path) -> str:
+    """The table format of ``path`` (".csv" or ".parquet"), checked (parquet needs pyarrow)."""
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise ValueError(f"--out {path}: unknown table format {suffix or '(none)'!r}; allowed: "
@@ -50,10 +51,12 @@ def _pyarrow(where: str):
 
 
 def journal_path(path) -> Path:
+    """The journal of finished rows next to an output: ``F.journal.jsonl``."""
     return Path(str(path) + ".journal.jsonl")
 
 
 def meta_path(path) -> Path:
+    """The metadata sidecar of a CSV output: ``F.meta.json``."""
     return Path(str(path) + ".meta.json")
 
 
@@ -162,6 +165,7 @@ class ResultsStore:
         self._dirty = False
 
     def close(self) -> None:
+        """Write the output if rows arrived since the last write (or it does not exist yet)."""
         if self._dirty or not self.path.exists():
             self.write()
 
