@@ -15,6 +15,8 @@ def add_arguments(p) -> None:
                                        "needs numpy, scipy and pymunk).")
     build.add_argument("--out", metavar="PATH", default="FootProsthesis.fmu",
                        help="FMU file (.fmu) or existing folder (default: ./FootProsthesis.fmu)")
+    build.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
+                       help="FMI 2.0 (default) or FMI 3.0 co-simulation; the same model behind either")
     bench = sub.add_parser("bench", help="time the FMU: worker start, 10 ms doStep, real-time factor, state",
                            description="Build the FMU in a temporary folder and time it through FMPy over "
                                        "the reference stance: worker start, the median 10 ms doStep against "
@@ -37,7 +39,7 @@ def run(args) -> int:
     from footenv.fmu.build import PYTHON_ENV, build_fmu
 
     try:
-        path = build_fmu(args.out)
+        path = build_fmu(args.out, fmi_version=args.fmi_version)
     except RuntimeError as exc:
         raise ValueError(str(exc)) from None
     print(f"wrote {path}")
@@ -48,6 +50,8 @@ def run(args) -> int:
 def _bench(args) -> int:
     from footenv.fmu.timing import measure
 
+    from ..outputs import Outputs
+    out = Outputs({"--json": (args.json, None)})
     if args.steps < 1 or args.repeats < 1:
         raise ValueError(f"--steps {args.steps} and --repeats {args.repeats}: both must be >= 1")
     r = measure(steps=args.steps, repeats=args.repeats, fidelity=args.fidelity)
@@ -60,7 +64,5 @@ def _bench(args) -> int:
           "faster than real time)")
     print(f"  state save / restore at {r['state_at_s']:.2f} s   {r['state_save_ms']:6.1f} / "
           f"{r['state_restore_ms']:.1f} ms")
-    if args.json:
-        from footenv.commands._io import write_json
-        write_json(args.json, r)
+    out.write_json("--json", r)
     return 0

@@ -51,12 +51,14 @@ def run(args) -> int:
             print(f"{s.index:>6}  {s.plate:>5}  {s.start_s:>9.3f}  {s.end_s:>8.3f}  {s.duration_s:>12.3f}  "
                   f"{s.peak_force_N:>8.1f}")
         return 0
-    from .quasistatic import check_output
-    check_output("--out", args.out)
+    from ..outputs import Outputs
+    out = Outputs({"--out": (args.out, None)}, inputs={"FILE": args.file})
     imported = import_stance(args.file, stance=args.stance, markers=args.markers, plate=args.plate,
                              body_weight_N=args.body_weight, threshold_N=args.threshold,
                              marker_cutoff_hz=args.marker_cutoff, force_cutoff_hz=args.force_cutoff)
-    path = write_imported(imported, args.out)
+    with out.target("--out") as tmp:
+        write_imported(imported, tmp)
+    path = args.out
     i, s = imported.info, imported.stance
     print(f"wrote {path}: stance {i['stance']} of {i['stances']} (plate {i['plate']}, "
           f"{i['start_s']:.3f}-{i['end_s']:.3f} s), {s.time_s.size} samples over {s.duration_s:.3f} s")
