@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from ..outputs import FIGURE_SUFFIXES, Outputs
 from ._options import add_progress, show_progress
-from .quasistatic import check_output
 
 
 def add_arguments(p) -> None:
@@ -51,7 +51,7 @@ def run(args) -> int:
 def _run(args) -> int:
     from ..sweep import run_sweep
     from ..sweep.store import output_format
-    check_output("--out", args.out)
+    Outputs({"--out": (args.out, (".csv", ".parquet"))}, inputs={"SPEC": args.spec})
     output_format(args.out)
     result = run_sweep(args.spec, args.out, executor=args.executor, workers=args.workers,
                        ray_address=args.ray_address, retry_failed=args.retry_failed,
@@ -69,9 +69,8 @@ def _run(args) -> int:
 def _plot(args) -> int:
     from pathlib import Path
     from ..sweep.plot import plot_sweep
-    from ..plots import _check_target
     out = args.out or str(Path(args.results).with_suffix(".png"))
-    _check_target(out, (".png", ".pdf", ".svg"))
+    Outputs({"--out": (out, FIGURE_SUFFIXES)}, inputs={"RESULTS": args.results})
     notes = plot_sweep(args.results, out)
     print(f"wrote {out}")
     for note in notes:
@@ -81,11 +80,9 @@ def _plot(args) -> int:
 
 def _bench(args) -> int:
     from ..sweep.bench import run_sweep_bench
-    from ._io import write_json
-    check_output("--json", args.json)
+    files = Outputs({"--json": (args.json, None)}, inputs={"SPEC": args.spec})
     out = run_sweep_bench(args.spec, workers=args.workers, executors=args.executors)
-    if args.json:
-        write_json(args.json, out)
+    files.write_json("--json", out)
     m = out["machine"]
     print(f"machine: {m['cpu']}, {m['cores']} cores ({out['note']})")
     print(f"{out['cases']} cases per run, median case {out['median_case_s']:.2f} s")

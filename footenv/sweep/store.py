@@ -16,15 +16,15 @@ key-value metadata under ``footenv_sweep``; for CSV in a sidecar JSON file
 from __future__ import annotations
 
 import csv
-import io
 import json
 import math
 import os
 import platform
-import tempfile
 import time
 from datetime import datetime, timezone
 from pathlib import Path
+
+from ..outputs import atomic_target
 
 FORMATS = (".csv", ".parquet")
 METADATA_KEY = "footenv_sweep"
@@ -80,18 +80,11 @@ def _clean(value):
 
 
 def _atomic_write(path: Path, write) -> None:
-    folder = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        write(tmp)
+    """``write(tmp)`` then, once it is on disk (fsync), rename it over ``path``."""
+    with atomic_target(path) as tmp:
+        write(str(tmp))
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
 
 
 class ResultsStore:
