@@ -301,3 +301,49 @@ def test_lower_limb_cosimulation_with_fmpy_and_the_c_master(tmp_path):
     contact = run["in_contact"]
     assert run["cop_x_m"][contact][-1] > run["cop_x_m"][contact][0] + 0.03
     assert example.plot(run, tmp_path / "lowerlimb.png").stat().st_size > 10_000
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
+def test_no_memory_error_and_no_leak_in_the_master_under_valgrind(master, fmu, tmp_path):
+    """The library in the master's process, checked by valgrind over a run with errors,
+    strings, states (saved, restored, serialised, deserialised) and a clean end: no
+    invalid access, nothing lost, nothing left at exit."""
+    state = tmp_path / "state.bin"
+    script = "\n".join([
+        f"inst foot {uri(fmu['folder'])} 0", "setup 0", "enter", f"setr 1 {VR['pylon_angle']} 0.2", "exit",
+        f"setr 3 {VR['pylon_angle']} {VR['vertical_load']} {VR['horizontal_load']} 0.2 700 0",
+        f"step 0 {STEP_S}", "save 0", f"step {STEP_S} {STEP_S}", "restore 0", f"setr 1 {VR['vertical_load']} nan",
+        f"gets {VR['design']}", f"getr 2 {VR['grf_vertical']} {VR['cop_x']}", f"serialize 0 {state}",
+        f"deserialize {state} 1", "restore 1", "save 2", "term", "free"]) + "\n"
+    run = subprocess.run(["env", "-i", shutil.which("valgrind"), "--leak-check=full",
+                          "--errors-for-leak-kinds=definite,indirect", "--error-exitcode=9",
+                          str(master), str(fmu["library"]), fmu["guid"]],
+                         input=script, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "ERROR SUMMARY: 0 errors" in run.stderr and "in use at exit: 0 bytes" in run.stderr
+    assert replies(run.stdout, "restore") == [["0"], ["0"]]
+
+
+def test_two_instances_in_one_master_do_not_interfere(master, fmu):
+    """Two instances, stepped in turn with different loads: each gives the direct model's
+    run for its own load."""
+    lines = [f"inst a {uri(fmu['folder'])} 0", f"inst b {uri(fmu['folder'])} 0"]
+    for k in (0, 1):
+        lines += [f"use {k}", "setup 0", "enter", f"setr 1 {VR['pylon_angle']} 0.2", "exit"]
+    for step in range(4):
+        for k, load in ((0, 400.0), (1, 800.0)):
+            lines += [f"use {k}", f"setr 3 {VR['pylon_angle']} {VR['vertical_load']} {VR['horizontal_load']} "
+                      f"0.2 {load} 0", f"step {step * STEP_S!r} {STEP_S}", f"getr 1 {VR['grf_vertical']}"]
+    run = run_master(master, fmu, "\n".join(lines + ["use 0", "free", "use 1", "free"]) + "\n")
+    assert run.returncode == 0, run.stderr
+    grf = [float(r[1]) for r in replies(run.stdout, "getr")]
+    for k, load in ((0, 400.0), (1, 800.0)):
+        model = FootModel("variflex", pylon="servo")
+        model.place(0.2)
+        direct = []
+        for _ in range(4):
+            model.set_pylon_angle(0.2)
+            model.set_pylon_force((0.0, -load))
+            direct.append(model.step(STEP_S).grf_vertical_N)
+        assert grf[k::2] == pytest.approx(direct, rel=1e-9, abs=1e-9), k
+    assert grf[-1] > grf[-2] > 0.0

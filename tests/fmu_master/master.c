@@ -194,6 +194,8 @@ int main(int argc, char **argv) {
         } else if (!strcmp(command, "reset")) {
             status = F.reset(c);
         } else if (!strcmp(command, "free")) {
+            for (int k = 0; k < MAX_STATES; k++) /* FMI: free the states before the instance */
+                if (states[k] && c) F.free_state(c, &states[k]);
             F.free_instance(c);
             for (int i = 0; i < n_instances; i++)
                 if (instances[i] == c) instances[i] = NULL;

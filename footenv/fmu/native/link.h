@@ -46,6 +46,7 @@ typedef struct {
 enum { S_OK, S_WARNING, S_DISCARD, S_ERROR, S_FATAL };
 
 typedef struct Instance Instance;
+typedef struct State State;
 /* hands one message to the master's logger (FMI 2.0 and 3.0 callbacks differ) */
 typedef void (*Deliver)(const Instance *inst, int status, const char *category, const char *message);
 
@@ -64,13 +65,16 @@ struct Instance {
     int in_bad;                /* the reply was shorter than its reader expected */
     char *strings;             /* storage of the strings fmi2GetString returned */
     const char **string_ptrs;
+    State *states;             /* FMU states this instance made and that are not freed yet */
 };
 
-typedef struct {
+struct State {
     unsigned tag;
     size_t len;
     unsigned char *data;
-} State;
+    struct Instance *owner;    /* the instance that made it; it frees what is left at fmi2FreeInstance */
+    State *next;               /* in the owner's list */
+};
 
 static const char *const CATEGORIES[] = {"logStatusWarning", "logStatusError", "logStatusFatal", "logAll"};
 #define N_CATEGORIES (sizeof CATEGORIES / sizeof CATEGORIES[0])
@@ -330,8 +334,11 @@ static char *uri_to_path(const char *uri, const char **why) {
     return path;
 }
 
+static void release_state(State *state);
+
 static void free_instance(Instance *inst) {
     if (!inst) return;
+    while (inst->states) release_state(inst->states);
     if (inst->fd >= 0) close(inst->fd);
     char how[256];
     reap(inst, 5000, how, sizeof how);
@@ -542,6 +549,28 @@ static int query_status(Instance *inst, const char *call, double *last_time, int
 }
 
 /* ----------------------------------------------------------------- state */
+static State *new_state(Instance *inst) {
+    State *state = calloc(1, sizeof *state);
+    if (!state) return NULL;
+    state->tag = STATE_TAG;
+    state->owner = inst;
+    state->next = inst->states;
+    inst->states = state;
+    return state;
+}
+
+/* Unlink a state from its owner's list and free it. */
+static void release_state(State *state) {
+    for (State **p = &state->owner->states; *p; p = &(*p)->next)
+        if (*p == state) {
+            *p = state->next;
+            break;
+        }
+    state->tag = 0;
+    free(state->data);
+    free(state);
+}
+
 static State *as_state(Instance *inst, const char *call, void *s) {
     State *state = (State *)s;
     if (!state || state->tag != STATE_TAG) {
@@ -561,16 +590,15 @@ static int get_state(Instance *inst, const char *call, void **slot) {
         logf_(inst, S_ERROR, "%s: the worker's reply is short", call);
         return S_ERROR;
     }
-    State *state = *slot ? as_state(inst, call, *slot) : calloc(1, sizeof *state);
+    State *state = *slot ? as_state(inst, call, *slot) : new_state(inst);
     if (!state) return S_ERROR;
     unsigned char *data = realloc(state->data, length ? length : 1);
     if (!data) {
-        if (!*slot) free(state);
+        if (!*slot) release_state(state);
         logf_(inst, S_ERROR, "%s: out of memory for a state of %u bytes", call, length);
         return S_ERROR;
     }
     memcpy(data, inst->in.data + inst->in_at, length);
-    state->tag = STATE_TAG;
     state->data = data;
     state->len = length;
     *slot = state;
@@ -590,9 +618,7 @@ static int free_state(Instance *inst, const char *call, void **slot) {
     if (!slot || !*slot) return S_OK;
     State *state = as_state(inst, call, *slot);
     if (!state) return S_ERROR;
-    state->tag = 0;
-    free(state->data);
-    free(state);
+    release_state(state);
     *slot = NULL;
     return S_OK;
 }
@@ -625,16 +651,14 @@ static int deserialize_state(Instance *inst, const char *call, const void *bytes
               "with " STATE_MAGIC ")", call, size);
         return S_ERROR;
     }
-    State *state = calloc(1, sizeof *state);
     unsigned char *data = malloc(size);
-    if (!state || !data) {
-        free(state);
+    State *state = data ? new_state(inst) : NULL;
+    if (!state) {
         free(data);
         logf_(inst, S_ERROR, "%s: out of memory", call);
         return S_ERROR;
     }
     memcpy(data, bytes, size);
-    state->tag = STATE_TAG;
     state->data = data;
     state->len = size;
     *slot = state;
