@@ -95,6 +95,7 @@ class FootSlave:
         self.diverged: str | None = None
 
     def reset(self) -> None:
+        """fmi2Reset: back to the start values, as after instantiation."""
         self._reset()
 
     def _require(self, call: str, *phases: Phase) -> None:
@@ -103,6 +104,7 @@ class FootSlave:
             raise FmiError(f"{call}: not allowed in the {self.phase.name.lower()} state (only {allowed})")
 
     def setup_experiment(self, tolerance_defined, tolerance, start_time, stop_time_defined, stop_time) -> None:
+        """fmi2SetupExperiment: the start time (the tolerance is not used)."""
         self._require("fmi2SetupExperiment", Phase.INSTANTIATED)
         if not math.isfinite(start_time):
             raise FmiError(f"fmi2SetupExperiment: startTime = {start_time!r}: expected a finite number")
@@ -112,10 +114,13 @@ class FootSlave:
         self.start_time_s = float(start_time)
 
     def enter_initialization_mode(self) -> None:
+        """fmi2EnterInitializationMode."""
         self._require("fmi2EnterInitializationMode", Phase.INSTANTIATED)
         self.phase = Phase.INITIALIZATION
 
     def exit_initialization_mode(self) -> None:
+        """fmi2ExitInitializationMode: build the model from the parameters and place the foot
+        at the pylon angle; on error the instance stays in initialisation mode."""
         self._require("fmi2ExitInitializationMode", Phase.INITIALIZATION)
         model = self._build_model()
         model.place(self.values["pylon_angle"])
@@ -155,6 +160,7 @@ class FootSlave:
         return model
 
     def do_step(self, current_time: float, step_size: float) -> None:
+        """fmi2DoStep: the inputs to the model, one ``FootModel.step`` of ``step_size``."""
         self._require("fmi2DoStep", Phase.STEP)
         if self.diverged is not None:
             raise FmiError(f"fmi2DoStep: the simulation diverged earlier ({self.diverged}); restore an "
@@ -213,6 +219,7 @@ class FootSlave:
         return found
 
     def get(self, kind: str, refs) -> list:
+        """fmi2Get<kind> for the value references ``refs``."""
         call = f"fmi{self.fmi_version}Get{kind}"
         if self.fmi_version == 3 and kind == "Real" and TIME_VR in refs:   # the independent variable
             return [self.time_s if vr == TIME_VR else self.get(kind, [vr])[0] for vr in refs]
@@ -283,6 +290,7 @@ class FootSlave:
 
     # ----------------------------------------------------------------- status
     def last_successful_time(self) -> float:
+        """fmi2LastSuccessfulTime: the time the model has reached."""
         return self.time_s
 
     def terminated(self) -> bool:
