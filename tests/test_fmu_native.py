@@ -220,17 +220,24 @@ def test_state_saved_and_restored_repeats_the_run_bit_for_bit(master, fmu, tmp_p
     assert all(r == ["0"] for r in replies(text, "restore") + replies(text, "deserialize"))
 
 
-@pytest.mark.parametrize("form", ["file:/{p}", "file:///{p}", "file://localhost/{p}",
-                                  "file:/{p}/", "file:///{p}/", "file://localhost/{p}/",
-                                  "file:///{q}", "file:///{q}/", "file://localhost/{q}"])
-def test_resource_uri_forms(master, fmu, form):
+URI_FORMS = ["file:/{p}", "file:///{p}", "file://localhost/{p}", "file:/{p}/", "file:///{p}/",
+             "file://localhost/{p}/", "file:///{q}", "file:///{q}/", "file://localhost/{q}", "file:/{q}"]
+
+
+def test_resource_uri_forms(master, fmu):
     """RFC 8089 local forms, with and without a trailing slash, with the folder's space
-    written as a space ({p}) or as %20 ({q})."""
+    written as a space ({p}) or as %20 ({q}): each instantiates, initialises and steps."""
     path = str(fmu["folder"] / "resources").lstrip("/")
-    location = form.format(p=path, q=path.replace(" ", "%20"))
-    run = run_master(master, fmu, f"inst foot {location} 0\nsetup 0\nenter\nexit\nstep 0 0.001\nfree\n")
-    assert run.returncode == 0 and run.stdout.splitlines()[:5] == \
-        ["inst ok", "setup 0", "enter 0", "exit 0", "step 0"], run.stdout + run.stderr
+
+    def attempt(form):
+        location = form.format(p=path, q=path.replace(" ", "%20"))
+        return run_master(master, fmu, f"inst foot {location} 0\nsetup 0\nenter\nexit\nstep 0 0.001\nfree\n")
+
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        runs = dict(zip(URI_FORMS, pool.map(attempt, URI_FORMS)))
+    for form, run in runs.items():
+        assert run.returncode == 0 and run.stdout.splitlines()[:5] == \
+            ["inst ok", "setup 0", "enter 0", "exit 0", "step 0"], (form, run.stdout + run.stderr)
 
 
 @pytest.mark.parametrize("location, words", [
