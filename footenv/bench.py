@@ -1,11 +1,14 @@
-"""Benchmarks: wall time of every face against the thesis' figures, and the
-accuracy of the default settings against the reference configuration.
+"""Benchmarks: wall time of every face for each fidelity preset, and each
+preset's accuracy against the thesis chain at the reference solver settings.
 
 Timings are medians of repeated runs on one process (one core). Accuracy is
-measured, not assumed: the default settings are compared with the slowest,
-most accurate configuration the model offers (``REFERENCE``: a quarter of the
-stability limit as step, 40 solver iterations, contacts read on every substep,
-unscaled inertia), over the stance replay in contact mode.
+measured, not assumed (:mod:`footenv.accuracy`): every preset is compared with
+``thesis`` at the slowest, most accurate configuration the model offers (a
+quarter of the stability limit as step, 40 solver iterations, contacts read on
+every substep), on the contact replay of two stances, the bench tests, the
+clamped compliances, the natural frequencies and the environment's scripted
+policy. :func:`preset_study` maps accuracy against cost over chain
+resolutions and inertia scalings, the study the presets were chosen from.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ import numpy as np
 from .protocols.replay import replay
 from . import validation as v
 
-# the most accurate configuration of the model (see the module doc)
+# the most accurate configuration of the model (footenv.accuracy), as one dict
 REFERENCE = {"step_safety": 0.25, "iterations": 40, "contact_samples": None, "inertia_scale": 1.0}
 
 
@@ -90,23 +93,29 @@ def truncated_stance(stance, duration_s: float):
                       synthetic=stance.synthetic, source=f"{stance.source} (first {duration_s} s)")
 
 
-def bench_quasistatic(repeats: int) -> dict:
+def bench_quasistatic(repeats: int, fidelity: str | None = None) -> dict:
+    """Wall time of each bench test (contact method); also returns the last run's curves."""
     from .protocols.quasistatic import BENCH_TESTS, run_quasistatic
-    per_test = {name: timed(lambda name=name: run_quasistatic(name, method="contact"), repeats)
-                for name in BENCH_TESTS}
+    per_test, curves = {}, {}
+    for name in BENCH_TESTS:
+        def run(name=name):
+            curves[name] = run_quasistatic(name, method="contact", fidelity=fidelity)
+        per_test[name] = timed(run, repeats)
     slowest = max(per_test, key=lambda n: per_test[n]["median_s"])
-    return {"per_test": per_test, "slowest": slowest, "max_median_s": per_test[slowest]["median_s"]}
+    return {"per_test": per_test, "slowest": slowest, "max_median_s": per_test[slowest]["median_s"],
+            "curves": curves}
 
 
-def bench_env(steps: int, repeats: int, seed: int = 0) -> dict:
-    """Environment steps per second with random actions, default settings."""
+def bench_env(steps: int, repeats: int, seed: int = 0, fidelity: str | None = None) -> dict:
+    """Environment steps per second with random actions."""
     import gymnasium as gym
+    kwargs = {} if fidelity is None else {"fidelity": fidelity}
     rates = []
     for r in range(v.positive_int("repeats", repeats)):
-        env = gym.make("footenv/FootStance-v0")
+        env = gym.make("footenv/FootStance-v0", **kwargs)
         env.reset(seed=seed + r)
         env.action_space.seed(seed + r)
-        done, n = 0, 0
+        n = 0
         start = time.perf_counter()
         while n < steps:
             _, _, terminated, truncated, _ = env.step(env.action_space.sample())
@@ -119,11 +128,30 @@ def bench_env(steps: int, repeats: int, seed: int = 0) -> dict:
             "max_steps_per_s": max(rates), "steps": steps, "repeats": len(rates)}
 
 
-def bench_fmu(steps: int, repeats: int) -> dict:
+def scripted_return(fidelity: str | None = None) -> dict:
+    """Return of one episode of the scripted reference policy (``reference_action``)."""
+    import gymnasium as gym
+    kwargs = {} if fidelity is None else {"fidelity": fidelity}
+    env = gym.make("footenv/FootStance-v0", **kwargs)
+    env.reset(seed=0)
+    total, steps, reason = 0.0, 0, None
+    while True:
+        _, reward, terminated, truncated, info = env.step(env.unwrapped.reference_action())
+        total += reward
+        steps += 1
+        if terminated or truncated:
+            reason = info.get("termination_reason") if terminated else None
+            break
+    env.close()
+    return {"return": float(total), "steps": steps, "termination_reason": reason}
+
+
+def bench_fmu(steps: int, repeats: int, fidelity: str | None = None) -> dict:
     """Cost of an FMU doStep at 10 ms against the same model step taken directly.
 
     The two are interleaved step by step on the same stance input so that
-    machine load affects both alike.
+    machine load affects both alike. The FMU's ``fidelity`` parameter is set
+    when ``fidelity`` is given (and the FMU has one).
     """
     import tempfile
     from fmpy import extract, read_model_description
@@ -140,16 +168,20 @@ def bench_fmu(steps: int, repeats: int) -> dict:
         md = read_model_description(path)
         folder = extract(path, unzipdir=f"{tmp}/unzipped")
         vr = {var.name: var.valueReference for var in md.modelVariables}
+        if fidelity is not None and "fidelity" not in vr:
+            return {"fmu_do_step_ms": None, "note": "this FMU has no fidelity parameter"}
         ratios, fmu_ms, direct_ms = [], [], []
         for _ in range(v.positive_int("repeats", repeats)):
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=folder,
                             modelIdentifier=md.coSimulation.modelIdentifier, instanceName="bench")
             fmu.instantiate()
             fmu.setupExperiment(startTime=0.0)
+            if fidelity is not None:
+                fmu.setString([vr["fidelity"]], [fidelity])
             fmu.setReal([vr["pylon_angle"]], [float(stance.pylon_angle_rad[0])])
             fmu.enterInitializationMode()
             fmu.exitInitializationMode()
-            model = FootModel("variflex", pylon="servo")
+            model = FootModel("variflex", fidelity=fidelity, pylon="servo")
             model.place(float(stance.pylon_angle_rad[0]))
             t_fmu = t_direct = 0.0
             for k in range(steps):
@@ -174,90 +206,150 @@ def bench_fmu(steps: int, repeats: int) -> dict:
             direct_ms.append(t_direct / steps * 1e3)
             ratios.append(t_fmu / t_direct)
     return {"median_ratio": statistics.median(ratios), "fmu_do_step_ms": statistics.median(fmu_ms),
-            "direct_step_ms": statistics.median(direct_ms), "steps": steps, "repeats": len(ratios)}
+            "direct_step_ms": statistics.median(direct_ms), "steps": steps, "repeats": len(ratios),
+            "real_time_factor": comm * 1e3 / statistics.median(fmu_ms)}
 
 
-def bench_accuracy(stance=None) -> dict:
-    """Default settings against the reference configuration, contact replay."""
-    solver = {k: REFERENCE[k] for k in ("step_safety", "iterations", "contact_samples")}
-    ref = replay("contact", stance, solver=solver, inertia_scale=REFERENCE["inertia_scale"])
-    default = replay("contact", stance)
-    err = replay_error(default, ref)
-    return {**err.to_dict(), "reference": dict(REFERENCE), "reference_wall_time_s": ref.wall_time_s,
-            "stance_duration_s": default.time_s[-1]}
+PRESET_NAMES = ("thesis", "standard", "fast")
 
 
-# the model's numerical settings before the performance work, for before/after tables
-BASELINE_SOLVER = {"step_safety": 0.5, "iterations": 20, "contact_samples": None}
-
-
-class solver_defaults:
-    """Temporarily replace :attr:`FootModel.SOLVER_DEFAULTS` (every face uses them)."""
-
-    def __init__(self, settings: dict):
-        from .model import FootModel
-        unknown = set(settings) - set(FootModel.SOLVER_DEFAULTS)
-        if unknown:
-            raise ValueError(f"solver defaults: unknown {sorted(unknown)}; "
-                             f"allowed: {sorted(FootModel.SOLVER_DEFAULTS)}")
-        self.settings = settings
-
-    def __enter__(self):
-        from .model import FootModel
-        self.saved = dict(FootModel.SOLVER_DEFAULTS)
-        FootModel.SOLVER_DEFAULTS = {**self.saved, **self.settings}
-        return self
-
-    def __exit__(self, *exc):
-        from .model import FootModel
-        FootModel.SOLVER_DEFAULTS = self.saved
-        return False
-
-
-def run_bench(quick: bool = False, progress: bool = True, baseline: bool = False) -> dict:
-    """Every row of the benchmark table (see BENCHMARKS.md); with ``baseline``
-    also the same rows with :data:`BASELINE_SOLVER`, in the same run."""
-    out = _run_rows(quick, progress)
-    if baseline:
-        from .model import FootModel
-        with solver_defaults(BASELINE_SOLVER):
-            out["baseline"] = _run_rows(quick, progress, accuracy=True)
-            out["baseline"]["solver_defaults"] = dict(FootModel.SOLVER_DEFAULTS)
+def _references(stances: dict, progress) -> dict:
+    """The thesis chain at the reference solver settings: replays, bench tests, compliance, modes."""
+    from .accuracy import REFERENCE_FIDELITY, REFERENCE_SOLVER, clamped_compliance_m_per_N
+    from .model import FootModel
+    from .protocols.quasistatic import BENCH_TESTS, run_quasistatic
+    limit = FootModel("variflex", fidelity=REFERENCE_FIDELITY).stability.stable_step_limit_s
+    out = {"replay": {}, "quasistatic": {}}
+    for name, stance in stances.items():
+        progress(f"reference replay ({name})")
+        out["replay"][name] = replay("contact", stance, fidelity=REFERENCE_FIDELITY, solver=REFERENCE_SOLVER)
+    for test in BENCH_TESTS:
+        progress(f"reference {test}")
+        out["quasistatic"][test] = run_quasistatic(
+            test, method="contact", fidelity=REFERENCE_FIDELITY, iterations=REFERENCE_SOLVER["iterations"],
+            physics_step_s=REFERENCE_SOLVER["step_safety"] * limit)
+    out["compliance"] = clamped_compliance_m_per_N(REFERENCE_FIDELITY)
+    out["scripted"] = scripted_return(REFERENCE_FIDELITY)
     return out
 
 
-def _run_rows(quick: bool, progress: bool, accuracy: bool = True) -> dict:
-    from .model import FootModel
-    from .stance import load_stance
+def bench_preset(fidelity: str, references: dict, stances: dict, quick: bool, progress) -> dict:
+    """Speed and accuracy figures of one preset (BENCHMARKS.md, the presets table)."""
+    from .accuracy import (clamped_compliance_m_per_N, frequency_accuracy, replay_accuracy,
+                           static_accuracy)
     repeats = 1 if quick else 3
-    stance = load_stance()
-    accuracy_stance = stance           # the accuracy row is defined over the whole stance
-    rows = [
-        ("replay_contact", lambda: timed(lambda: replay("contact"), repeats)),
-        ("replay_prescribed_grf", lambda: timed(lambda: replay("prescribed-grf"), repeats)),
-        ("quasistatic", lambda: bench_quasistatic(repeats)),
-        ("env", lambda: bench_env(100 if quick else 500, repeats)),
-        ("fmu", lambda: bench_fmu(20 if quick else 100, repeats)),
-        ("accuracy", lambda: bench_accuracy(accuracy_stance)),
-    ]
-    detail = {}
-    iterator = rows
+    progress(f"{fidelity}: replay")
+    runs = []
+    replay_time = timed(lambda: runs.append(replay("contact", stances["reference"], fidelity=fidelity)), repeats)
+    prescribed_time = timed(lambda: replay("prescribed-grf", stances["reference"], fidelity=fidelity), repeats)
+    progress(f"{fidelity}: bench tests")
+    qs = bench_quasistatic(repeats, fidelity)
+    progress(f"{fidelity}: environment")
+    env = bench_env(100 if quick else 500, repeats, fidelity=fidelity)
+    progress(f"{fidelity}: FMU")
+    fmu = bench_fmu(20 if quick else 100, repeats, fidelity=fidelity)
+    accuracy = {name: replay_accuracy(runs[-1] if name == "reference" else
+                                      replay("contact", stance, fidelity=fidelity),
+                                      references["replay"][name])
+                for name, stance in stances.items()}
+    statics = static_accuracy(qs.pop("curves"), references["quasistatic"],
+                              clamped_compliance_m_per_N(fidelity), references["compliance"])
+    modes = frequency_accuracy(fidelity)
+    scripted = scripted_return(fidelity)
+    main = accuracy["reference"]
+    fmu_step = fmu.get("fmu_do_step_ms")
+    return {
+        "env_steps_per_s": env["median_steps_per_s"],
+        "replay_contact_s": replay_time["median_s"],
+        "replay_prescribed_grf_s": prescribed_time["median_s"],
+        "quasistatic_max_s": qs["max_median_s"],
+        "fmu_step_s": None if fmu_step is None else fmu_step / 1e3,
+        "grf_rms_percent_bw": main["grf_rms_percent_bw"],
+        "grf_ap_rms_percent_bw": main["grf_ap_rms_percent_bw"],
+        "deflection_rms_percent": main["deflection_rms_percent"],
+        "cop_rms_percent_foot": main["cop_rms_percent_foot"],
+        "ros_radius_error_percent": main["ros_radius_error_percent"],
+        "frequency_error_percent": modes["frequency_error_percent"],
+        "static_error_percent": statics["static_error_percent"],
+        "k90_k20_error_percent": statics["k90_k20_error_percent"],
+        "scripted_return": scripted["return"],
+        "scripted_return_reference": references["scripted"]["return"],
+        "physics_step_s": runs[-1].physics_step_s,
+        "detail": {"replay_accuracy": accuracy, "statics": statics, "modes": modes, "quasistatic": qs,
+                   "env": env, "fmu": fmu, "replay_contact": replay_time,
+                   "replay_prescribed_grf": prescribed_time, "scripted": scripted},
+    }
+
+
+SPEED_KEYS = ("env_steps_per_s", "replay_contact_s", "replay_prescribed_grf_s", "quasistatic_max_s", "fmu_step_s")
+
+
+def run_bench(quick: bool = False, progress: bool = True, presets=PRESET_NAMES) -> dict:
+    """Every preset's speed and accuracy in one run (see BENCHMARKS.md).
+
+    ``results`` keeps the earlier keys for the default preset: the wall times,
+    the FMU/direct ratio and, as information, the largest-sample GRF and
+    deflection differences against the reference (``*_error_percent``).
+    With ``quick`` one repeat each and only the shipped stance; otherwise also
+    the second (brisk) stance.
+    """
+    from .fidelity import DEFAULT_FIDELITY, PRESETS, resolve
+    from .model import FootModel
+    from .stance import load_stance, synthetic_brisk_stance
+    presets = [resolve(p).name for p in presets]
+    if "thesis" not in presets:
+        presets.insert(0, "thesis")     # the speed ratios need it
+    stances = {"reference": load_stance()}
+    if not quick:
+        stances["brisk"] = synthetic_brisk_stance()
+    bar = None
     if progress:
         from tqdm import tqdm
-        iterator = tqdm(rows, desc="bench", unit="row")
-    for name, fn in iterator:
-        detail[name] = fn()
+        bar = tqdm(total=4 + len(stances) + 5 * len(presets), desc="bench", unit="task")
+
+    def tick(label: str) -> None:
+        if bar is not None:
+            bar.set_postfix_str(label)
+            bar.update(1)
+
+    references = _references(stances, tick)
+    out_presets = {}
+    for name in presets:
+        out_presets[name] = bench_preset(name, references, stances, quick, tick)
+        out_presets[name]["settings"] = PRESETS[name].to_dict()
+        out_presets[name]["second_stance"] = ({k: out_presets[name]["detail"]["replay_accuracy"]["brisk"][k]
+                                               for k in ("grf_rms_percent_bw", "deflection_rms_percent",
+                                                         "cop_rms_percent_foot", "ros_radius_error_percent")}
+                                              if "brisk" in stances else None)
+    if bar is not None:
+        bar.close()
+    thesis = out_presets["thesis"]
+    for name, p in out_presets.items():
+        p["speedup_vs_thesis"] = {}
+        for key in SPEED_KEYS:
+            a, b = p.get(key), thesis.get(key)
+            if a is None or b is None:
+                p["speedup_vs_thesis"][key] = None
+            elif key == "env_steps_per_s":
+                p["speedup_vs_thesis"][key] = a / b
+            else:
+                p["speedup_vs_thesis"][key] = b / a
+    default = out_presets.get(DEFAULT_FIDELITY, out_presets[presets[-1]])
     results = {
-        "replay_contact_s": detail["replay_contact"]["median_s"],
-        "replay_prescribed_grf_s": detail["replay_prescribed_grf"]["median_s"],
-        "quasistatic_max_s": detail["quasistatic"]["max_median_s"],
-        "env_steps_per_s": detail["env"]["median_steps_per_s"],
-        "fmu_overhead_ratio": detail["fmu"]["median_ratio"],
-        "deflection_error_percent": detail["accuracy"]["deflection_error_percent"],
-        "grf_error_percent": detail["accuracy"]["grf_error_percent"],
+        "replay_contact_s": default["replay_contact_s"],
+        "replay_prescribed_grf_s": default["replay_prescribed_grf_s"],
+        "quasistatic_max_s": default["quasistatic_max_s"],
+        "env_steps_per_s": default["env_steps_per_s"],
+        "fmu_overhead_ratio": default["detail"]["fmu"].get("median_ratio"),
+        "deflection_error_percent": default["detail"]["replay_accuracy"]["reference"]["max_abs"]["deflection_percent_peak"],
+        "grf_error_percent": default["detail"]["replay_accuracy"]["reference"]["max_abs"]["grf_percent_peak"],
     }
-    return {"machine": machine_info(), "quick": quick, "solver_defaults": dict(FootModel.SOLVER_DEFAULTS),
-            "results": results, "detail": detail}
+    from .accuracy import REFERENCE_FIDELITY, REFERENCE_SOLVER
+    return {"machine": machine_info(), "quick": quick, "default_fidelity": DEFAULT_FIDELITY,
+            "reference": {"fidelity": REFERENCE_FIDELITY, "solver": REFERENCE_SOLVER,
+                          "stances": {k: s.source for k, s in stances.items()},
+                          "replay_wall_time_s": {k: r.wall_time_s for k, r in references["replay"].items()}},
+            "results": results, "presets": out_presets}
 
 
 SCALING_COUNTS = ((6, 4), (16, 9), (32, 18), (64, 36))   # about 10, 25, 50, 100 segments
@@ -283,8 +375,59 @@ def _beam_static_error(n: int, law: str) -> float:
     return float(100 * (deflection - theory) / theory)
 
 
+STUDY_JOINTS = ((13, 8), (10, 6), (9, 5), (7, 4), (6, 3), (5, 3), (5, 2), (4, 2), (3, 2))
+STUDY_SHIFTS = (None, 0.02, 0.05)
+
+
+def preset_study(joints=STUDY_JOINTS, shifts=STUDY_SHIFTS, progress: bool = True) -> dict:
+    """Accuracy against cost over chain resolutions (keel, heel joints kept) and
+    rotary-inertia scalings, on the contact replay of the shipped stance against
+    the reference (thesis chain, reference solver). Each row: the physics step,
+    the replay wall time, the gait-band errors, the frequency error and the
+    clamped-compliance error."""
+    from .accuracy import (REFERENCE_FIDELITY, REFERENCE_SOLVER, clamped_compliance_m_per_N,
+                           replay_accuracy)
+    from .design import load_design
+    from .fidelity import Fidelity, PRESETS
+    from .stability import natural_frequencies
+    from .fidelity import preset_geometry
+    from .stance import load_stance
+    stance = load_stance()
+    reference = replay("contact", stance, fidelity=REFERENCE_FIDELITY, solver=REFERENCE_SOLVER)
+    design = load_design("variflex")
+    f0 = natural_frequencies(preset_geometry(design, PRESETS["thesis"])[0])[:3]
+    c0 = clamped_compliance_m_per_N(REFERENCE_FIDELITY)
+    base = PRESETS["thesis"]
+    cases = [(j, sh) for j in joints for sh in shifts]
+    iterator = cases
+    if progress:
+        from tqdm import tqdm
+        iterator = tqdm(cases, desc="preset study", unit="case")
+    rows = []
+    for (keel, heel), shift in iterator:
+        name = f"k{keel}h{heel}" + ("" if shift is None else f"-s{shift:g}")
+        preset = Fidelity(name, (("keel", keel), ("heel", heel)), shift, base.step_safety, base.iterations,
+                          base.contact_samples)
+        geometry, _ = preset_geometry(design, preset)
+        f = natural_frequencies(geometry)[:3]
+        result = replay("contact", stance, fidelity=preset)
+        acc = replay_accuracy(result, reference)
+        comp = clamped_compliance_m_per_N(preset)
+        rows.append({"name": name, "keel_joints": keel, "heel_joints": heel, "rotary_inertia_shift": shift,
+                     "physics_step_s": result.physics_step_s, "replay_contact_s": result.wall_time_s,
+                     "grf_rms_percent_bw": acc["grf_rms_percent_bw"],
+                     "deflection_rms_percent": acc["deflection_rms_percent"],
+                     "cop_rms_percent_foot": acc["cop_rms_percent_foot"],
+                     "ros_radius_error_percent": acc["ros_radius_error_percent"],
+                     "frequency_error_percent": float(np.max(np.abs(f / f0 - 1.0)) * 100),
+                     "compliance_error_percent": max(100 * abs(comp[k] / c0[k] - 1) for k in c0)})
+    return {"reference_replay_s": reference.wall_time_s, "rows": rows,
+            "presets": {n: PRESETS[n].to_dict() for n in PRESETS}}
+
+
 def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.15, progress: bool = True) -> list[dict]:
-    """Cost and accuracy against the number of segments, re-segmenting the same silhouette."""
+    """Cost and accuracy against the number of segments, re-segmenting the same silhouette
+    (the thesis chain of each resolution, no inertia scaling)."""
     from .design import load_design, resegmented
     from .geometry import build_geometry
     from .protocols.quasistatic import run_quasistatic
@@ -303,9 +446,9 @@ def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.15, progress
         d = resegmented(base, {"keel": keel, "heel": heel})
         g = build_geometry(d)
         est = stability_estimate(g, damping_Nms_per_rad=d.material.damping_Nms_per_rad)
-        r = replay("contact", window, design=d)
+        r = replay("contact", window, design=d, fidelity="thesis")
         # the bench test's drag must keep λ·dt small; coarse chains take long steps
-        qs = run_quasistatic("toe20", method="contact", design=d,
+        qs = run_quasistatic("toe20", method="contact", design=d, fidelity="thesis",
                              drag_rate_per_s=min(600.0, 0.005 / est.default_step_s))
         toe = g.segment(f"sr{keel}")
         heel_end = g.segment(f"sr{keel + heel}")

@@ -42,14 +42,20 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk_cffi import lib as _chipmunk
+
+_cp_space_step = _chipmunk.cpSpaceStep
 
 from .design import Design, load_design
-from .geometry import BASE, FootGeometry, build_geometry
+from .fidelity import _PRESET, Fidelity, preset_geometry, resolve as resolve_fidelity
+from .geometry import BASE, FootGeometry
+from .loads import ConstantForce
 from .stability import stability_estimate
 from . import validation as v
 
 GRAVITY_M_S2 = 9.81
-SERVO_STEP_NUMBER = 0.4   # servo natural frequency times the stability limit of the step
+SERVO_OMEGA_RAD_S = 2.88e4   # pylon angle servo's natural frequency (4.6 kHz), ...
+SERVO_STEP_NUMBER = 0.6      # ... lowered where needed to keep ω·dt <= 0.6 (explicit spring)
 PYLON_MODES = ("clamped", "servo", "free")
 
 # collision types and categories
@@ -105,10 +111,16 @@ class FootModel:
     physics_step_s: fixed physics step; default from the stability estimate.
     step_safety: fraction of the stability limit 2/ω_max for the default step.
 
-    ``step_safety``, ``iterations`` and ``contact_samples`` default to
-    :attr:`SOLVER_DEFAULTS` (0.5, 10 and 20), chosen with ``footenv bench``:
-    against the most accurate configuration they keep the stance replay's
-    GRF within 1 % and marker deflections within 2 % (BENCHMARKS.md).
+    fidelity: a preset of :mod:`footenv.fidelity` (``"thesis"``, ``"standard"``, the
+        default, or ``"fast"``): the chain resolution, rotary-inertia scaling and
+        solver settings. The keyword arguments below override its settings.
+    ``step_safety``, ``iterations`` and ``contact_samples`` default to the preset's
+        (0.5, 10 and 20 for all three), chosen with ``footenv bench``.
+    reduced_joints: joints kept per lamina, e.g. ``{"keel": 7, "heel": 4}``
+        (:mod:`footenv.reduction`); None keeps the design's full chain.
+    rotary_inertia_shift: allowed relative shift of the lowest three natural
+        frequencies for the rotary-inertia scaling (:mod:`footenv.inertia`); None or 0
+        switches it off.
     iterations: pymunk solver iterations per step.
     inertia_scale: multiplies segment masses and moments, keeping their weight (>= 1 speeds up).
     drag_rate_per_s: uniform velocity drag λ [1/s] (v ← v·e^(−λ·dt)), for quasi-static
@@ -124,10 +136,8 @@ class FootModel:
         "junction": 1.0}`` (see :func:`footenv.geometry.build_geometry`); default none.
     """
 
-    # numerical defaults, in one place (the benchmark measures their accuracy)
-    SOLVER_DEFAULTS = {"step_safety": 0.5, "iterations": 10, "contact_samples": 20}
-
-    def __init__(self, design: Design | str = "variflex", *, young_modulus_Pa: float | None = None,
+    def __init__(self, design: Design | str = "variflex", *, fidelity: str | Fidelity | None = None,
+                 young_modulus_Pa: float | None = None,
                  damping_Nms_per_rad: float | None = None, pylon: str = "clamped", gravity: bool = True,
                  ground: bool = True, ground_height_m: float = 0.0, ground_friction: float = 0.8,
                  physics_step_s: float | None = None, step_safety: float | None = None,
@@ -135,24 +145,29 @@ class FootModel:
                  inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
                  divergence_tolerance_m: float | None = None,
                  stiffness_scale: dict[str, float] | None = None,
-                 contact_samples: int | None | str = "default"):
+                 contact_samples: int | None | str = "default",
+                 reduced_joints=_PRESET, rotary_inertia_shift=_PRESET):
         self.design = load_design(design) if not isinstance(design, Design) else design
-        defaults = type(self).SOLVER_DEFAULTS
-        step_safety = defaults["step_safety"] if step_safety is None else step_safety
-        iterations = defaults["iterations"] if iterations is None else iterations
-        contact_samples = defaults["contact_samples"] if contact_samples == "default" else contact_samples
+        self.fidelity = resolve_fidelity(fidelity)
+        preset = self.fidelity
+        step_safety = preset.step_safety if step_safety is None else step_safety
+        iterations = preset.iterations if iterations is None else iterations
+        contact_samples = preset.contact_samples if contact_samples == "default" else contact_samples
         if young_modulus_Pa is not None:
             v.positive("young_modulus_Pa", young_modulus_Pa)
         if damping_Nms_per_rad is not None:
             v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad)
+        if rotary_inertia_shift is not _PRESET and rotary_inertia_shift is not None:
+            v.non_negative("rotary_inertia_shift", rotary_inertia_shift)
         self.pylon_mode = v.choice("pylon", pylon, PYLON_MODES)
         if self.design.base.kind == "wall" and pylon != "clamped":
             raise ValueError(f"pylon = {pylon!r}: design {self.design.name!r} has a wall base, "
                              "which is always 'clamped'")
         self.inertia_scale = v.positive("inertia_scale", inertia_scale)
-        self.geometry: FootGeometry = build_geometry(self.design, young_modulus_Pa=young_modulus_Pa,
-                                                     density_scale=self.inertia_scale,
-                                                     stiffness_scale=stiffness_scale)
+        self.geometry, self.chain_info = preset_geometry(
+            self.design, preset, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale,
+            density_scale=self.inertia_scale, reduced_joints=reduced_joints,
+            rotary_inertia_shift=rotary_inertia_shift)
         self.young_modulus_Pa = (self.design.material.young_modulus_Pa if young_modulus_Pa is None
                                  else float(young_modulus_Pa))
         self.damping = (self.design.material.damping_Nms_per_rad if damping_Nms_per_rad is None
@@ -174,7 +189,7 @@ class FootModel:
                                 else v.positive_int("contact_samples", contact_samples))
         self._build(ground, v.finite("ground_height_m", ground_height_m))
         self.time_s = 0.0
-        self._loads: dict[str, tuple[pymunk.Body, tuple[float, float], tuple[float, float]]] = {}
+        self._loads: dict[str, tuple] = {}   # name -> (body, local point, force, ConstantForce)
         self._pylon_force = (0.0, 0.0)
         self._target_angle = 0.0
         self._last = self._acc = self._zero_accumulators()
@@ -238,24 +253,26 @@ class FootModel:
         if self.pylon_mode == "servo":
             # A stiff, critically damped rotary spring to a kinematic reference body:
             # its signed impulse is the servo moment (pymunk reports a gear joint's
-            # impulse without sign). Its natural frequency, 0.4 / (the stability
-            # limit of the step), does not depend on the chosen step, so runs at
-            # different steps model the same servo, and stays well inside the
-            # explicit-spring limit; the angle lags by moment / stiffness
-            # (about 6e-6 rad at 16 N·m).
+            # impulse without sign). Its natural frequency is SERVO_OMEGA_RAD_S
+            # (4.6 kHz) whatever the preset, so presets and steps model the same
+            # servo, unless the physics step needs it lower (ω·dt <= 0.6, well
+            # inside the explicit-spring limit 2); the angle lags by
+            # moment / stiffness (about 6e-6 rad at 16 N·m).
             self.servo_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
             self.servo_body.position = self.base.position
             inertia = self.geometry.bodies[BASE].moment_kg_m2
-            omega = SERVO_STEP_NUMBER / self.stability.stable_step_limit_s
+            omega = min(SERVO_OMEGA_RAD_S, SERVO_STEP_NUMBER / self.physics_step_s)
             self.servo_stiffness_Nm_per_rad = inertia * omega**2
             self.servo = pymunk.DampedRotarySpring(self.servo_body, self.base, 0.0,
                                                    self.servo_stiffness_Nm_per_rad, 2.0 * inertia * omega)
             space.add(self.servo_body, self.servo)
-        self._pylon_extra_weight = (0.0, 0.0)
+        self._forces: dict[str, ConstantForce] = {}
         if (self.gravity and self.inertia_scale != 1.0 and self.design.base.kind == "pylon"
                 and self.base.body_type == pymunk.Body.DYNAMIC):
-            self._pylon_extra_weight = (0.0, -self.design.base.mass_kg * GRAVITY_M_S2
-                                        * (1.0 - 1.0 / self.inertia_scale))
+            # at the centre: no torque
+            self._forces["__pylon_weight"] = ConstantForce(
+                space, self.base, (0.0, 0.0),
+                (0.0, -self.design.base.mass_kg * GRAVITY_M_S2 * (1.0 - 1.0 / self.inertia_scale)))
         self.ground_shape = None
         if ground:
             thick = 0.05  # a thick slab: nothing tunnels through it
@@ -283,6 +300,7 @@ class FootModel:
         else:
             self._ankle_local = self.base.world_to_local(tuple(geo.segments[0].a))
             self._load_local = self._ankle_local
+        self._pylon_load = ConstantForce(space, self.base, self._load_local)
 
     # ----------------------------------------------------------- contacts
     def _read_contacts(self, on: bool) -> None:
@@ -333,6 +351,7 @@ class FootModel:
         if self.pylon_mode == "clamped" and (fx or fy):
             raise ValueError("set_pylon_force: the pylon is 'clamped'; use pylon='servo' or 'free'")
         self._pylon_force = (fx, fy)
+        self._pylon_load.set((fx, fy))
 
     def set_load(self, name: str, on: str, point_m, force_N) -> None:
         """A dead load: ``force_N`` (world x, y) at the point of body ``on`` that is at
@@ -343,16 +362,26 @@ class FootModel:
         fx, fy = v.point("force_N", force_N)
         rb = self.geometry.bodies[self.geometry.body_of(on)]
         local = (px - rb.centre_m[0], py - rb.centre_m[1])  # bodies start at angle 0
-        self._loads[name] = (body, local, (fx, fy))
+        old = self._loads.get(name)
+        if old is not None and (old[0] is not body or old[1] != local):
+            old[3].remove()
+            old = None
+        force = old[3] if old is not None else ConstantForce(self.space, body, local)
+        force.set((fx, fy))
+        self._loads[name] = (body, local, (fx, fy), force)
 
     def remove_load(self, name: str) -> None:
         """Remove the load called ``name`` (nothing happens if there is none)."""
-        self._loads.pop(name, None)
+        old = self._loads.pop(name, None)
+        if old is not None:
+            old[3].remove()
 
     def clear_loads(self) -> None:
-        self._loads.clear()
+        for name in list(self._loads):
+            self.remove_load(name)
         if self.design.base.kind == "pylon":
             self._pylon_force = (0.0, 0.0)
+            self._pylon_load.set((0.0, 0.0))
 
     def set_pylon_angle(self, angle_rad: float) -> None:
         """Prescribed pylon angle [rad] reached at the end of the next :meth:`step`
@@ -412,11 +441,7 @@ class FootModel:
         n_sub = max(1, math.ceil(duration / self.physics_step_s - 1e-9))
         dt = duration / n_sub
         self._acc = acc = self._zero_accumulators()
-        space, base = self.space, self.base
-        loads = list(self._loads.values())
-        pylon_force = self._pylon_force
-        load_local = self._load_local
-        extra_weight = self._pylon_extra_weight
+        base = self.base
         clamped_pylon = self.pylon_mode == "clamped" and self.design.base.kind == "pylon"
         servo = self.servo
         angle0 = base.angle if self.servo is None else self.servo_body.angle
@@ -429,32 +454,27 @@ class FootModel:
             self.plate_body.velocity = tuple(self._plate_normal * plate_rate)
         if servo is not None:
             self.servo_body.angular_velocity = rate
-        servo_impulse = 0.0
-        every = 1 if self.contact_samples is None else max(1, n_sub // self.contact_samples)
-        sampled = 0
-        if every > 1:
-            self._read_contacts(False)
+        gain = math.exp(self.drag_rate_per_s * dt)   # the drag scales the load springs' impulses too
+        for force in self._active_forces():
+            force.refresh(gain)
         if clamped_pylon and rate != 0.0:
             # velocities for the whole step at its mid angle; the pose is set exactly at the end
             self._drive_clamped(angle0 + 0.5 * rate * duration, rate, pose=False)
-        for i in range(n_sub):
-            if every > 1:
-                back = n_sub - 1 - i       # substeps before the end: the last one is read
-                read = back % every == 0 and back // every < self.contact_samples
-                if read != self._reading_contacts:
-                    self._read_contacts(read)
-                sampled += read
-            else:
-                sampled += 1
-            for body, local, force in loads:
-                body.apply_force_at_world_point(force, body.local_to_world(local))
-            if pylon_force[0] or pylon_force[1]:
-                base.apply_force_at_world_point(pylon_force, base.local_to_world(load_local))
-            if extra_weight[1]:
-                base.apply_force_at_world_point(extra_weight, base.position)  # at the centre: no torque
-            space.step(dt)
+        # Contact impulses (and the servo's) are read on the sampled substeps only;
+        # the others run inside Chipmunk with no Python callback.
+        servo_impulse = 0.0
+        done = 0
+        reads = self._sampled_substeps(n_sub)
+        for r in reads:
+            if r > done:
+                self._read_contacts(False)
+                self._advance(r - done, dt)
+            self._read_contacts(True)
+            self._advance(1, dt)
             if servo is not None:
                 servo_impulse += servo.impulse
+            done = r + 1
+        sampled = len(reads)
         if clamped_pylon and rate != 0.0:
             self._drive_clamped(self._target_angle, 0.0)
         self._last_rate = rate if clamped_pylon else None
@@ -473,6 +493,31 @@ class FootModel:
         self._last_dt = dt
         self._check_divergence()
         return self.sensors()
+
+    def _sampled_substeps(self, n_sub: int) -> list[int]:
+        """Indices of the substeps whose impulses are read: ``contact_samples`` of them,
+        evenly spread and ending with the last one; all of them if None."""
+        if self.contact_samples is None:
+            return list(range(n_sub))
+        every = max(1, n_sub // self.contact_samples)
+        count = min(self.contact_samples, n_sub)
+        return [n_sub - 1 - every * k for k in range(count - 1, -1, -1)]
+
+    def _advance(self, n: int, dt: float) -> None:
+        """``n`` substeps of ``dt``: the first through pymunk's ``Space.step``, the rest
+        straight into Chipmunk (the same call without pymunk's bookkeeping, which has
+        nothing to do: no shapes are added or removed and no post-step callbacks)."""
+        self.space.step(dt)
+        if n > 1:
+            cp_step, ptr = _cp_space_step, self.space._space
+            for _ in range(n - 1):
+                cp_step(ptr, dt)
+
+    def _active_forces(self):
+        yield self._pylon_load
+        yield from self._forces.values()
+        for load in self._loads.values():
+            yield load[3]
 
     def _drive_clamped(self, angle: float, rate: float, pose: bool = True) -> None:
         """Velocity (and, with ``pose``, the pose) of a kinematic pylon rotating about
@@ -521,6 +566,8 @@ class FootModel:
         self._last_rate = None
         for body in self.bodies:
             self.space.reindex_shapes_for_body(body)
+        for force in self._active_forces():
+            force.refresh()
 
 
     def _marker_distances(self) -> dict[str, float]:
@@ -591,7 +638,7 @@ class FootModel:
             pylon_angle_rad=float(angle),
             pylon_angular_rate_rad_s=float(self.base.angular_velocity if self._last_rate is None
                                            else self._last_rate),
-            pylon_moment_Nm=float(acc["servo"] / duration),
+            pylon_moment_Nm=float(acc["servo"] / contact_duration),
             ankle_m=(ankle.x, ankle.y),
             markers_m={name: self.marker(name) for name in self._markers_local},
             deflection_m=deflection,

@@ -159,3 +159,46 @@ def plot_scaling(rows, path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_preset_study(study: dict, path, presets: dict | None = None) -> Path:
+    """Accuracy against cost: each study case's replay wall time against its errors
+    (vertical GRF RMS, marker deflection RMS, lowest-three frequencies), with the
+    measured presets marked."""
+    path = _check_target(path, (".png", ".pdf", ".svg"))
+    plt = _pyplot()
+    rows = study["rows"]
+    panels = (("grf_rms_percent_bw", "vertical GRF RMS difference [% BW]"),
+              ("deflection_rms_percent", "marker deflection RMS difference [% of peak]"),
+              ("frequency_error_percent", "lowest three frequencies, largest error [%]"),
+              ("compliance_error_percent", "clamped toe/heel compliance error [%]"))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    markers = {None: "o", 0.02: "s", 0.05: "^"}
+    for ax, (key, label) in zip(axes.flat, panels):
+        for shift in sorted({r["rotary_inertia_shift"] for r in rows}, key=lambda s: -1 if s is None else s):
+            sel = [r for r in rows if r["rotary_inertia_shift"] == shift]
+            ax.scatter([r["replay_contact_s"] for r in sel], [max(r[key], 1e-4) for r in sel],
+                       marker=markers.get(shift, "x"), s=28, alpha=0.8,
+                       label="no rotary scaling" if shift is None else f"rotary scaling, {shift * 100:g} % shift")
+            for r in sel:
+                ax.annotate(f"{r['keel_joints']}+{r['heel_joints']}", (r["replay_contact_s"], max(r[key], 1e-4)),
+                            fontsize=6, xytext=(3, 2), textcoords="offset points")
+        for name, p in (presets or {}).items():
+            value = p.get(key if key != "compliance_error_percent" else "static_error_percent")
+            if value is not None:
+                ax.scatter([p["replay_contact_s"]], [max(value, 1e-4)], marker="*", s=180, edgecolor="k",
+                           facecolor="none", zorder=5)
+                ax.annotate(name, (p["replay_contact_s"], max(value, 1e-4)), fontsize=9, weight="bold",
+                            xytext=(6, -10), textcoords="offset points")
+        ax.set_xscale("log"), ax.set_yscale("log")
+        ax.set_xlabel("contact replay of the 1.23 s stance, wall time [s]")
+        ax.set_ylabel(label, fontsize=9)
+        ax.grid(alpha=0.3, which="both")
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    fig.suptitle("Fidelity presets: accuracy against the thesis chain at the reference solver, "
+                 "against cost\n(labels: keel + heel joints kept; stars: the presets as measured by the bench; "
+                 "SYNTHETIC stance)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,37 +1,56 @@
-"""The numerical defaults stay within the accuracy row of the benchmark: against
-the most accurate configuration (a quarter of the stability limit, 40 solver
-iterations, contacts read every substep), the contact replay's GRF is within 1 %
-and the marker deflections within 2 % of their peaks. A future speed change that
-trades accuracy away fails here."""
+"""The presets stay within their accuracy targets in the gait band: against the thesis
+chain at the reference solver settings (a quarter of the stability limit, 40 solver
+iterations, contacts read every substep), on the contact replay of the shipped
+stance, the vertical GRF, the marker deflections and the COP differ by at most the
+issue's targets (BENCHMARKS.md has the whole table). A later speed change that trades
+accuracy away fails here."""
 
 import pytest
 
-from footenv.bench import REFERENCE, replay_error, truncated_stance
+from footenv.accuracy import REFERENCE_FIDELITY, REFERENCE_SOLVER, replay_accuracy
+from footenv.bench import truncated_stance
+from footenv.fidelity import PRESETS
 from footenv.model import FootModel
 from footenv.protocols.replay import replay
 from footenv.stance import load_stance
 
+# preset: (vertical GRF RMS [% BW], marker deflection RMS [% of peak], COP RMS [% foot])
+TARGETS = {"standard": (0.5, 2.0, 0.5), "fast": (1.0, 5.0, 2.0)}
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return replay("contact", load_stance(), fidelity=REFERENCE_FIDELITY, solver=REFERENCE_SOLVER)
+
 
 @pytest.mark.slow
-def test_default_settings_are_within_the_accuracy_row():
-    # the whole reference stance, as in the benchmark's accuracy row
-    stance = load_stance()
-    solver = {k: REFERENCE[k] for k in ("step_safety", "iterations", "contact_samples")}
-    reference = replay("contact", stance, solver=solver)
-    default = replay("contact", stance)
-    assert default.physics_step_s > reference.physics_step_s      # they really differ
-    err = replay_error(default, reference)
-    assert err.grf_error_percent < 1.0
-    assert err.deflection_error_percent < 2.0
-    # and the error measure itself sees a coarser configuration
-    coarse = replay("contact", truncated_stance(stance, 0.3), solver={"iterations": 2, "step_safety": 0.95})
-    short_reference = replay("contact", truncated_stance(stance, 0.3), solver=solver)
-    assert replay_error(coarse, short_reference).deflection_error_percent > err.deflection_error_percent
+@pytest.mark.parametrize("fidelity", list(TARGETS))
+def test_preset_is_within_its_gait_band_targets(reference, fidelity):
+    result = replay("contact", load_stance(), fidelity=fidelity)
+    assert result.physics_step_s > 2 * reference.physics_step_s        # they really differ
+    acc = replay_accuracy(result, reference)
+    grf, deflection, cop = TARGETS[fidelity]
+    assert acc["grf_rms_percent_bw"] < grf
+    assert acc["deflection_rms_percent"] < deflection
+    assert acc["cop_rms_percent_foot"] < cop
 
 
-def test_solver_defaults_live_in_one_place():
-    model = FootModel("variflex")
-    assert model.iterations == FootModel.SOLVER_DEFAULTS["iterations"]
-    assert model.contact_samples == FootModel.SOLVER_DEFAULTS["contact_samples"]
+@pytest.mark.slow
+def test_the_error_measure_sees_a_coarse_configuration(reference):
+    # two solver iterations at 0.95 of the stability limit: the same measure must see it
+    stance = truncated_stance(load_stance(), 0.4)
+    short_reference = replay("contact", stance, fidelity=REFERENCE_FIDELITY, solver=REFERENCE_SOLVER)
+    good = replay("contact", stance, fidelity="thesis")
+    coarse = replay("contact", stance, fidelity="thesis", solver={"iterations": 2, "step_safety": 0.95})
+    assert (replay_accuracy(coarse, short_reference)["deflection_rms_percent"]
+            > 2 * replay_accuracy(good, short_reference)["deflection_rms_percent"])
+
+
+@pytest.mark.parametrize("name", list(PRESETS))
+def test_solver_settings_come_from_the_preset(name):
+    preset = PRESETS[name]
+    model = FootModel("variflex", fidelity=name)
+    assert model.iterations == preset.iterations
+    assert model.contact_samples == preset.contact_samples
     assert model.physics_step_s == pytest.approx(
-        FootModel.SOLVER_DEFAULTS["step_safety"] * model.stability.stable_step_limit_s)
+        min(preset.step_safety * model.stability.stable_step_limit_s, model.stability.damping_step_limit_s))

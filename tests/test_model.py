@@ -175,7 +175,8 @@ def test_high_damping_shortens_the_step_and_keeps_the_joints_together():
 
 def test_inertia_scaling_keeps_weights_and_statics():
     # s·m with gravity g/s: the standing foot carries the same load at the same shape
-    (m1, s1), (m4, s4) = _stand(600.0, 20, inertia_scale=1.0), _stand(600.0, 20, inertia_scale=4.0)
+    (m1, s1) = _stand(600.0, 20, inertia_scale=1.0, fidelity="thesis")
+    (m4, s4) = _stand(600.0, 20, inertia_scale=4.0, fidelity="thesis")
     assert m4.physics_step_s == pytest.approx(2 * m1.physics_step_s)
     assert m4.total_mass_kg == pytest.approx(m1.total_mass_kg)
     assert s4.grf_vertical_N == pytest.approx(s1.grf_vertical_N, rel=1e-3)

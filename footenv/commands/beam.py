@@ -5,6 +5,7 @@ from __future__ import annotations
 from ..protocols.beam import run_beam
 from ..stiffness import LAWS
 from ._io import write_json
+from ._options import add_fidelity
 
 
 def add_arguments(p) -> None:
@@ -13,11 +14,12 @@ def add_arguments(p) -> None:
     p.add_argument("--law", choices=LAWS, default="analytic",
                    help="joint stiffness law (default: analytic, the thesis law)")
     p.add_argument("--load", type=float, default=1000.0, help="tip load [N] (default 1000)")
+    add_fidelity(p)
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
 
 
 def run(args) -> int:
-    result = run_beam(args.segments, args.law, args.load, progress=True)
+    result = run_beam(args.segments, args.law, args.load, fidelity=args.fidelity, progress=True)
     if args.json:
         write_json(args.json, result.to_dict())
     print(f"cantilever L = {result.length_m} m, E = {result.young_modulus_Pa / 1e9:g} GPa, "

@@ -1,59 +1,100 @@
-"""``footenv bench``: wall times and accuracy of the defaults (see BENCHMARKS.md)."""
+"""``footenv bench``: wall times and accuracy of every fidelity preset (see BENCHMARKS.md)."""
 
 from __future__ import annotations
 
+from ..fidelity import FIDELITY_NAMES
 from ._io import write_json
 
 
 def add_arguments(p) -> None:
     p.add_argument("--quick", action="store_true",
-                   help="one repeat each and fewer environment and FMU steps (about a minute)")
+                   help="one repeat each, fewer environment and FMU steps, only the shipped stance")
+    p.add_argument("--fidelity", nargs="+", choices=FIDELITY_NAMES, default=list(FIDELITY_NAMES),
+                   metavar="PRESET",
+                   help="presets to measure: thesis standard fast (default: all; thesis is always run, "
+                        "the speed ratios need it)")
+    p.add_argument("--study", action="store_true",
+                   help="also the accuracy/cost study over chain resolutions and inertia scalings")
     p.add_argument("--scaling", action="store_true",
-                   help="also the study against the number of segments (several minutes)")
-    p.add_argument("--baseline", action="store_true",
-                   help="also run every row with the solver settings before the performance work")
+                   help="also the study against the number of segments of the thesis chain (several minutes)")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
-    p.add_argument("--plot", metavar="PNG", help="with --scaling: plot cost and accuracy against N")
+    p.add_argument("--plot", metavar="PNG", help="with --study and/or --scaling: plot them (one file each; "
+                                                 "the scaling plot gets a _scaling suffix when both are asked)")
 
 
 def run(args) -> int:
-    from ..bench import run_bench, scaling_study
+    from ..bench import preset_study, run_bench, scaling_study
     if args.plot:
         from ..plots import _check_target
         _check_target(args.plot, (".png", ".pdf", ".svg"))
-        if not args.scaling:
-            raise ValueError("--plot: needs --scaling (the plot is of the scaling study)")
-    out = run_bench(quick=args.quick, baseline=args.baseline)
+        if not (args.scaling or args.study):
+            raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
+    out = run_bench(quick=args.quick, presets=args.fidelity)
     if args.json:
-        write_json(args.json, out)          # the main table is kept even if the study fails
+        write_json(args.json, out)          # the main table is kept even if a study fails
+    if args.study:
+        out["study"] = preset_study()
+        if args.plot:
+            from ..plots import plot_preset_study
+            plot_preset_study(out["study"], args.plot, out["presets"])
     if args.scaling:
         out["scaling"] = scaling_study()
         if args.plot:
             from ..plots import plot_scaling
-            plot_scaling(out["scaling"], args.plot)
+            target = args.plot
+            if args.study:
+                stem, dot, suffix = args.plot.rpartition(".")
+                target = f"{stem}_scaling.{suffix}"
+            plot_scaling(out["scaling"], target)
     if args.json:
         write_json(args.json, out)
-    m, r = out["machine"], out["results"]
+    print_tables(out)
+    return 0
+
+
+def print_tables(out: dict) -> None:
+    m = out["machine"]
     print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, pymunk {m['pymunk']}")
-    rows = [("stance replay, contact [s]", r["replay_contact_s"], "<= 1.0"),
-            ("stance replay, prescribed-grf [s]", r["replay_prescribed_grf_s"], "<= 1.0"),
-            ("quasi-static test, slowest [s]", r["quasistatic_max_s"], "<= 0.5"),
-            ("environment [steps/s]", r["env_steps_per_s"], ">= 1000"),
-            ("FMU doStep / direct step", r["fmu_overhead_ratio"], "<= 1.2"),
-            ("marker deflection error [%]", r["deflection_error_percent"], "<= 2"),
-            ("GRF error [%]", r["grf_error_percent"], "<= 1")]
-    base = out.get("baseline", {}).get("results")
-    print(f"  {'':<36} {'now':>10} {'baseline' if base else '':>10}   target")
-    keys = ["replay_contact_s", "replay_prescribed_grf_s", "quasistatic_max_s", "env_steps_per_s",
-            "fmu_overhead_ratio", "deflection_error_percent", "grf_error_percent"]
-    for (label, value, target), key in zip(rows, keys):
-        before = f"{base[key]:>10.3f}" if base else f"{'':>10}"
-        print(f"  {label:<36} {value:>10.3f} {before}   {target}")
-    if args.scaling:
+    presets = out["presets"]
+    names = list(presets)
+    rows = [("environment [steps/s]", "env_steps_per_s", "{:.0f}"),
+            ("stance replay, contact [s]", "replay_contact_s", "{:.3f}"),
+            ("stance replay, prescribed-grf [s]", "replay_prescribed_grf_s", "{:.3f}"),
+            ("quasi-static test, slowest [s]", "quasistatic_max_s", "{:.3f}"),
+            ("FMU doStep at 10 ms [ms]", "fmu_step_s", "{:.2f}"),
+            ("physics step [µs]", "physics_step_s", "{:.1f}"),
+            ("vertical GRF RMS [% BW]", "grf_rms_percent_bw", "{:.3f}"),
+            ("marker deflection RMS [% peak]", "deflection_rms_percent", "{:.2f}"),
+            ("COP RMS [% foot]", "cop_rms_percent_foot", "{:.3f}"),
+            ("ROS radius [%]", "ros_radius_error_percent", "{:.2f}"),
+            ("lowest 3 frequencies [%]", "frequency_error_percent", "{:.2f}"),
+            ("statics [%]", "static_error_percent", "{:.2f}"),
+            ("k90/k20 [%]", "k90_k20_error_percent", "{:.2f}"),
+            ("scripted policy return", "scripted_return", "{:.2f}")]
+    print(f"  {'':<36}" + "".join(f"{n:>12}" for n in names))
+    for label, key, fmt in rows:
+        cells = []
+        for n in names:
+            value = presets[n].get(key)
+            if value is not None and key == "fmu_step_s":
+                value *= 1e3
+            if value is not None and key == "physics_step_s":
+                value *= 1e6
+            cells.append(f"{'-' if value is None else fmt.format(value):>12}")
+        print(f"  {label:<36}" + "".join(cells))
+    if "study" in out:
+        print(f"  {'case':>14} {'step [µs]':>10} {'replay [s]':>10} {'GRF %BW':>8} {'defl %':>7} "
+              f"{'COP %':>6} {'ROS %':>6} {'freq %':>7} {'compl %':>8}")
+        for r in out["study"]["rows"]:
+            ros = r["ros_radius_error_percent"]
+            print(f"  {r['name']:>14} {r['physics_step_s'] * 1e6:>10.1f} {r['replay_contact_s']:>10.3f} "
+                  f"{r['grf_rms_percent_bw']:>8.3f} {r['deflection_rms_percent']:>7.2f} "
+                  f"{r['cop_rms_percent_foot']:>6.2f} {'-' if ros is None else f'{ros:.2f}':>6} "
+                  f"{r['frequency_error_percent']:>7.2f} {r['compliance_error_percent']:>8.2f}")
+    if "scaling" in out:
         print(f"  {'N':>4} {'step [s]':>10} {'replay/sim s':>12} {'toe20 [s]':>9} "
               f"{'toe 300N [mm]':>13} {'beam analytic %':>15} {'beam Fey %':>10}")
         for row in out["scaling"]:
             print(f"  {row['segments']:>4} {row['physics_step_s']:>10.2e} {row['replay_wall_per_simulated_s']:>12.1f} "
                   f"{row['quasistatic_toe20_s']:>9.2f} {row['toe_300N_deflection_m'] * 1e3:>13.2f} "
                   f"{row['beam_error_percent_analytic']:>15.4f} {row['beam_error_percent_fey_miller']:>10.2f}")
-    return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 from ..protocols.fit import FIT_METHODS, fit_stiffness, load_curves
 from .. import validation as v
 from ._io import write_json
+from ._options import add_fidelity
 from .quasistatic import check_output
 
 
@@ -22,6 +23,7 @@ def add_arguments(p) -> None:
     p.add_argument("--young-modulus-GPa", type=float, metavar="E",
                    help="Young modulus [GPa] (default: the design's)")
     p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    add_fidelity(p)
     p.add_argument("--progress", action="store_true", help="show a progress bar")
     p.add_argument("--json", metavar="FILE", help="write the fit result as JSON")
 
@@ -42,7 +44,8 @@ def run(args) -> int:
     young = (None if args.young_modulus_GPa is None
              else v.positive("--young-modulus-GPa", args.young_modulus_GPa) * 1e9)
     result = fit_stiffness(curves, parameters=args.parameters, initial=parse_initial(args.initial),
-                           method=args.method, design=args.design, young_modulus_Pa=young,
+                           method=args.method, design=args.design, fidelity=args.fidelity,
+                           young_modulus_Pa=young,
                            max_iterations=args.max_iterations, progress=args.progress)
     if args.json:
         write_json(args.json, result.to_dict())

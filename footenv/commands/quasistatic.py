@@ -7,6 +7,7 @@ from pathlib import Path
 from ..protocols.quasistatic import BENCH_TESTS, LOADINGS, run_quasistatic
 from .. import validation as v
 from ._io import write_json
+from ._options import add_fidelity
 
 METHOD_CHOICES = ("contact", "fixed-point", "both")
 
@@ -31,6 +32,7 @@ def add_arguments(p) -> None:
     p.add_argument("--young-modulus-GPa", type=float, metavar="E",
                    help="Young modulus [GPa] (default: the design's)")
     p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    add_fidelity(p)
     p.add_argument("--progress", action="store_true", help="show progress bars")
     p.add_argument("--json", metavar="FILE", help="write the curves as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="plot force-deflection and contact position")
@@ -57,7 +59,7 @@ def run(args) -> int:
     tests = list(BENCH_TESTS) if args.test == "all" else [args.test]
     methods = ["contact", "fixed-point"] if args.method == "both" else [args.method]
     options = dict(loading=args.loading, points=args.points, friction=args.friction,
-                   gravity=args.gravity, design=args.design)
+                   gravity=args.gravity, design=args.design, fidelity=args.fidelity)
     if args.max_force is not None:
         options["max_force_N"] = args.max_force
     if args.max_travel_mm is not None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, replay
 from ._io import write_json
+from ._options import add_fidelity
 
 
 def add_arguments(p) -> None:
@@ -12,6 +13,7 @@ def add_arguments(p) -> None:
                         "(the thesis' method: GRF applied to the sole segments)")
     p.add_argument("--data", metavar="CSV", help="stance file (default: the embedded SYNTHETIC reference)")
     p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    add_fidelity(p)
     p.add_argument("--young-modulus-gpa", type=float, help="Young's modulus [GPa] (default: the design's)")
     p.add_argument("--damping", type=float, help="joint damping [N·m·s/rad] (default: the design's)")
     p.add_argument("--body-weight", type=float, default=DEFAULT_BODY_WEIGHT_N,
@@ -28,7 +30,7 @@ def run(args) -> int:
         if target:
             _check_target(target, suffixes)     # fail before the simulation, not after
     e = None if args.young_modulus_gpa is None else args.young_modulus_gpa * 1e9
-    result = replay(args.mode, args.data, design=args.design, young_modulus_Pa=e,
+    result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                     include_ap=not args.no_ap, record_poses=bool(args.gif), progress=True)
     data = result.to_dict()
@@ -43,7 +45,8 @@ def run(args) -> int:
         animate_replay(result, args.gif)
     m = result.metrics
     synthetic = "SYNTHETIC reference data" if result.synthetic_data else f"data: {result.data_source}"
-    print(f"stance replay ({result.mode}), {result.design}, E = {result.young_modulus_Pa / 1e9:g} GPa, "
+    print(f"stance replay ({result.mode}), {result.design}, fidelity {result.fidelity}, "
+          f"E = {result.young_modulus_Pa / 1e9:g} GPa, "
           f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {synthetic}")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, MODES, ros_vs_modulus
 from ._io import write_json
+from ._options import add_fidelity
 
 
 def add_arguments(p) -> None:
@@ -12,6 +13,7 @@ def add_arguments(p) -> None:
     p.add_argument("--mode", choices=MODES, default="contact", help="replay mode (default contact)")
     p.add_argument("--data", metavar="CSV", help="stance file (default: the embedded SYNTHETIC reference)")
     p.add_argument("--design", default="variflex", help="design name or file (default variflex)")
+    add_fidelity(p)
     p.add_argument("--body-weight", type=float, default=DEFAULT_BODY_WEIGHT_N, help="body weight [N]")
     p.add_argument("--json", metavar="FILE", help="write the results as JSON")
     p.add_argument("--plot", metavar="PNG", help="write the ROS points and fitted circles")
@@ -22,9 +24,10 @@ def run(args) -> int:
     if args.plot:
         _check_target(args.plot, (".png", ".pdf", ".svg"))
     points = ros_vs_modulus([e * 1e9 for e in args.young_modulus_gpa], args.mode, args.data,
-                            design=args.design, body_weight_N=args.body_weight, progress=True)
+                            design=args.design, fidelity=args.fidelity, body_weight_N=args.body_weight,
+                            progress=True)
     if args.json:
-        write_json(args.json, {"mode": args.mode, "results": [p.to_dict() for p in points]})
+        write_json(args.json, {"mode": args.mode, "fidelity": args.fidelity, "results": [p.to_dict() for p in points]})
     if args.plot:
         from ..plots import plot_ros
         from ..stance import load_stance

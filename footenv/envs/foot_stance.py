@@ -19,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..design import Design, load_design
+from ..fidelity import DEFAULT_FIDELITY, resolve as resolve_fidelity
 from ..model import FootModel, Sensors, SimulationDiverged
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, cop_in_foot_frame, foot_length_m, pylon_load_N
 from ..stance import StanceData, load_stance, validate_body_weight
@@ -26,7 +27,7 @@ from .. import validation as v
 
 # Defaults that make RL affordable; their accuracy cost is measured in the class doc.
 DEFAULT_INERTIA_SCALE = 1.0
-DEFAULT_PHYSICS_STEP_SAFETY = 0.5
+DEFAULT_PHYSICS_STEP_SAFETY = None   # the fidelity preset's
 DEFAULT_MAX_PYLON_RATE_RAD_S = 2.0
 
 # Domain-randomisation ranges used when ``domain_randomization=True``.
@@ -220,6 +221,7 @@ class FootStanceEnv(gymnasium.Env):
     | Parameter                   | Type        | Default            | Description |
     |-----------------------------|-------------|--------------------|-------------|
     | ``design``                  | str, Design | ``"variflex"``     | shipped design name, design file path or ``Design`` (needs a pylon and the four markers) |
+    | ``fidelity``                | str         | ``"standard"``     | fidelity preset (``footenv.fidelity``): ``"thesis"``, ``"standard"`` or ``"fast"`` |
     | ``young_modulus_Pa``        | float, None | None               | E [Pa]; None = the design's (variflex: 55 GPa) |
     | ``damping_Nms_per_rad``     | float, None | None               | joint damping [N·m·s/rad]; None = the design's (0.01) |
     | ``body_weight_N``           | float       | 784.8 (80 kg)      | body weight [N] scaling the stance's GRF |
@@ -227,7 +229,7 @@ class FootStanceEnv(gymnasium.Env):
     | ``include_ap_load``         | bool        | True               | apply the AP body load too (as ``replay(include_ap=...)``) |
     | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz) |
     | ``physics_step_s``          | float, None | None               | physics substep [s] for every episode; None = ``physics_step_safety`` × the stability limit 2/ω_max of each episode's model (follows a randomised E) |
-    | ``physics_step_safety``     | float       | 0.5                | fraction (< 1) of the stability limit used when ``physics_step_s`` is None |
+    | ``physics_step_safety``     | float, None | None               | fraction (< 1) of the stability limit used when ``physics_step_s`` is None; None = the preset's (0.5) |
     | ``inertia_scale``           | float       | 1.0                | segment mass and inertia multiplier (``FootModel``); speeds the physics, costs accuracy |
     | ``max_pylon_rate_rad_s``    | float       | 2.0                | pylon angular velocity at action 1 [rad/s] |
     | ``load_scale_action``       | bool        | False              | add action 1, the vertical load scale |
@@ -288,12 +290,13 @@ class FootStanceEnv(gymnasium.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
 
-    def __init__(self, *, design: Design | str = "variflex", young_modulus_Pa: float | None = None,
+    def __init__(self, *, design: Design | str = "variflex", fidelity: str = DEFAULT_FIDELITY,
+                 young_modulus_Pa: float | None = None,
                  damping_Nms_per_rad: float | None = None,
                  body_weight_N: float = DEFAULT_BODY_WEIGHT_N,
                  stance: StanceData | str | Path | None = None, include_ap_load: bool = True,
                  control_step_s: float = 0.01, physics_step_s: float | None = None,
-                 physics_step_safety: float = DEFAULT_PHYSICS_STEP_SAFETY,
+                 physics_step_safety: float | None = DEFAULT_PHYSICS_STEP_SAFETY,
                  inertia_scale: float = DEFAULT_INERTIA_SCALE,
                  max_pylon_rate_rad_s: float = DEFAULT_MAX_PYLON_RATE_RAD_S,
                  load_scale_action: bool = False, load_scale_range: tuple[float, float] = (0.5, 1.5),
@@ -330,8 +333,10 @@ class FootStanceEnv(gymnasium.Env):
         self.include_ap_load = _flag("include_ap_load", include_ap_load)
         self.control_step_s = v.positive("control_step_s", control_step_s)
         self.physics_step_s = None if physics_step_s is None else v.positive("physics_step_s", physics_step_s)
-        self.physics_step_safety = v.positive("physics_step_safety", physics_step_safety)
-        if self.physics_step_safety >= 1.0:
+        self.fidelity = resolve_fidelity(fidelity).name
+        self.physics_step_safety = (None if physics_step_safety is None
+                                    else v.positive("physics_step_safety", physics_step_safety))
+        if self.physics_step_safety is not None and self.physics_step_safety >= 1.0:
             raise ValueError(f"physics_step_safety = {physics_step_safety!r}: must be < 1 "
                              "(1 is the stability limit itself)")
         self.inertia_scale = v.positive("inertia_scale", inertia_scale)
@@ -419,7 +424,7 @@ class FootStanceEnv(gymnasium.Env):
         p = self._episode
         design = p["design"] if isinstance(p["design"], Design) else load_design(p["design"])
         _check_design(design)
-        model = FootModel(design, young_modulus_Pa=p["young_modulus_Pa"],
+        model = FootModel(design, fidelity=self.fidelity, young_modulus_Pa=p["young_modulus_Pa"],
                           damping_Nms_per_rad=p["damping_Nms_per_rad"], pylon="servo", ground=True,
                           physics_step_s=self.physics_step_s, step_safety=self.physics_step_safety,
                           inertia_scale=self.inertia_scale)

@@ -11,6 +11,7 @@ import dataclasses
 import time
 from dataclasses import dataclass, field
 
+from ..fidelity import resolve as resolve_fidelity
 from ..design import load_design
 from ..model import FootModel
 from ..stiffness import LAWS, second_moment_of_area
@@ -40,6 +41,7 @@ class BeamResult:
     length_m: float
     young_modulus_Pa: float
     theory_tip_deflection_m: float
+    fidelity: str = "standard"
     results: list[BeamCase] = field(default_factory=list)
 
     def to_dict(self) -> dict:
@@ -49,7 +51,7 @@ class BeamResult:
 
 
 def beam_tip_deflection(segments: int, law: str = "analytic", load_N: float = 1000.0,
-                        design: str = "beam", ramp_s: float = 0.1) -> BeamCase:
+                        design: str = "beam", ramp_s: float = 0.1, fidelity: str | None = None) -> BeamCase:
     """Settled tip deflection [m] (downward positive) of the beam cut in ``segments``."""
     n = v.positive_int("segments", segments)
     v.choice("law", law, LAWS)
@@ -59,10 +61,10 @@ def beam_tip_deflection(segments: int, law: str = "analytic", load_N: float = 10
     d = base.with_changes(segments={lamina: n})
     d = dataclasses.replace(d, stiffness_law=law)
     start = time.perf_counter()
-    model = FootModel(d, gravity=False, ground=False)
+    model = FootModel(d, fidelity=fidelity, gravity=False, ground=False)
     if model.physics_step_s > MAX_STEP_S:
         # few segments allow long steps, but settling to rest takes fewer steps when short
-        model = FootModel(d, gravity=False, ground=False, physics_step_s=MAX_STEP_S)
+        model = FootModel(d, fidelity=fidelity, gravity=False, ground=False, physics_step_s=MAX_STEP_S)
     tip_segment = f"sr{n}"
     tip = model.geometry.segment(tip_segment).b
     model.set_drag_rate(min(300.0, 1e-3 / model.physics_step_s))
@@ -88,7 +90,7 @@ def _beam_dimensions(design) -> tuple[float, float, float]:
 
 
 def run_beam(segments=(1, 2, 5, 10, 20), law: str = "analytic", load_N: float = 1000.0,
-             design: str = "beam", progress: bool = False) -> BeamResult:
+             design: str = "beam", fidelity: str | None = None, progress: bool = False) -> BeamResult:
     """The beam test for every segment count."""
     if not segments:
         raise ValueError("segments: give at least one segment count")
@@ -98,11 +100,11 @@ def run_beam(segments=(1, 2, 5, 10, 20), law: str = "analytic", load_N: float = 
     length, width, thickness = _beam_dimensions(d)
     e = d.material.young_modulus_Pa
     theory = v.positive("load_N", load_N) * length**3 / (3 * e * second_moment_of_area(width, thickness))
-    result = BeamResult(law, float(load_N), length, e, theory)
+    result = BeamResult(law, float(load_N), length, e, theory, resolve_fidelity(fidelity).name)
     iterator = counts
     if progress:
         from tqdm import tqdm
         iterator = tqdm(counts, desc=f"beam ({law})", unit="case")
     for n in iterator:
-        result.results.append(beam_tip_deflection(n, law, load_N, design))
+        result.results.append(beam_tip_deflection(n, law, load_N, design, fidelity=fidelity))
     return result

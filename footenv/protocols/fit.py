@@ -51,7 +51,8 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ..design import Design, load_design
-from ..geometry import build_geometry, stiffness_group_names
+from ..fidelity import preset_geometry, resolve as resolve_fidelity
+from ..geometry import stiffness_group_names
 from .quasistatic import BENCH_TESTS, QuasiStaticResult, run_quasistatic, static_fixed_point_deflection
 from .. import validation as v
 
@@ -183,17 +184,19 @@ def write_curves(path: str | Path, curves) -> Path:
 # --------------------------------------------------------------- evaluation
 def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method: str = "fixed-point",
                       design: Design | str = "variflex", young_modulus_Pa: float | None = None,
-                      contact_options: dict | None = None) -> np.ndarray:
+                      contact_options: dict | None = None, fidelity: str | None = None) -> np.ndarray:
     """The model's deflections [m] at the curve's forces, for ``stiffness_scale``."""
     v.choice("method", method, FIT_METHODS)
     if method == "fixed-point":
-        geometry = build_geometry(design, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale)
+        design = load_design(design) if not isinstance(design, Design) else design
+        geometry, _ = preset_geometry(design, resolve_fidelity(fidelity), young_modulus_Pa=young_modulus_Pa,
+                                      stiffness_scale=stiffness_scale)
         return static_fixed_point_deflection(geometry, curve.test, curve.force_N)
     forces = np.unique(curve.force_N[curve.force_N > 0.0])
     out = np.zeros(len(curve.force_N))
     if forces.size == 0:
         return out
-    result = run_quasistatic(curve.test, method="contact", forces_N=forces, design=design,
+    result = run_quasistatic(curve.test, method="contact", forces_N=forces, design=design, fidelity=fidelity,
                              young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale,
                              **(contact_options or {}))
     # the plate force is within force_tolerance of each target: interpolate on the recorded curve
@@ -206,7 +209,8 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
                   method: str = "fixed-point", design: Design | str = "variflex",
                   young_modulus_Pa: float | None = None, max_iterations: int = 400,
                   xatol: float = 1e-4, fatol: float = 1e-12, bounds: tuple[float, float] = (0.01, 100.0),
-                  contact_options: dict | None = None, progress: bool = False) -> FitResult:
+                  contact_options: dict | None = None, fidelity: str | None = None,
+                  progress: bool = False) -> FitResult:
     """Fit joint stiffness scale factors to one or several curves (Nelder–Mead).
 
     Parameters
@@ -272,7 +276,8 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
 
     def residuals(scale):
         return [model_deflections(c, scale, method=method, design=design_obj,
-                                  young_modulus_Pa=young_modulus_Pa, contact_options=contact_options)
+                                  young_modulus_Pa=young_modulus_Pa, contact_options=contact_options,
+                                  fidelity=fidelity)
                 - c.deflection_m for c in curves]
 
     def objective(x):

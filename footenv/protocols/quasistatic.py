@@ -84,7 +84,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..design import Design
+from ..design import Design, load_design
+from ..fidelity import preset_geometry, resolve as resolve_fidelity
 from ..geometry import FootGeometry, build_geometry
 from ..model import FootModel
 from ..stability import stability_estimate
@@ -117,6 +118,7 @@ LOADINGS = ("force", "displacement")
 TANGENT_FRACTIONS = (0.2, 0.9)   # tangent stiffness ratio k(90 %) / k(20 %)
 TANGENT_HALF_WIDTH = 0.1         # chord over ±10 % of the maximum force
 MAX_DRAG_RATE_PER_S = 700.0      # FootModel's limit
+DEFAULT_DRAG_RATE_PER_S = 600.0  # a damping ratio of about 0.55 for the first mode
 
 
 class QuasiStaticError(RuntimeError):
@@ -147,6 +149,7 @@ class QuasiStaticResult:
     design: str = ""
     young_modulus_Pa: float = 0.0
     damping_Nms_per_rad: float = 0.0
+    fidelity: str = "standard"
     stiffness_scale: dict = field(default_factory=dict)
     physics_step_s: float = 0.0
     drag_rate_per_s: float = 0.0
@@ -247,14 +250,16 @@ def static_fixed_point_deflection(geometry: FootGeometry, test: str | BenchTest,
 # --------------------------------------------------------------- the tests
 def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: str = "force",
                     max_force_N: float | None = None, points: int = 10, forces_N=None,
-                    design: Design | str = "variflex", young_modulus_Pa: float | None = None,
+                    design: Design | str = "variflex", fidelity: str | None = None,
+                    young_modulus_Pa: float | None = None,
                     stiffness_scale: dict[str, float] | None = None,
                     damping_Nms_per_rad: float | None = None, friction: float = 0.0,
                     gravity: bool = False, force_tolerance: float = 0.005,
                     max_travel_m: float | None = None, move_time_s: float = 0.005,
-                    drag_rate_per_s: float = 600.0, settle_time_s: float = 1.0,
+                    drag_rate_per_s: float | None = None, settle_time_s: float = 1.0,
                     rest_speed_m_s: float = 1e-4, max_corrections: int = 8,
-                    physics_step_s: float | None = None, progress: bool = False) -> QuasiStaticResult:
+                    physics_step_s: float | None = None, iterations: int | None = None,
+                    progress: bool = False) -> QuasiStaticResult:
     """Run one bench test and return its force–deflection curve.
 
     Parameters
@@ -265,7 +270,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     max_force_N: maximum force [N]; default the test's (§3.2.1).
     points: recorded equilibria after the unloaded one (equal force or travel steps).
     forces_N: explicit increasing target forces [N] instead of ``points`` equal steps.
-    design, young_modulus_Pa, stiffness_scale: the foot (see :class:`FootModel`).
+    design, fidelity, young_modulus_Pa, stiffness_scale: the foot (see :class:`FootModel`;
+        ``fidelity`` is a preset name of :mod:`footenv.fidelity`, default ``standard``).
     damping_Nms_per_rad: joint damping; default the design's (0.01 for the shipped foot).
         It does not change the equilibria, but the rest criterion assumes no slow creep:
         at b = 0.1 a toe20 point was already 0.4 % off and took 10x longer, at b = 1 the
@@ -276,12 +282,14 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     force_tolerance: accepted |F − F_target| / F_target of a recorded point (contact, force loading).
     max_travel_m: plate travel at the last point [m] (displacement loading, required).
     move_time_s: simulated time over which the plate (or load) moves to the next point.
-    drag_rate_per_s: uniform drag λ [1/s] while moving and settling (its bias is compensated).
+    drag_rate_per_s: uniform drag λ [1/s] while moving and settling (its bias is compensated);
+        default min(600, 0.0099/dt) for the physics step dt, so that λ·dt stays below 0.01.
     settle_time_s: longest simulated time allowed for the foot to come to rest at a point.
     rest_speed_m_s: the foot is at rest when no body is faster (1e-4 m/s: with the lowest
         mode near 550 rad/s, a residual vibration of about 0.2 µm).
     max_corrections: plate position corrections allowed per point before giving up.
     physics_step_s: override the stability-derived physics step.
+    iterations: pymunk solver iterations; default the fidelity preset's.
     progress: show a tqdm progress bar (it appears once the run has taken 1 s).
     """
     spec = _spec(test)
@@ -304,15 +312,15 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
         v.positive("max_travel_m", max_travel_m)
     elif max_travel_m is not None:
         raise ValueError("max_travel_m: only with loading = 'displacement'")
-    drag = v.positive("drag_rate_per_s", drag_rate_per_s)
-    if drag > MAX_DRAG_RATE_PER_S:
+    drag = None if drag_rate_per_s is None else v.positive("drag_rate_per_s", drag_rate_per_s)
+    if drag is not None and drag > MAX_DRAG_RATE_PER_S:
         raise ValueError(f"drag_rate_per_s = {drag_rate_per_s}: must be <= {MAX_DRAG_RATE_PER_S:g}")
     bench = _Bench(spec, v.positive("move_time_s", move_time_s), v.positive("settle_time_s", settle_time_s),
                    v.positive("rest_speed_m_s", rest_speed_m_s), tol,
                    v.positive_int("max_corrections", max_corrections))
     start = time.perf_counter()
     bench.build(design, young_modulus_Pa, damping_Nms_per_rad, stiffness_scale, bool(gravity),
-                physics_step_s, drag)
+                physics_step_s, drag, resolve_fidelity(fidelity), iterations)
     model = bench.model
     fmax = float(targets[-1]) if loading == "force" else 0.0   # displacement: the largest force reached
     result = QuasiStaticResult(spec.name, spec.tilt_deg, math.degrees(spec.pylon_angle_rad), spec.touch,
@@ -321,7 +329,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                                damping_Nms_per_rad=model.damping,
                                stiffness_scale={g: float((stiffness_scale or {}).get(g, 1.0))
                                                 for g in bench.intended.stiffness_groups},
-                               physics_step_s=model.physics_step_s, drag_rate_per_s=drag)
+                               physics_step_s=model.physics_step_s, drag_rate_per_s=bench.drag,
+                               fidelity=model.fidelity.name)
     steps = range(len(targets))
     if progress:
         from tqdm import tqdm
@@ -398,28 +407,35 @@ class _Bench:
         self.tolerance = tolerance
         self.max_corrections = max_corrections
 
-    def build(self, design, young_modulus_Pa, damping, stiffness_scale, gravity, physics_step_s, drag):
+    def build(self, design, young_modulus_Pa, damping, stiffness_scale, gravity, physics_step_s, drag,
+              fidelity, iterations=None):
         """The model whose rest state under the drag is the intended foot's equilibrium.
 
         The physics step is the intended foot's (or ``physics_step_s``); every joint
         stiffness is multiplied by e^(λ·dt) on top of ``stiffness_scale``.
         """
-        intended = build_geometry(design, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale)
+        design = design if isinstance(design, Design) else load_design(design)
+        intended, _ = preset_geometry(design, fidelity, young_modulus_Pa=young_modulus_Pa,
+                                      stiffness_scale=stiffness_scale)
         if intended.design.base.kind != "pylon":
             raise ValueError(f"design {intended.design.name!r}: the bench tests need a pylon base")
         b = intended.design.material.damping_Nms_per_rad if damping is None else damping
-        dt = (stability_estimate(intended, safety=FootModel.SOLVER_DEFAULTS["step_safety"],
+        dt = (stability_estimate(intended, safety=fidelity.step_safety,
                                  damping_Nms_per_rad=b).default_step_s
               if physics_step_s is None else v.positive("physics_step_s", physics_step_s))
+        if drag is None:
+            drag = min(DEFAULT_DRAG_RATE_PER_S, 0.0099 / dt)
+        self.drag = drag
         bias = drag * dt
         if bias > 0.01:
             raise ValueError(f"drag_rate_per_s = {drag}: λ·dt = {bias:.3g} with the physics step {dt:.3g} s; "
                              "must be <= 0.01")
         factor = math.exp(bias)
         scale = {g: (stiffness_scale or {}).get(g, 1.0) * factor for g in intended.stiffness_groups}
-        model = FootModel(intended.design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping,
+        model = FootModel(intended.design, fidelity=fidelity, young_modulus_Pa=young_modulus_Pa,
+                          damping_Nms_per_rad=damping,
                           pylon="clamped", gravity=gravity, ground=False, physics_step_s=dt,
-                          stiffness_scale=scale, drag_rate_per_s=drag)
+                          stiffness_scale=scale, drag_rate_per_s=drag, iterations=iterations)
         model.place(self.spec.pylon_angle_rad, 0.0)
         self.model, self.intended = model, intended
         if gravity:

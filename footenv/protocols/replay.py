@@ -72,6 +72,7 @@ class ReplayResult:
     data_source: str
     control_step_s: float
     physics_step_s: float
+    fidelity: str = "standard"
     time_s: list = field(default_factory=list)
     pylon_angle_rad: list = field(default_factory=list)
     applied_vertical_N: list = field(default_factory=list)
@@ -163,7 +164,7 @@ def sole_schedule(model: FootModel, stance: StanceData, times_s: np.ndarray) -> 
 
 
 def replay(mode: str = "contact", stance: StanceData | str | None = None, *, design="variflex",
-           young_modulus_Pa: float | None = None, damping_Nms_per_rad: float | None = None,
+           fidelity: str | None = None, young_modulus_Pa: float | None = None, damping_Nms_per_rad: float | None = None,
            body_weight_N: float = DEFAULT_BODY_WEIGHT_N, include_ap: bool = True,
            control_step_s: float = 0.01, physics_step_s: float | None = None,
            inertia_scale: float = 1.0, record_poses: bool = False,
@@ -182,7 +183,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     bw = validate_body_weight(body_weight_N)
     dt_c = v.positive("control_step_s", control_step_s)
     start = time.perf_counter()
-    model = FootModel(design, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping_Nms_per_rad,
+    model = FootModel(design, fidelity=fidelity, young_modulus_Pa=young_modulus_Pa,
+                      damping_Nms_per_rad=damping_Nms_per_rad,
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
                       physics_step_s=physics_step_s, inertia_scale=inertia_scale, **solver)
     n_steps = max(1, int(round(data.duration_s / dt_c)))
@@ -190,7 +192,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     heel_x, toe_x = foot_length_m(model)
     model.place(float(data.pylon_angle_rad[0]))
     result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
-                          data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s)
+                          data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
+                          model.fidelity.name)
     weights = sole_schedule(model, data, times) if mode == "prescribed-grf" else None
     sole = model.geometry.sole
     iterator = range(1, n_steps + 1)
