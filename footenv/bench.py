@@ -94,7 +94,8 @@ def truncated_stance(stance, duration_s: float):
 
 
 def bench_quasistatic(repeats: int, fidelity: str | None = None) -> dict:
-    """Wall time of each bench test (contact method); also returns the last run's curves."""
+    """Wall time of each bench test with the contact method (median of ``repeats``);
+    also returns the last run's curves."""
     from .protocols.quasistatic import BENCH_TESTS, run_quasistatic
     per_test, curves = {}, {}
     for name in BENCH_TESTS:
@@ -156,7 +157,7 @@ def bench_fmu(steps: int, repeats: int, fidelity: str | None = None) -> dict:
     import tempfile
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
-    from fmu.build import build_fmu
+    from footenv.fmu.build import build_fmu
     from .model import FootModel
     from .protocols.replay import pylon_load_N, DEFAULT_BODY_WEIGHT_N
     from .stance import load_stance

@@ -14,7 +14,9 @@ Modelling choices
 * Contact shapes are capsules (pymunk segments) on the lamina mid-lines with a
   radius of half the local thickness, so the sole surface is where the lamina
   surface is. Laminas collide with the ground, with the plate of the bench
-  tests and (``lamina_contact``) with each other, never within one lamina.
+  tests and (``lamina_contact``, off by default) with each other, never within
+  one lamina. Collision slop and bias are set in metres and seconds, keel–heel
+  friction is the design's ``lamina_friction`` (:mod:`footenv.contact`).
 * The pylon (the design's base) is ``"clamped"`` (kinematic: pose prescribed,
   rotating about the ankle point by :meth:`set_pylon_angle`), ``"servo"``
   (dynamic in translation; its angle is held to the prescribed one by a stiff,
@@ -37,6 +39,7 @@ the shank, as at heel strike.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -46,6 +49,7 @@ from pymunk._chipmunk_cffi import lib as _chipmunk
 
 _cp_space_step = _chipmunk.cpSpaceStep
 
+from .contact import COLLISION_SLOP_M, collision_bias
 from .design import Design, load_design
 from .fidelity import _PRESET, Fidelity, preset_geometry, resolve as resolve_fidelity
 from .geometry import BASE, FootGeometry
@@ -132,6 +136,8 @@ class FootModel:
         (GRF, COP, plate force); None reads every substep. Reading a contact costs
         a Python callback, which dominates the cost of a substep; the benchmark
         measures the accuracy of the default against reading every substep.
+    lamina_contact: keel-heel contact on or off; default the design's ``lamina_contact``
+        (off for the shipped foot, as the thesis' Single model; :mod:`footenv.contact`).
     stiffness_scale: joint stiffness factors by group, e.g. ``{"keel": 1.0, "heel": 1.0,
         "junction": 1.0}`` (see :func:`footenv.geometry.build_geometry`); default none.
     """
@@ -145,9 +151,13 @@ class FootModel:
                  inertia_scale: float = 1.0, drag_rate_per_s: float = 0.0,
                  divergence_tolerance_m: float | None = None,
                  stiffness_scale: dict[str, float] | None = None,
-                 contact_samples: int | None | str = "default",
+                 contact_samples: int | None | str = "default", lamina_contact: bool | None = None,
                  reduced_joints=_PRESET, rotary_inertia_shift=_PRESET):
         self.design = load_design(design) if not isinstance(design, Design) else design
+        if lamina_contact is not None:
+            if not isinstance(lamina_contact, bool):
+                raise ValueError(f"lamina_contact = {lamina_contact!r}: expected True, False or None")
+            self.design = dataclasses.replace(self.design, lamina_contact=lamina_contact)
         self.fidelity = resolve_fidelity(fidelity)
         preset = self.fidelity
         step_safety = preset.step_safety if step_safety is None else step_safety
@@ -205,6 +215,8 @@ class FootModel:
         # not scaled, gets the rest of its weight as a force in step()
         space.gravity = (0.0, -GRAVITY_M_S2 / self.inertia_scale if self.gravity else 0.0)
         space.damping = math.exp(-self.drag_rate_per_s)
+        space.collision_slop = COLLISION_SLOP_M       # metres (footenv.contact)
+        space.collision_bias = collision_bias()
         self.space = space
         geo = self.geometry
         self.bodies: list[pymunk.Body] = []
@@ -288,6 +300,7 @@ class FootModel:
         self._contact_handlers = [(_GROUND, _FOOT, self._on_ground), (_PLATE, _FOOT, self._on_plate)]
         if self.design.lamina_contact:
             self._contact_handlers.append((_FOOT, _FOOT, self._on_lamina))
+            space.on_collision(_FOOT, _FOOT, pre_solve=self._lamina_friction)
         self._reading_contacts = False
         self._read_contacts(True)
         self._markers_local = {}
@@ -340,6 +353,10 @@ class FootModel:
             # tangent coordinate t = (-n_y, n_x)·point, weighted by the normal impulse
             acc[2] += (-n[1] * x + n[0] * y) * (j.x * n[0] + j.y * n[1])
 
+    def _lamina_friction(self, arbiter, space, data):
+        # pymunk multiplies the shapes' frictions (ground_friction² here): set the design's
+        arbiter.friction = self.design.lamina_friction
+
     def _on_lamina(self, arbiter, space, data):
         self._acc["lamina"] += 1
 
@@ -377,6 +394,7 @@ class FootModel:
             old[3].remove()
 
     def clear_loads(self) -> None:
+        """Remove every applied load (segment loads and the pylon force)."""
         for name in list(self._loads):
             self.remove_load(name)
         if self.design.base.kind == "pylon":
@@ -609,6 +627,7 @@ class FootModel:
         return float(0.5 * np.sum(self._k * q * q))
 
     def sensors(self) -> Sensors:
+        """Sensor readings averaged over the last step (SI units; see :class:`Sensors`)."""
         acc, duration = self._last, max(self._last["dt"], 1e-300)
         contact_duration = max(acc["contact_dt"], 1e-300)
         g = acc["ground"]
@@ -692,7 +711,17 @@ class FootModel:
         return GRAVITY_M_S2 if self.gravity else 0.0
 
     def kinetic_energy(self) -> float:
-        return float(sum(b.kinetic_energy for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC))
+        """Kinetic energy of the dynamic bodies [J]: the sum of ½·m·v² + ½·I·ω² over
+        the bodies as simulated (with ``inertia_scale``, the scaled masses and moments).
+
+        pymunk's ``Body.kinetic_energy`` is m·v² + I·ω² (no halves), so it is not used.
+        """
+        total = 0.0
+        for b in self.bodies:
+            if b.body_type == pymunk.Body.DYNAMIC:
+                vx, vy = b.velocity
+                total += 0.5 * b.mass * (vx * vx + vy * vy) + 0.5 * b.moment * b.angular_velocity**2
+        return float(total)
 
     def set_drag_rate(self, drag_rate_per_s: float) -> None:
         """Change the uniform velocity drag λ [1/s] (see the class doc)."""

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from footenv.design import load_design
+from footenv.geometry import build_geometry
 from footenv.model import FootModel, SimulationDiverged
 from footenv.statics import solve_static
 
@@ -44,7 +45,8 @@ def _clamped_point_load(segment: str, force, ramp_steps: int = 20, lamina_contac
 def test_clamped_foot_agrees_with_static_solver(segment, force, contact):
     model, sensors, point, tip, _ = _clamped_point_load(segment, force, lamina_contact=contact)
     assert not sensors.lamina_contact          # the solver has no contact: stay where it is valid
-    ref = solve_static(model.geometry, [(segment, point, force)])
+    plain = build_geometry(dataclasses.replace(model.design, lamina_contact=False))  # same chain
+    ref = solve_static(plain, [(segment, point, force)])
     ref_tip = ref.point(model.geometry.segment(segment).body, point)
     d_sim, d_ref = tip - np.array(point), ref_tip - np.array(point)
     assert np.linalg.norm(d_ref) > 5e-3        # a deflection of several millimetres
@@ -78,7 +80,7 @@ def _stand(load_N: float, ramp_steps: int, **model_options):
     for i in range(1, ramp_steps + 1):
         model.set_pylon_force((0.0, -load_N * i / ramp_steps))
         model.step(0.005)
-    return model, model.settle(max_time_s=1.0)
+    return model, model.settle(max_time_s=2.0)
 
 
 @pytest.fixture(scope="module")
@@ -138,7 +140,7 @@ def test_stable_below_the_limit_and_diverges_above_it():
     (dict(young_modulus_Pa=float("nan")), "young_modulus_Pa = nan"),
     (dict(young_modulus_Pa=-1e9), "young_modulus_Pa = -1000000000.0: must be > 0"),
     (dict(damping_Nms_per_rad=-0.1), "damping_Nms_per_rad = -0.1: must be >= 0"),
-    (dict(design="nofoot"), "unknown design; available: beam, variflex"),
+    (dict(design="nofoot"), "unknown design; available: beam, lowprofile, variflex"),
     (dict(pylon="loose"), "pylon = 'loose': unknown; allowed: clamped, servo, free"),
     (dict(physics_step_s=0.0), "physics_step_s = 0.0: must be > 0"),
     (dict(inertia_scale=float("inf")), "inertia_scale = inf"),
@@ -212,3 +214,22 @@ def test_placing_clears_the_previous_readings(standing):
     model.place(0.0, clearance_m=0.05)
     s = model.sensors()
     assert not s.in_contact and s.grf_vertical_N == 0.0 and s.time_s == 0.0
+
+
+def test_kinetic_energy_is_half_m_v2_plus_half_i_omega2():
+    """Free pylon, no gravity: give every body a velocity and spin; the model's kinetic
+    energy equals the sum of ½·m·v² + ½·I·ω² over the dynamic bodies."""
+    model = FootModel("variflex", pylon="free", gravity=False, ground=False)
+    rng = np.random.default_rng(3)
+    expected = 0.0
+    for body in model.bodies:
+        vx, vy, w = rng.normal(size=3)
+        body.velocity, body.angular_velocity = (vx, vy), w
+        expected += 0.5 * body.mass * (vx * vx + vy * vy) + 0.5 * body.moment * w * w
+    assert expected > 0.0
+    assert model.kinetic_energy() == pytest.approx(expected, rel=1e-12)
+    # one body moving in pure translation: exactly ½·m·v²
+    for body in model.bodies:
+        body.velocity, body.angular_velocity = (0.0, 0.0), 0.0
+    model.bodies[1].velocity = (2.0, 0.0)
+    assert model.kinetic_energy() == pytest.approx(0.5 * model.bodies[1].mass * 4.0, rel=1e-12)

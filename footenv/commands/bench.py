@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..fidelity import FIDELITY_NAMES
 from ._io import write_json
+from ._options import add_progress, add_shared, show_progress
 
 
 def add_arguments(p) -> None:
@@ -17,9 +18,10 @@ def add_arguments(p) -> None:
                    help="also the accuracy/cost study over chain resolutions and inertia scalings")
     p.add_argument("--scaling", action="store_true",
                    help="also the study against the number of segments of the thesis chain (several minutes)")
-    p.add_argument("--json", metavar="FILE", help="write the results as JSON")
-    p.add_argument("--plot", metavar="PNG", help="with --study and/or --scaling: plot them (one file each; "
-                                                 "the scaling plot gets a _scaling suffix when both are asked)")
+    add_shared(p, "json")
+    add_shared(p, "plot", help="with --study and/or --scaling: plot them (.png, .pdf or .svg; one file each, "
+                               "the scaling plot gets a _scaling suffix when both are asked)")
+    add_progress(p)
 
 
 def run(args) -> int:
@@ -29,16 +31,16 @@ def run(args) -> int:
         _check_target(args.plot, (".png", ".pdf", ".svg"))
         if not (args.scaling or args.study):
             raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
-    out = run_bench(quick=args.quick, presets=args.fidelity)
+    out = run_bench(quick=args.quick, presets=args.fidelity, progress=show_progress(args))
     if args.json:
         write_json(args.json, out)          # the main table is kept even if a study fails
     if args.study:
-        out["study"] = preset_study()
+        out["study"] = preset_study(progress=show_progress(args))
         if args.plot:
             from ..plots import plot_preset_study
             plot_preset_study(out["study"], args.plot, out["presets"])
     if args.scaling:
-        out["scaling"] = scaling_study()
+        out["scaling"] = scaling_study(progress=show_progress(args))
         if args.plot:
             from ..plots import plot_scaling
             target = args.plot

@@ -37,9 +37,12 @@ Methods
     No plate: a dead load along the load axis at the lowest point of the
     undeformed, tilted foot, fixed to that material point (``set_load``).
 
-Both run in pymunk with the design's lamina contact. :func:`static_fixed_point_deflection`
-evaluates the fixed-point method with the static reference solver instead
-(exact for the clamped chain, but without any contact, lamina contact included).
+Both run in pymunk with the design's keel–heel contact setting (``lamina_contact``,
+off for the shipped foot as in the thesis' Single model; ``lamina_contact=True``
+switches it on). :func:`static_fixed_point_deflection` evaluates the fixed-point
+method with the static reference solver instead: the same physics when lamina
+contact is off (the pymunk curve matches it to about 1e-5), and it refuses a
+foot with lamina contact on, which it cannot model.
 
 Loading
 -------
@@ -78,6 +81,7 @@ relative to the ankle, i.e. the horizontal lever arm of the load about the ankle
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -151,6 +155,7 @@ class QuasiStaticResult:
     damping_Nms_per_rad: float = 0.0
     fidelity: str = "standard"
     stiffness_scale: dict = field(default_factory=dict)
+    lamina_contact: bool = False
     physics_step_s: float = 0.0
     drag_rate_per_s: float = 0.0
     simulated_time_s: float = 0.0
@@ -192,6 +197,17 @@ def tangent_stiffness(force_N, deflection_m, at_force_N: float, half_width_N: fl
     if span <= 0.0:
         raise ValueError(f"deflection_m: does not increase between {lo:.6g} N and {hi:.6g} N")
     return float((hi - lo) / span)
+
+
+def with_lamina_contact(design: Design | str, lamina_contact: bool | None) -> Design:
+    """The design (loaded if a name or path), with its keel-heel contact switched
+    on or off if ``lamina_contact`` is not None."""
+    design = load_design(design)
+    if lamina_contact is None:
+        return design
+    if not isinstance(lamina_contact, bool):
+        raise ValueError(f"lamina_contact = {lamina_contact!r}: expected True, False or None")
+    return dataclasses.replace(design, lamina_contact=lamina_contact)
 
 
 # ------------------------------------------------------------- geometry only
@@ -258,7 +274,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     max_travel_m: float | None = None, move_time_s: float = 0.005,
                     drag_rate_per_s: float | None = None, settle_time_s: float = 1.0,
                     rest_speed_m_s: float = 1e-4, max_corrections: int = 8,
-                    physics_step_s: float | None = None, iterations: int | None = None,
+                    physics_step_s: float | None = None, lamina_contact: bool | None = None,
+                    iterations: int | None = None,
                     progress: bool = False) -> QuasiStaticResult:
     """Run one bench test and return its force–deflection curve.
 
@@ -289,10 +306,12 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
         mode near 550 rad/s, a residual vibration of about 0.2 µm).
     max_corrections: plate position corrections allowed per point before giving up.
     physics_step_s: override the stability-derived physics step.
+    lamina_contact: keel-heel contact on or off; default the design's (off for the shipped foot).
     iterations: pymunk solver iterations; default the fidelity preset's.
     progress: show a tqdm progress bar (it appears once the run has taken 1 s).
     """
     spec = _spec(test)
+    design = with_lamina_contact(design, lamina_contact)
     v.choice("method", method, METHODS)
     v.choice("loading", loading, LOADINGS)
     if loading == "displacement" and method != "contact":
@@ -330,7 +349,7 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                                stiffness_scale={g: float((stiffness_scale or {}).get(g, 1.0))
                                                 for g in bench.intended.stiffness_groups},
                                physics_step_s=model.physics_step_s, drag_rate_per_s=bench.drag,
-                               fidelity=model.fidelity.name)
+                               lamina_contact=model.design.lamina_contact, fidelity=model.fidelity.name)
     steps = range(len(targets))
     if progress:
         from tqdm import tqdm
@@ -438,6 +457,8 @@ class _Bench:
                           stiffness_scale=scale, drag_rate_per_s=drag, iterations=iterations)
         model.place(self.spec.pylon_angle_rad, 0.0)
         self.model, self.intended = model, intended
+        self.young_modulus_Pa, self.stiffness_scale = young_modulus_Pa, stiffness_scale
+        self.fidelity = fidelity
         if gravity:
             self.rest("settling under the foot's weight")
         self.ankle_x = model.sensors().ankle_m[0]
@@ -447,7 +468,13 @@ class _Bench:
         self.local = (self.point[0] - centre[0], self.point[1] - centre[1])   # bodies start at angle 0
 
     def static_deflection(self, force_N: float) -> float:
-        return float(static_fixed_point_deflection(self.intended, self.spec, [force_N])[0])
+        """Fixed-point deflection by the static solver (a first guess: without lamina contact)."""
+        plain = self.intended
+        if plain.design.lamina_contact:
+            plain, _ = preset_geometry(dataclasses.replace(plain.design, lamina_contact=False), self.fidelity,
+                                       young_modulus_Pa=self.young_modulus_Pa,
+                                       stiffness_scale=self.stiffness_scale)
+        return float(static_fixed_point_deflection(plain, self.spec, [force_N])[0])
 
     def rest(self, where: str):
         """Step at the constant (compensated) drag until the foot is at rest."""
