@@ -5,7 +5,9 @@ Every figure compares a preset with ``thesis`` at :data:`REFERENCE_SOLVER`
 impulses read on every substep): the most accurate configuration the model
 offers. The metrics are those of the gait band, not the largest sample:
 
-dynamics (contact replay, loaded samples: applied load above 20 % BW)
+dynamics (contact replay, loaded samples: applied load above 20 % BW; GRF and
+    deflections low-passed to the gait band, below 20 Hz, 4th-order Butterworth,
+    zero phase, on the 100 Hz samples; the unfiltered figures are kept as ``*_raw``)
     ``grf_rms_percent_bw`` (vertical) and ``grf_ap_rms_percent_bw``: RMS
     difference / body weight; ``cop_rms_percent_foot``: RMS difference of the
     COP in the foot frame / foot length; ``deflection_rms_percent``: per
@@ -44,25 +46,48 @@ def _rms(x: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(x)))) if len(x) else 0.0
 
 
+GAIT_BAND_HZ = 20.0   # upper edge of the gait band (force-plate data are low-passed at 15–20 Hz)
+
+
+def gait_band(signal, sample_step_s: float) -> np.ndarray:
+    """``signal`` low-passed to the gait band: 4th-order Butterworth at GAIT_BAND_HZ, zero phase."""
+    from scipy.signal import butter, filtfilt
+    x = np.asarray(signal, dtype=float)
+    nyquist = 0.5 / sample_step_s
+    if GAIT_BAND_HZ >= nyquist or len(x) < 16:
+        return x
+    b, a = butter(4, GAIT_BAND_HZ / nyquist)
+    return filtfilt(b, a, x)
+
+
 def replay_accuracy(result, reference) -> dict:
-    """Gait-band differences of a contact replay against the reference replay (module doc)."""
+    """Gait-band differences of a contact replay against the reference replay (module doc).
+
+    Both signals are low-passed to the gait band (:func:`gait_band`) before the
+    difference is taken; the unfiltered RMS differences are kept as ``*_raw``.
+    """
     applied = -np.array(reference.applied_vertical_N)
     loaded = applied > 0.2 * reference.body_weight_N
     bw = reference.body_weight_N
+    h = reference.control_step_s
     out = {}
     for key, name in (("grf_rms_percent_bw", "grf_vertical_N"), ("grf_ap_rms_percent_bw", "grf_horizontal_N")):
-        d = np.array(getattr(result, name)) - np.array(getattr(reference, name))
-        out[key] = 100.0 * _rms(d[loaded]) / bw
+        x, x0 = np.array(getattr(result, name)), np.array(getattr(reference, name))
+        out[key] = 100.0 * _rms((gait_band(x, h) - gait_band(x0, h))[loaded]) / bw
+        out[key.replace("_percent", "_raw_percent")] = 100.0 * _rms((x - x0)[loaded]) / bw
     c = np.array([np.nan if x is None else x for x in result.cop_foot_m])
     c0 = np.array([np.nan if x is None else x for x in reference.cop_foot_m])
     both = loaded & np.isfinite(c) & np.isfinite(c0)
     length = reference.metrics["foot_toe_x_m"] - reference.metrics["foot_heel_x_m"]
-    out["cop_rms_percent_foot"] = 100.0 * _rms((c - c0)[both]) / length
-    by_marker = {}
+    out["cop_rms_percent_foot"] = 100.0 * _rms((c - c0)[both]) / length   # the COP is already smooth
+    by_marker, raw = {}, {}
     for key in ("back", "mid", "front"):
         d, d0 = np.array(result.deflection_m[key]), np.array(reference.deflection_m[key])
-        by_marker[key] = 100.0 * _rms(d - d0) / float(np.max(np.abs(d0)))
+        peak = float(np.max(np.abs(d0)))
+        by_marker[key] = 100.0 * _rms(gait_band(d, h) - gait_band(d0, h)) / peak
+        raw[key] = 100.0 * _rms(d - d0) / peak
     out["deflection_rms_percent"] = max(by_marker.values())
+    out["deflection_rms_raw_percent"] = max(raw.values())
     out["deflection_rms_percent_by_marker"] = by_marker
     r, r0 = result.ros.get("radius_m"), reference.ros.get("radius_m")
     out["ros_radius_m"] = r

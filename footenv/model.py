@@ -483,6 +483,13 @@ class FootModel:
         servo_impulse = 0.0
         done = 0
         reads = self._sampled_substeps(n_sub)
+        self._read_contacts(reads[0] == 0)
+        self.space.step(dt)    # pymunk's own step once: its checks and bookkeeping
+        if reads[0] == 0:
+            if servo is not None:
+                servo_impulse += servo.impulse
+            reads = reads[1:]
+        done = 1
         for r in reads:
             if r > done:
                 self._read_contacts(False)
@@ -522,14 +529,12 @@ class FootModel:
         return [n_sub - 1 - every * k for k in range(count - 1, -1, -1)]
 
     def _advance(self, n: int, dt: float) -> None:
-        """``n`` substeps of ``dt``: the first through pymunk's ``Space.step``, the rest
-        straight into Chipmunk (the same call without pymunk's bookkeeping, which has
-        nothing to do: no shapes are added or removed and no post-step callbacks)."""
-        self.space.step(dt)
-        if n > 1:
-            cp_step, ptr = _cp_space_step, self.space._space
-            for _ in range(n - 1):
-                cp_step(ptr, dt)
+        """``n`` substeps of ``dt`` straight into Chipmunk: pymunk's ``Space.step`` without its
+        bookkeeping, which has nothing to do here (no shapes added or removed inside a
+        step, no post-step callbacks); :meth:`step` runs one pymunk step first."""
+        cp_step, ptr = _cp_space_step, self.space._space
+        for _ in range(n):
+            cp_step(ptr, dt)
 
     def _active_forces(self):
         yield self._pylon_load

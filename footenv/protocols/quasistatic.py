@@ -123,6 +123,7 @@ TANGENT_FRACTIONS = (0.2, 0.9)   # tangent stiffness ratio k(90 %) / k(20 %)
 TANGENT_HALF_WIDTH = 0.1         # chord over ±10 % of the maximum force
 MAX_DRAG_RATE_PER_S = 700.0      # FootModel's limit
 DEFAULT_DRAG_RATE_PER_S = 600.0  # a damping ratio of about 0.55 for the first mode
+MAX_DRAG_BIAS = 0.01             # largest λ·dt
 
 
 class QuasiStaticError(RuntimeError):
@@ -446,9 +447,9 @@ class _Bench:
             drag = min(DEFAULT_DRAG_RATE_PER_S, 0.0099 / dt)
         self.drag = drag
         bias = drag * dt
-        if bias > 0.01:
+        if bias > MAX_DRAG_BIAS:
             raise ValueError(f"drag_rate_per_s = {drag}: λ·dt = {bias:.3g} with the physics step {dt:.3g} s; "
-                             "must be <= 0.01")
+                             f"must be <= {MAX_DRAG_BIAS:g}")
         factor = math.exp(bias)
         scale = {g: (stiffness_scale or {}).get(g, 1.0) * factor for g in intended.stiffness_groups}
         model = FootModel(intended.design, fidelity=fidelity, young_modulus_Pa=young_modulus_Pa,
