@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ..fidelity import FIDELITY_NAMES
-from ._io import write_json
+from ..outputs import FIGURE_SUFFIXES, Outputs
 from ._options import add_progress, add_shared, show_progress
 
 
@@ -26,30 +26,28 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from ..bench import preset_study, run_bench, scaling_study
-    if args.plot:
-        from ..plots import _check_target
-        _check_target(args.plot, (".png", ".pdf", ".svg"))
-        if not (args.scaling or args.study):
-            raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
+    out_files = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)})
+    if args.plot and not (args.scaling or args.study):
+        raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
     out = run_bench(quick=args.quick, presets=args.fidelity, progress=show_progress(args))
-    if args.json:
-        write_json(args.json, out)          # the main table is kept even if a study fails
+    out_files.write_json("--json", out)          # the main table is kept even if a study fails
     if args.study:
         out["study"] = preset_study(progress=show_progress(args))
         if args.plot:
             from ..plots import plot_preset_study
-            plot_preset_study(out["study"], args.plot, out["presets"])
+            with out_files.target("--plot") as tmp:
+                plot_preset_study(out["study"], tmp, out["presets"])
     if args.scaling:
         out["scaling"] = scaling_study(progress=show_progress(args))
         if args.plot:
             from ..plots import plot_scaling
-            target = args.plot
-            if args.study:
-                stem, dot, suffix = args.plot.rpartition(".")
-                target = f"{stem}_scaling.{suffix}"
-            plot_scaling(out["scaling"], target)
-    if args.json:
-        write_json(args.json, out)
+            if args.study:    # the study has the --plot file; the scaling plot goes beside it
+                stem, _, suffix = args.plot.rpartition(".")
+                plot_scaling(out["scaling"], f"{stem}_scaling.{suffix}")
+            else:
+                with out_files.target("--plot") as tmp:
+                    plot_scaling(out["scaling"], tmp)
+    out_files.write_json("--json", out)
     print_tables(out)
     return 0
 
