@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from ._options import add_progress, show_progress
-from .quasistatic import check_output
+from ..outputs import check_output
 
 
 def add_arguments(p) -> None:

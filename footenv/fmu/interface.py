@@ -9,12 +9,12 @@ pylon angle and on the parameters.
 
 from __future__ import annotations
 
-import inspect
 import uuid
 from dataclasses import dataclass
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import footenv
+from footenv.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
 from footenv.design import load_design
 from footenv.model import FootModel
 
@@ -55,19 +55,14 @@ class Variable:
         return "discrete" if self.type == "Boolean" else "continuous"
 
 
-def fidelity_choices() -> tuple[str, ...] | None:
-    """The fidelity presets FootModel takes (its ``fidelity`` keyword), or None when it has none."""
-    if "fidelity" not in inspect.signature(FootModel).parameters:
-        return None
-    try:
-        from footenv import fidelity
-    except ImportError:
-        return ("standard",)
-    for name in ("PRESETS", "FIDELITY_PRESETS", "FIDELITIES"):
-        presets = getattr(fidelity, name, None)
-        if presets:
-            return tuple(presets)
-    return ("standard",)
+def fidelity_choices() -> tuple[str, ...]:
+    """The fidelity presets of :mod:`footenv.fidelity`, in their order."""
+    return FIDELITY_NAMES
+
+
+def default_fidelity() -> str:
+    """The model's default preset (``standard``)."""
+    return DEFAULT_FIDELITY
 
 
 def _table() -> tuple[Variable, ...]:
@@ -113,7 +108,7 @@ def _table() -> tuple[Variable, ...]:
          "must have a pylon base."),
     ]
     choices = fidelity_choices()
-    if choices is not None:
+    if choices:
         rows.append(("fidelity", "String", "parameter", None,
                      "Fidelity preset of the model: " + ", ".join(choices) + f" (default {default_fidelity()})."))
     return tuple(Variable(name, vr, kind, causality, unit, text)
