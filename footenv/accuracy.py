@@ -108,6 +108,8 @@ def lowest_frequencies_Hz(fidelity, design="variflex", n: int = 3) -> np.ndarray
 
 
 def frequency_accuracy(fidelity, design="variflex") -> dict:
+    """The lowest three frequencies of a preset and of the reference chain, and the
+    largest relative difference [%]."""
     f = lowest_frequencies_Hz(fidelity, design)
     f0 = lowest_frequencies_Hz(REFERENCE_FIDELITY, design)
     return {"frequencies_Hz": f.tolist(), "reference_frequencies_Hz": f0.tolist(),

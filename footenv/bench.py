@@ -426,7 +426,7 @@ def preset_study(joints=STUDY_JOINTS, shifts=STUDY_SHIFTS, progress: bool = True
             "presets": {n: PRESETS[n].to_dict() for n in PRESETS}}
 
 
-def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.15, progress: bool = True) -> list[dict]:
+def scaling_study(counts=SCALING_COUNTS, replay_window_s: float = 0.25, progress: bool = True) -> list[dict]:
     """Cost and accuracy against the number of segments, re-segmenting the same silhouette
     (the thesis chain of each resolution, no inertia scaling)."""
     from .design import load_design, resegmented

@@ -69,4 +69,5 @@ class ConstantForce:
         self.spring.anchor_a = (p.x + self.force[0] / magnitude * FAR_M, p.y + self.force[1] / magnitude * FAR_M)
 
     def remove(self) -> None:
+        """Stop applying the force (the spring leaves the space)."""
         self.set((0.0, 0.0))

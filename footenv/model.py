@@ -546,6 +546,7 @@ class FootModel:
         servo_impulse = 0.0
         done = 0
         reads = self._sampled_substeps(n_sub)
+        sampled = len(reads)
         self._read_contacts(reads[0] == 0)
         self.space.step(dt)    # pymunk's own step once: its checks and bookkeeping
         if reads[0] == 0:
@@ -562,7 +563,6 @@ class FootModel:
             if servo is not None:
                 servo_impulse += servo.impulse
             done = r + 1
-        sampled = len(reads)
         if clamped_pylon and rate != 0.0:
             self._drive_clamped(self._target_angle, 0.0)
         self._last_rate = rate if clamped_pylon else None
@@ -775,7 +775,7 @@ class FootModel:
 
     def _divergence_hint(self) -> str:
         """The likely cause, when the loads are far above what a foot carries."""
-        forces = [self._pylon_force] + [force for _, _, force in self._loads.values()]
+        forces = [self._pylon_force] + [load[2] for load in self._loads.values()]
         largest = max(math.hypot(*f) for f in forces)
         if largest > 10 * 3000.0:
             return f"; likely cause: an applied load of {largest:.3g} N, far above what a foot carries"

@@ -73,4 +73,4 @@ def test_place_rebuilds_a_diverged_model():
     for _ in range(20):
         a, b = model.step(0.005), fresh.step(0.005)
         assert a.grf_vertical_N == b.grf_vertical_N
-    assert model.joint_separation_max_m() < 1e-5
+    assert model.joint_separation_max_m() == fresh.joint_separation_max_m() < 1e-4

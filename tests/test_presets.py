@@ -165,7 +165,7 @@ def test_every_face_takes_the_preset_name():
     env.reset(seed=0)
     assert env.unwrapped.model.fidelity.name == "fast"
     env.close()
-    r = replay("contact", truncated_stance(load_stance(), 0.15), fidelity="fast")
+    r = replay("contact", truncated_stance(load_stance(), 0.25), fidelity="fast")
     assert r.fidelity == "fast" and r.to_dict()["fidelity"] == "fast"
     parser = build_parser()
     for command in ("replay", "ros", "quasistatic", "fit", "beam"):

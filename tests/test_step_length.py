@@ -70,8 +70,9 @@ def test_a_step_above_the_substep_cap_is_refused_before_any_work():
 
 def test_a_physics_step_below_the_floor_is_refused_and_a_short_one_warns():
     from footenv.budget import SlowStepWarning, WorkRefused
-    # pymunk's joint damping limits the step to 1.5 / (b · (1/I_a + 1/I_b)) (footenv.stability)
+    # pymunk's joint damping limits the step to 1.5 / (b · (1/I_a + 1/I_b)) (footenv.stability);
+    # the thesis chain has no rotary-inertia scaling to relax it
     with pytest.raises(WorkRefused, match=r"limited by the joint damping 10 .*below the floor of 1e-08 s"):
-        FootModel("variflex", damping_Nms_per_rad=10.0)
+        FootModel("variflex", fidelity="thesis", damping_Nms_per_rad=10.0)
     with pytest.warns(SlowStepWarning, match=r"one second of simulated time is 1.3\de\+07 substeps"):
-        FootModel("variflex", damping_Nms_per_rad=1.0)
+        FootModel("variflex", fidelity="thesis", damping_Nms_per_rad=1.0)
