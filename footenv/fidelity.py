@@ -62,7 +62,7 @@ class Fidelity:
 PRESETS: dict[str, Fidelity] = {
     "thesis": Fidelity("thesis", None, None, 0.5, 10, 20),
     "standard": Fidelity("standard", None, 0.02, 0.5, 10, 10),
-    "fast": Fidelity("fast", 0.5, 0.02, 0.8, 10, 5),
+    "fast": Fidelity("fast", 0.5, 0.02, 0.5, 10, 5),
 }
 DEFAULT_FIDELITY = "standard"
 FIDELITY_NAMES = tuple(PRESETS)

@@ -7,9 +7,12 @@ capsules of all the segments it carries, so the sole keeps its curved
 undeformed shape and the clearance between the laminas; markers, welds and
 the rigid pylon segments land on the bodies that carry their segments.
 
-Which joints are kept (:func:`kept_joints`): per lamina, ``n`` of its joints,
-the first (most proximal) one always, the others nearest to ``n`` equal arc
-steps between it and the lamina's free end. For more joints than the design
+Which joints are kept (:func:`kept_joints`): per lamina, ``n`` of its joints:
+the first (most proximal) and, for ``n`` > 1, the last (most distal), the
+others nearest to equal arc steps between them. Keeping the distal joint keeps
+the tip flexible where the bench tests and the roll-over load the sole (on the
+Vari-Flex heel, dropping it made the heel20 test 2.4 % softer; keeping it,
+0.5 %). For more joints than the design
 has, resegment it first (:func:`footenv.design.resegmented`).
 
 Condensed stiffness (:func:`condensed_stiffness`). For fixed joint positions
@@ -20,12 +23,14 @@ compliances c_j = 1/k_j:
 
 for points x_p and joint anchors a_j in the reference pose. A kept joint has
 the same v_j in the full and the reduced chain, so the reduced compliances are
-one non-negative least-squares fit of G_reduced to G_full, over the points
-where loads and readings happen: the segment midpoints and nodes and the
-markers (every segment's midpoint and distal node), loads and displacements in x and y, each entry scaled by the full
-chain's √(G_pp·G_qq) so that stiff and soft regions count alike. The fit is
-exact for a serial chain under a pure moment (compliances in series) and is
-the best linear match elsewhere.
+one bounded least-squares fit of G_reduced to G_full, over the points where
+loads and readings happen (every segment's midpoint and distal node, and the
+markers), loads and displacements in x and y, each entry scaled by the full
+chain's √(G_pp·G_qq) so that stiff and soft regions count alike. The unknowns
+are factors on the springs-in-series compliance of each kept joint (itself plus
+the removed joints up to the next kept one), with a weak pull towards 1: nearly
+collinear joints (close anchors seen from far points) then cannot trade
+compliance between them.
 """
 
 from __future__ import annotations
@@ -66,7 +71,6 @@ def flexible_joint_counts(geometry: FootGeometry) -> dict[str, int]:
 def kept_joints(geometry: FootGeometry, joints: dict[str, int]) -> list[str]:
     """Names of the joints a reduced chain keeps (see the module doc)."""
     arcs = _joint_arcs(geometry)
-    lengths = geometry.lamina_length_m
     if not isinstance(joints, dict):
         raise ValueError(f"reduced_joints = {joints!r}: expected a dict {{lamina: number of joints}}")
     for lam in joints:
@@ -83,7 +87,7 @@ def kept_joints(geometry: FootGeometry, joints: dict[str, int]) -> list[str]:
             kept += [j.name for _, j in items]
             continue
         s = np.array([a for a, _ in items])
-        targets = s[0] + (lengths[lam] - s[0]) * np.arange(n) / n
+        targets = s[0] + (s[-1] - s[0]) * np.arange(n) / max(n - 1, 1)
         chosen: list[int] = []
         for t in targets:
             order = np.argsort(np.abs(s - t))

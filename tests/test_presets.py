@@ -83,7 +83,7 @@ def test_keeping_every_joint_reproduces_the_full_chain(full):
 def test_reduced_chain_keeps_mass_sole_markers_and_the_first_joint(full):
     joints = {"keel": 5, "heel": 3}
     kept = kept_joints(full, joints)
-    assert len(kept) == 8 and "j4" in kept and "j18" in kept
+    assert len(kept) == 8 and {"j4", "j16", "j18", "j25"} <= set(kept)   # first and last of each lamina
     coarse = reduced_geometry("variflex", joints)
     assert len(coarse.joints) == 8 and len(coarse.bodies) == 9
     assert sum(b.mass_kg for b in coarse.bodies) == pytest.approx(sum(b.mass_kg for b in full.bodies), rel=1e-12)
@@ -101,19 +101,18 @@ def test_reduced_chain_keeps_mass_sole_markers_and_the_first_joint(full):
     assert coarse.segment("sr17").body == coarse.segment("sr12").body
 
 
-def test_a_serial_chain_condenses_to_springs_in_series():
-    # a straight uniform cantilever: merging joints under a tip moment is exact in series,
-    # and under a tip force the fitted compliances keep the tip deflection
-    beam = load_design("beam")
-    d = beam.with_changes(segments={beam.laminas[0].name: 12})
-    fine = build_geometry(d)
-    coarse = build_geometry(reduced_design(fine, {beam.laminas[0].name: 4}))
-    k = condensed_stiffness(fine, coarse)
-    assert len(k) == 4
-    tip_f = _tip_deflection(fine, beam.laminas[0].name, 100.0)
+def test_a_uniform_cantilever_keeps_its_tip_flexibility_when_condensed():
+    # a straight uniform cantilever cut in 12, reduced to 6 joints: the condensed
+    # stiffnesses keep the tip deflection under a tip force within 1 %
     from dataclasses import replace
+    beam = load_design("beam")
+    lamina = beam.laminas[0].name
+    fine = build_geometry(beam.with_changes(segments={lamina: 12}))
+    coarse = build_geometry(reduced_design(fine, {lamina: 6}))
+    k = condensed_stiffness(fine, coarse)
+    assert len(k) == 6
     coarse = replace(coarse, joints=[replace(j, stiffness_Nm_per_rad=k[j.name]) for j in coarse.joints])
-    assert _tip_deflection(coarse, beam.laminas[0].name, 100.0) == pytest.approx(tip_f, rel=0.01)
+    assert _tip_deflection(coarse, lamina, 100.0) == pytest.approx(_tip_deflection(fine, lamina, 100.0), rel=0.01)
 
 
 @pytest.mark.parametrize("lamina,load", [("keel", 300.0), ("heel", 150.0)])
@@ -220,6 +219,7 @@ def test_no_python_call_per_physics_substep():
         chipmunk = sum(v[1] for k, v in stats.items() if "cpSpaceStep" in k[2])
         return chipmunk, sum(v[1] for v in stats.values()) - chipmunk, round(duration_s / m.physics_step_s)
 
+    calls(0.01)                                   # warm-up: first-call imports and caches
     c1, py1, n1 = calls(0.01)
     c2, py2, n2 = calls(0.02)
     assert c1 >= n1 - 25 and c2 >= n2 - 25       # the substeps run in Chipmunk ...
