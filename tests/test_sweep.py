@@ -228,7 +228,8 @@ def test_interrupted_run_keeps_rows_and_resumes(tmp_path, how):
     proc = _start(spec, out)
     _wait_rows(out, 2, proc)
     if how == "kill a worker":
-        workers = _children(proc.pid)
+        # the pool's workers are forked by its fork server, a child of the sweep
+        workers = [w for c in _children(proc.pid) for w in _children(c)]
         assert workers
         os.kill(workers[0], signal.SIGKILL)
     else:

@@ -47,3 +47,52 @@ def test_bad_ray_address_is_named(tmp_path):
         run_sweep(str(spec), tmp_path / "r.csv", executor="ray", ray_address="127.0.0.1:1", progress=False)
     with pytest.raises(ValueError, match="--ray-address: only with --executor ray"):
         run_sweep(str(spec), tmp_path / "r.csv", ray_address="auto", progress=False)
+
+
+def _ray_task_processes() -> list[int]:
+    import os
+    from pathlib import Path
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                title = Path(f"/proc/{entry}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            if title.startswith("ray::evaluate_case"):
+                out.append(int(entry))
+    return out
+
+
+def test_killed_ray_worker_loses_no_case(tmp_path):
+    """SIGKILL a Ray worker in the middle of a case: Ray runs the case again on a new
+    worker, and the sweep ends with every case done, numbers as on the local pool."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from footenv.sweep.store import journal_path
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({**SPEC, "parameters": {"young_modulus_GPa": [50, 56, 62, 68, 74, 80]}}))
+    out = tmp_path / "ray.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "footenv", "sweep", "run", str(spec), "--out", str(out),
+                             "--executor", "ray", "--workers", "2", "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 180
+    killed = None
+    while time.monotonic() < deadline and killed is None and proc.poll() is None:
+        if journal_path(out).exists() and journal_path(out).read_text().count("\n") >= 1:
+            tasks = _ray_task_processes()
+            if tasks:
+                killed = tasks[0]
+                os.kill(killed, signal.SIGKILL)
+        time.sleep(0.05)
+    stdout, err = proc.communicate(timeout=300)
+    assert killed is not None, (stdout, err)
+    assert proc.returncode == 0, err
+    rows, _ = read_results(out)
+    assert [r["status"] for r in rows] == ["ok"] * 6
+    local = run_sweep(str(spec), tmp_path / "local.csv", workers=2, progress=False)
+    assert local.ran == 6
+    assert _numbers(rows) == _numbers(read_results(tmp_path / "local.csv")[0])

@@ -118,6 +118,17 @@ def _replay_columns(case: Case, options: dict) -> dict:
     return out
 
 
+def error_row(case: Case | dict, message: str) -> dict:
+    """The row of a case that could not be run: its inputs, ``status = "error"`` and ``message``."""
+    if isinstance(case, dict):
+        case = Case(**case)
+    row = {"case_index": case.index, "case_id": case.id, "status": "error", "error": message[:500]}
+    row.update({k: (case.design if k == "design" else case.parameters.get(k)) for k in PARAMETER_COLUMNS})
+    for col in result_columns(case.protocols):
+        row.setdefault(col, None)
+    return row
+
+
 def evaluate_case(case: Case | dict) -> dict:
     """Run the case's protocols and return its row (a dict of column: value).
 

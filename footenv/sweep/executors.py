@@ -13,7 +13,7 @@ import signal
 import time
 from collections import deque
 
-from .case import evaluate_case
+from .case import error_row, evaluate_case
 
 EXECUTORS = ("local", "ray")
 
@@ -33,6 +33,17 @@ def default_workers() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
+def _context():
+    """Workers from a fork server: a clean process (no threads of the caller, such as
+    Ray's or gRPC's, which forking would copy), with footenv imported once."""
+    import multiprocessing
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    ctx.set_forkserver_preload(["footenv.sweep.case"])
+    return ctx
+
+
 def run_local(cases: list[dict], workers: int | None = None, window: int | None = None):
     """Yield rows from a process pool of ``workers`` processes (default: every core)."""
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -40,7 +51,7 @@ def run_local(cases: list[dict], workers: int | None = None, window: int | None 
     n = workers or default_workers()
     todo = deque(cases)
     window = window or 2 * n
-    pool = ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint)
+    pool = ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint, mp_context=_context())
     pending = set()
     try:
         while todo or pending:
@@ -97,7 +108,10 @@ def _check_reachable(address: str, timeout_s: float = 5.0) -> None:
 def run_ray(cases: list[dict], address: str | None = None, workers: int | None = None,
             window: int | None = None, info: dict | None = None):
     """Yield rows from Ray tasks (one CPU each) on the cluster at ``address``, or on a
-    local Ray started here with ``workers`` CPUs (and stopped at the end)."""
+    local Ray started here with ``workers`` CPUs (and stopped at the end).
+
+    A task whose worker dies is retried by Ray (three times by default); if it
+    still dies, its case is recorded as failed and the sweep goes on."""
     ray, startup_s, started = start_ray(address, workers)
     if info is not None:
         info["ray_startup_s"] = startup_s
@@ -115,9 +129,13 @@ def run_ray(cases: list[dict], address: str | None = None, workers: int | None =
             for ref in done:
                 case = pending.pop(ref)
                 try:
-                    yield ray.get(ref)
-                except ray.exceptions.RayError as exc:   # the worker died after Ray's retries
-                    raise WorkerLost(f"case {case['index']}: a Ray worker died ({type(exc).__name__})") from None
+                    row = ray.get(ref)
+                except ray.exceptions.RayError as exc:
+                    # Ray has already retried the task on fresh workers: the case itself kills
+                    # them, so it is recorded as failed and the sweep goes on
+                    row = error_row(case, f"{type(exc).__name__}: the Ray worker running this case "
+                                          f"died ({str(exc).splitlines()[0][:200]})")
+                yield row
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)
