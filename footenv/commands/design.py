@@ -44,13 +44,12 @@ def run(args) -> int:
         return 0
     design = load_design(args.design)
     if args.design_command == "segment":
-        from .quasistatic import check_output
-        check_output("--out", args.out)
+        from ..outputs import Outputs
+        out = Outputs({"--out": (args.out, (".json",))}, inputs={"--design": args.design})
         new = resegmented(design, _counts(args.segments))
-        with open(args.out, "w", encoding="utf-8") as fh:
-            json.dump(new.to_dict(), fh, indent=1)
-            fh.write("\n")
-        load_design(args.out)                   # what was written loads back
+        with out.target("--out") as tmp:
+            tmp.write_text(json.dumps(new.to_dict(), indent=1) + "\n", encoding="utf-8")
+            load_design(tmp)                    # what was written loads back, before it replaces anything
         counts = ", ".join(f"{lam.name} {lam.segments}" for lam in new.laminas)
         print(f"wrote {args.out}: {new.name} with {counts} segments")
         return 0
