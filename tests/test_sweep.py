@@ -251,8 +251,8 @@ def test_interrupted_run_keeps_rows_and_resumes(tmp_path, how):
     assert fresh.ran == 6
     reference, _ = read_results(tmp_path / "fresh.csv")
     for a, b in zip(rows, reference):
-        assert {k: val for k, val in a.items() if k != "wall_time_s"} == \
-            {k: val for k, val in b.items() if k != "wall_time_s"}
+        assert {k: val for k, val in a.items() if k not in ("wall_time_s", "cpu_time_s")} == \
+            {k: val for k, val in b.items() if k not in ("wall_time_s", "cpu_time_s")}
 
 
 def test_parquet_metadata_and_plot(tmp_path):
@@ -273,3 +273,16 @@ def test_parquet_metadata_and_plot(tmp_path):
     png = tmp_path / "r.png"
     assert main(["sweep", "plot", str(out), "--out", str(png)]) == 0
     assert png.stat().st_size > 20_000
+
+
+def test_bench_command_counts_every_case(tmp_path, capsys):
+    spec = write_spec(tmp_path, {"parameters": {"young_modulus_GPa": [55, 75]}, "protocols": BENCH_ONLY})
+    out = tmp_path / "bench.json"
+    assert main(["sweep", "bench", str(spec), "--workers", "1", "2", "--executors", "local",
+                 "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert [(r["executor"], r["workers"], r["cases"], r["failed"]) for r in data["runs"]] == \
+        [("local", 1, 2, 0), ("local", 2, 2, 0)]
+    assert data["runs"][0]["speedup"] == 1.0
+    assert 0 < data["median_case_cpu_s"] <= 1.5 * data["median_case_s"]
+    assert "cases per CPU-hour" in capsys.readouterr().out

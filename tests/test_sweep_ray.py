@@ -17,7 +17,7 @@ SPEC = {"parameters": {"young_modulus_GPa": [55, 75], "heel_stiffness_scale": [0
 
 
 def _numbers(rows):
-    return [{k: val for k, val in r.items() if k != "wall_time_s"} for r in rows]
+    return [{k: val for k, val in r.items() if k not in ("wall_time_s", "cpu_time_s")} for r in rows]
 
 
 def test_ray_gives_the_local_numbers(tmp_path, capsys):

@@ -85,9 +85,12 @@ def _bench(args) -> int:
     files.write_json("--json", out)
     m = out["machine"]
     print(f"machine: {m['cpu']}, {m['cores']} cores ({out['note']})")
-    print(f"{out['cases']} cases per run, median case {out['median_case_s']:.2f} s")
-    print(f"  {'executor':>8} {'workers':>7} {'wall [s]':>9} {'cases/h':>9} {'speed-up':>8} {'start-up [s]':>12}")
+    print(f"{out['cases']} cases per run, median case {out['median_case_s']:.2f} s wall, "
+          f"{out['median_case_cpu_s']:.2f} s CPU ({out['cases_per_cpu_hour']:.0f} cases per CPU-hour)")
+    print(f"  {'executor':>8} {'workers':>7} {'wall [s]':>9} {'cases/h':>9} {'speed-up':>8} {'start-up [s]':>12} "
+          f"{'case wall/CPU [s]':>17}")
     for r in out["runs"]:
         print(f"  {r['executor']:>8} {r['workers']:>7} {r['wall_s']:>9.1f} {r['cases_per_hour']:>9.0f} "
-              f"{r['speedup']:>8.2f} {r['startup_s']:>12.2f}")
+              f"{r['speedup']:>8.2f} {r['startup_s']:>12.2f} "
+              f"{r['median_case_s']:>8.2f}/{r['median_case_cpu_s']:.2f}")
     return 0

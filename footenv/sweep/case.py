@@ -29,7 +29,7 @@ REPLAY_COLUMNS = ("ros_radius_m", "ros_rms_residual_m", "deflection_back_peak_m"
                   "lamina_contact_fraction", "rocker_effect_shown")
 ENERGY_COLUMNS = ("energy_stored_J", "energy_returned_J", "energy_damping_loss_J", "energy_return_percent")
 HEAD_COLUMNS = ("case_index", "case_id", "status", "error")
-TAIL_COLUMNS = ("wall_time_s",)
+TAIL_COLUMNS = ("wall_time_s", "cpu_time_s")
 
 
 def result_columns(protocols: dict) -> list[str]:
@@ -141,7 +141,7 @@ def evaluate_case(case: Case | dict) -> dict:
     row.update({k: (case.design if k == "design" else case.parameters.get(k)) for k in PARAMETER_COLUMNS})
     for col in result_columns(case.protocols):
         row.setdefault(col, None)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     try:
         options = model_options(case)
         if "bench" in case.protocols:
@@ -154,4 +154,5 @@ def evaluate_case(case: Case | dict) -> dict:
         for col in result_columns(case.protocols)[len(HEAD_COLUMNS) + len(PARAMETER_COLUMNS):]:
             row[col] = None
     row["wall_time_s"] = time.perf_counter() - start
+    row["cpu_time_s"] = time.process_time() - cpu
     return row

@@ -106,7 +106,9 @@ def plot_sweep(results_path, out_path) -> list[str]:
                 else:
                     ax.scatter((weight / GRAVITY_M_S2)[okm], (_column(ok, col) / 1e3)[okm],
                                edgecolors="k", linewidths=0.3, **kwargs)
-        ax.legend(fontsize=8, title="bench test")
+        legend = ax.legend(fontsize=8, title="bench test")
+        for handle in getattr(legend, "legend_handles", None) or getattr(legend, "legendHandles", []):
+            handle.set_facecolor("lightgrey")      # the marker says the test; colour is the bar's
         ax.set_xlabel("body weight [kg]"), ax.set_ylabel("bench secant stiffness [N/mm]")
         ax.set_title("category chart: stiffness against body weight")
         ax.grid(alpha=0.3)
