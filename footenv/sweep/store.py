@@ -4,7 +4,8 @@ Every finished row is appended at once to a journal next to the output
 (``F.journal.jsonl``: one JSON line per row, flushed and fsynced), so a killed
 worker, a killed sweep or Ctrl-C loses no finished row. The output itself (CSV
 or parquet) is rewritten from all rows atomically (a temporary file, then
-``os.replace``) every ``flush_every_s`` and at the end, after which the journal
+``os.replace``) every ``flush_every_s`` (longer for big tables, so that at most
+5 % of the time goes into rewriting) and at the end, after which the journal
 is removed. Reading a sweep's results takes the output and any journal
 together, so a run can resume from either.
 
@@ -99,6 +100,7 @@ class ResultsStore:
         self.rows: dict[str, dict] = {}
         self._journal = None
         self._last_write = time.monotonic()
+        self._interval = flush_every_s
         self._dirty = False
 
     # ------------------------------------------------------------ reading
@@ -125,11 +127,12 @@ class ResultsStore:
         self._journal.flush()
         os.fsync(self._journal.fileno())
         self._dirty = True
-        if time.monotonic() - self._last_write >= self.flush_every_s:
+        if time.monotonic() - self._last_write >= self._interval:
             self.write()
 
     def write(self) -> None:
         """Rewrite the output from every row (atomically), then drop the journal."""
+        started = time.monotonic()
         rows = sorted(self.rows.values(), key=lambda r: (r.get("case_index") is None, r.get("case_index")))
         meta = dict(self.metadata, written_utc=datetime.now(timezone.utc).isoformat(timespec="seconds"),
                     rows=len(rows))
@@ -154,6 +157,8 @@ class ResultsStore:
             self._journal.close()
             self._journal = None
         journal_path(self.path).unlink(missing_ok=True)
+        # a big table is rewritten less often: at most 5 % of the time goes into it
+        self._interval = max(self.flush_every_s, 20.0 * (time.monotonic() - started))
         self._last_write = time.monotonic()
         self._dirty = False
 
