@@ -9,8 +9,9 @@ the joint springs, so its damping is modelled as stiffness-proportional
     b_i = β · k_i,     β = 2·ζ / ω₁,
 
 with ω₁ the lowest natural frequency of the clamped foot (86.5 Hz for the
-shipped one) computed without inertia scaling, so that b_i is a property of the
-laminate, not of the numerics. Mode n of the chain then has the damping ratio
+shipped one) computed on the full chain without inertia scaling, so that b_i is
+a property of the laminate, not of the numerics (a reduced chain gets β times its
+condensed stiffnesses). Mode n of the chain then has the damping ratio
 ζ_n = ζ·ω_n/ω₁: the first mode exactly ζ, the stiff local modes of the short
 segments far more. Those local modes are what rings when a segment of the sole
 strikes the ground; damping them smooths the GRF while the foot's own, slow
@@ -53,8 +54,14 @@ def stiffness_proportional_beta(geometry: FootGeometry, damping_ratio: float,
 
 
 def joint_damping(geometry: FootGeometry, damping_ratio: float, uniform_Nms_per_rad: float = 0.0,
-                  density_scale: float = 1.0) -> np.ndarray:
-    """Damping b_i [N·m·s/rad] of every joint (geometry.joints order): β·k_i plus the uniform part."""
-    beta = stiffness_proportional_beta(geometry, damping_ratio, density_scale)
+                  density_scale: float = 1.0, reference: FootGeometry | None = None) -> np.ndarray:
+    """Damping b_i [N·m·s/rad] of every joint of ``geometry`` (its joints' order): β·k_i plus
+    the uniform part. β comes from ``reference`` (the full, unscaled chain of the same
+    foot, when ``geometry`` is a reduced or inertia-scaled one) or else from
+    ``geometry`` built with ``density_scale``."""
+    if reference is not None:
+        beta = stiffness_proportional_beta(reference, damping_ratio)
+    else:
+        beta = stiffness_proportional_beta(geometry, damping_ratio, density_scale)
     k = np.array([j.stiffness_Nm_per_rad for j in geometry.joints])
     return beta * k + float(uniform_Nms_per_rad)

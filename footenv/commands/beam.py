@@ -14,13 +14,14 @@ def add_arguments(p) -> None:
     p.add_argument("--law", choices=LAWS, default="analytic",
                    help="joint stiffness law (default: analytic, the thesis law)")
     p.add_argument("--load", type=float, default=1000.0, metavar="N", help="tip load [N] (default 1000)")
+    add_shared(p, "fidelity")
     add_shared(p, "json")
     add_progress(p)
 
 
 def run(args) -> int:
     out = Outputs({"--json": (args.json, None)})
-    result = run_beam(args.segments, args.law, args.load, progress=show_progress(args))
+    result = run_beam(args.segments, args.law, args.load, fidelity=args.fidelity, progress=show_progress(args))
     out.write_json("--json", result.to_dict())
     print(f"cantilever L = {result.length_m} m, E = {result.young_modulus_Pa / 1e9:g} GPa, "
           f"P = {result.load_N:g} N, law = {result.law}")

@@ -64,7 +64,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..design import Design, load_design
-from ..geometry import build_geometry, stiffness_group_names
+from ..fidelity import preset_geometry, resolve as resolve_fidelity
+from ..geometry import stiffness_group_names
 from .quasistatic import (BENCH_TESTS, QuasiStaticResult, run_quasistatic, static_fixed_point_deflection,
                           with_lamina_contact)
 from .. import validation as v
@@ -202,9 +203,10 @@ def write_curves(path: str | Path, curves) -> Path:
 def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method: str = "fixed-point",
                       design: Design | str = "variflex", young_modulus_Pa: float | None = None,
                       lamina_contact: bool | None = None, quasistatic_options: dict | None = None,
-                      contact_options: dict | None = None) -> np.ndarray:
+                      contact_options: dict | None = None, fidelity: str | None = None) -> np.ndarray:
     """The model's deflections [m] at the curve's forces, for ``stiffness_scale``, by the
-    physics of ``quasistatic --method <method>`` (see the module doc).
+    physics of ``quasistatic --method <method>`` with the same ``fidelity`` preset (see
+    the module doc).
 
     ``quasistatic_options`` (``contact_options`` is its older name) are passed on to
     :func:`run_quasistatic` when the bench test runs in pymunk.
@@ -213,13 +215,15 @@ def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method
     design = with_lamina_contact(design, lamina_contact)
     options = {**(contact_options or {}), **(quasistatic_options or {})}
     if method == "fixed-point" and not design.lamina_contact:
-        geometry = build_geometry(design, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale)
+        # the chain the preset simulates (reduced or not), solved statically
+        geometry, _ = preset_geometry(design, resolve_fidelity(fidelity), young_modulus_Pa=young_modulus_Pa,
+                                      stiffness_scale=stiffness_scale)
         return static_fixed_point_deflection(geometry, curve.test, curve.force_N)
     forces = np.unique(curve.force_N[curve.force_N > 0.0])
     out = np.zeros(len(curve.force_N))
     if forces.size == 0:
         return out
-    result = run_quasistatic(curve.test, method=method, forces_N=forces, design=design,
+    result = run_quasistatic(curve.test, method=method, forces_N=forces, design=design, fidelity=fidelity,
                              young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale, **options)
     # the plate force is within force_tolerance of each target: interpolate on the recorded curve
     at = np.interp(curve.force_N, result.force_N, result.deflection_m)
@@ -233,7 +237,7 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
                   max_iterations: int = 100, xatol: float = 1e-6, fatol: float = 1e-10,
                   bounds: tuple[float, float] = (0.01, 100.0),
                   quasistatic_options: dict | None = None, contact_options: dict | None = None,
-                  progress: bool = False) -> FitResult:
+                  fidelity: str | None = None, progress: bool = False) -> FitResult:
     """Fit joint stiffness scale factors to one or several curves (bounded least squares).
 
     Parameters
@@ -244,7 +248,8 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         ``initial`` factor (default 1).
     initial: starting factors by group (default 1.0 each).
     method: "fixed-point" or "contact": the physics of ``quasistatic --method``.
-    design, young_modulus_Pa, lamina_contact: the foot, as for :func:`run_quasistatic`.
+    design, young_modulus_Pa, lamina_contact, fidelity: the foot and the preset, as for
+        :func:`run_quasistatic` (the fixed-point evaluator solves the preset's chain).
     max_iterations: largest number of Jacobian evaluations (least-squares iterations).
     xatol: convergence tolerance on the step in the log factors (1e-6: 1e-4 %).
     fatol: convergence tolerance on the relative change of the error.
@@ -302,7 +307,8 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
 
     def residuals(scale):
         return [model_deflections(c, scale, method=method, design=design_obj,
-                                  young_modulus_Pa=young_modulus_Pa, quasistatic_options=options)
+                                  young_modulus_Pa=young_modulus_Pa, quasistatic_options=options,
+                                  fidelity=fidelity)
                 - c.deflection_m for c in curves]
 
     def objective(x):
