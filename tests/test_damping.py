@@ -37,11 +37,19 @@ def test_beta_is_a_property_of_the_laminate_not_of_inertia_scaling():
 
 
 def test_model_springs_carry_the_per_joint_damping_and_the_step_obeys_its_limit():
-    m = FootModel("variflex", structural_damping_ratio=0.02, ground=False)
-    expected = joint_damping(m.geometry, 0.02, m.damping)
-    assert [s.damping for s in m.springs] == pytest.approx(list(expected), rel=1e-12)
-    assert m.physics_step_s == pytest.approx(damping_step_limit(m.geometry, expected), rel=1e-12)
-    assert m.physics_step_s < FootModel("variflex", ground=False).physics_step_s   # damping costs step
+    # β from the full, unscaled chain: the same b_i whatever the preset's inertia scaling
+    reference = build_geometry("variflex")
+    for fidelity in ("thesis", "standard"):
+        m = FootModel("variflex", fidelity=fidelity, structural_damping_ratio=0.02, ground=False)
+        expected = joint_damping(m.geometry, 0.02, m.damping, reference=reference)
+        assert [s.damping for s in m.springs] == pytest.approx(list(expected), rel=1e-12)
+        assert m.physics_step_s <= damping_step_limit(m.geometry, expected) * (1 + 1e-12)
+    thesis = FootModel("variflex", fidelity="thesis", structural_damping_ratio=0.02, ground=False)
+    assert thesis.physics_step_s == pytest.approx(
+        damping_step_limit(thesis.geometry, thesis.joint_damping_Nms_per_rad), rel=1e-12)
+    # damping costs step; rotary-inertia scaling (standard) gives some of it back
+    assert thesis.physics_step_s < FootModel("variflex", fidelity="thesis", ground=False).physics_step_s
+    assert m.physics_step_s > thesis.physics_step_s
 
 
 def test_structural_damping_does_not_change_the_static_deflection():
