@@ -32,6 +32,7 @@ that one sample is crossed with the lists, so every level sees the same points.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -298,7 +299,8 @@ def _text(where: str, name: str, value, base_dir: str) -> str:
     return value
 
 
-def fidelity_presets() -> list[str] | None:
+@functools.lru_cache(maxsize=None)
+def fidelity_presets() -> tuple[str, ...] | None:
     """Names of the fidelity presets, or None if the protocols take none."""
     import inspect
     from ..protocols.quasistatic import run_quasistatic
@@ -312,8 +314,16 @@ def fidelity_presets() -> list[str] | None:
     for attr in ("PRESETS", "FIDELITY_PRESETS", "FIDELITIES"):
         presets = getattr(fidelity, attr, None)
         if presets:
-            return list(presets)
+            return tuple(presets)
     return None
+
+
+def default_fidelity() -> str | None:
+    """The preset the protocols use when given none (None if they take no preset)."""
+    if fidelity_presets() is None:
+        return None
+    from .. import fidelity
+    return getattr(fidelity, "DEFAULT_FIDELITY", None)
 
 
 def _check_groups(designs: list[str], parameters: dict) -> None:
@@ -449,7 +459,7 @@ def _defaults(design) -> dict:
             "damping_Nms_per_rad": design.material.damping_Nms_per_rad,
             "keel_stiffness_scale": 1.0, "heel_stiffness_scale": 1.0, "junction_stiffness_scale": 1.0,
             "thickness_scale": 1.0, "body_weight_N": DEFAULT_BODY_WEIGHT_N,
-            "stance": REFERENCE_STANCE, "fidelity": None}
+            "stance": REFERENCE_STANCE, "fidelity": default_fidelity()}
 
 
 def _digest(text: str) -> str:
