@@ -286,3 +286,21 @@ def test_bench_command_counts_every_case(tmp_path, capsys):
     assert data["runs"][0]["speedup"] == 1.0
     assert 0 < data["median_case_cpu_s"] <= 1.5 * data["median_case_s"]
     assert "cases per CPU-hour" in capsys.readouterr().out
+
+
+def test_fidelity_is_one_more_parameter():
+    """With presets, a bad name is refused naming them, and a preset reaches the protocol;
+    without, the spec refuses the parameter."""
+    from footenv.sweep.spec import fidelity_presets
+    presets = fidelity_presets()
+    if presets is None:
+        with pytest.raises(SpecError, match="no fidelity presets"):
+            spec_from_dict({"parameters": {"fidelity": "fast"}, "protocols": BENCH_ONLY})
+        return
+    with pytest.raises(SpecError, match=f"parameters.fidelity = 'best': unknown; allowed: {', '.join(presets)}"):
+        spec_from_dict({"parameters": {"fidelity": "best"}, "protocols": BENCH_ONLY})
+    cases = spec_from_dict({"parameters": {"fidelity": list(presets)}, "protocols": BENCH_ONLY}).cases()
+    rows = {r["fidelity"]: r for r in map(evaluate_case, cases)}
+    for name in presets:
+        direct = run_quasistatic("heel10", method="fixed-point", points=3, fidelity=name)
+        assert rows[name]["bench_heel10_secant_stiffness_N_per_m"] == direct.secant_stiffness_N_per_m
