@@ -96,3 +96,27 @@ def test_killed_ray_worker_loses_no_case(tmp_path):
     local = run_sweep(str(spec), tmp_path / "local.csv", workers=2, progress=False)
     assert local.ran == 6
     assert _numbers(rows) == _numbers(read_results(tmp_path / "local.csv")[0])
+
+
+def test_joins_a_running_cluster_by_address(tmp_path):
+    """--ray-address host:port joins a running Ray (here one started by this test) and
+    leaves it running."""
+    import subprocess
+    import sys
+    spec = tmp_path / "spec.json"
+    spec.write_text(json.dumps({**SPEC, "parameters": {"young_modulus_GPa": [60, 70]}}))
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        address = ray.get_runtime_context().gcs_address
+        out = tmp_path / "r.csv"
+        done = subprocess.run([sys.executable, "-m", "footenv", "sweep", "run", str(spec), "--out", str(out),
+                               "--executor", "ray", "--ray-address", address, "--quiet"],
+                              capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr
+        assert ray.cluster_resources().get("CPU") == 2       # the cluster is still up
+    finally:
+        ray.shutdown()
+    rows, meta = read_results(out)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    local = run_sweep(str(spec), tmp_path / "local.csv", workers=2, progress=False)
+    assert _numbers(rows) == _numbers(read_results(tmp_path / "local.csv")[0]) and local.ran == 2
