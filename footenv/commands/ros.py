@@ -13,6 +13,7 @@ def add_arguments(p) -> None:
     p.add_argument("--mode", choices=MODES, default="contact", help="replay mode (default contact)")
     add_shared(p, "data")
     add_shared(p, "design")
+    add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
     add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
                help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
@@ -25,10 +26,11 @@ def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)},
                   inputs={"--data": args.data, "--design": args.design})
     points = ros_vs_modulus(gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa), args.mode,
-                            args.data, design=args.design, body_weight_N=args.body_weight,
+                            args.data, design=args.design, fidelity=args.fidelity,
+                            body_weight_N=args.body_weight,
                             lamina_contact=args.lamina_contact,
                             progress=show_progress(args))
-    out.write_json("--json", {"mode": args.mode, "results": [p.to_dict() for p in points]})
+    out.write_json("--json", {"mode": args.mode, "fidelity": args.fidelity, "results": [p.to_dict() for p in points]})
     if "--plot" in out:
         from ..plots import plot_ros
         from ..stance import load_stance
