@@ -59,15 +59,16 @@ def fidelity_choices() -> tuple[str, ...] | None:
     """The fidelity presets FootModel takes (its ``fidelity`` keyword), or None when it has none."""
     if "fidelity" not in inspect.signature(FootModel).parameters:
         return None
-    try:
-        from footenv import fidelity
-    except ImportError:
-        return ("standard",)
-    for name in ("PRESETS", "FIDELITY_PRESETS", "FIDELITIES"):
-        presets = getattr(fidelity, name, None)
-        if presets:
-            return tuple(presets)
-    return ("standard",)
+    from footenv import fidelity
+
+    return tuple(fidelity.FIDELITY_NAMES)
+
+
+def default_fidelity() -> str:
+    """The model's default preset."""
+    from footenv import fidelity
+
+    return fidelity.DEFAULT_FIDELITY
 
 
 def _table() -> tuple[Variable, ...]:
