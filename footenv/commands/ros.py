@@ -36,7 +36,7 @@ def run(args) -> int:
         from ..stance import load_stance
         with out.target("--plot") as tmp:
             plot_ros(points, tmp, args.mode, synthetic=load_stance(args.data).synthetic,
-                     design=args.design)
+                     design=args.design, fidelity=args.fidelity)
     print(f"roll-over shape ({args.mode} replay)")
     print(f"{'E [GPa]':>8}  {'radius [cm]':>11}  {'rms residual [mm]':>17}")
     for p in points:
