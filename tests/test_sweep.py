@@ -124,7 +124,7 @@ def test_case_hash_follows_every_input(tmp_path):
 def test_case_row_is_the_protocols_result():
     """A sweep row carries exactly what the bench test and replay return for its inputs."""
     spec = spec_from_dict({"parameters": {"young_modulus_GPa": 60, "heel_stiffness_scale": 0.8,
-                                          "thickness_scale": 1.05, "body_weight_N": 700},
+                                          "thickness_scale": 1.05, "body_weight_N": 700, "fidelity": "fast"},
                            "protocols": {**BENCH_ONLY, "replay": {"mode": "prescribed-grf"},
                                          "energy_return": {}}})
     row = evaluate_case(spec.cases()[0])
@@ -132,7 +132,7 @@ def test_case_row_is_the_protocols_result():
     from footenv.design import load_design
     design = load_design("variflex").with_changes(thickness_scale=1.05)
     foot = dict(design=design, young_modulus_Pa=60e9, damping_Nms_per_rad=0.01,
-                stiffness_scale={"keel": 1.0, "heel": 0.8, "junction": 1.0})
+                stiffness_scale={"keel": 1.0, "heel": 0.8, "junction": 1.0}, fidelity="fast")
     bench = run_quasistatic("heel10", method="fixed-point", points=3, **foot)
     assert row["bench_heel10_secant_stiffness_N_per_m"] == bench.secant_stiffness_N_per_m
     assert row["bench_heel10_k90_k20_ratio"] == bench.tangent_stiffness_ratio
@@ -257,7 +257,7 @@ def test_interrupted_run_keeps_rows_and_resumes(tmp_path, how):
 
 def test_parquet_metadata_and_plot(tmp_path):
     pytest.importorskip("pyarrow")
-    spec = write_spec(tmp_path, {"name": "tiny", "parameters": {"young_modulus_GPa": [55, 75]},
+    spec = write_spec(tmp_path, {"name": "tiny", "parameters": {"young_modulus_GPa": [55, 75], "fidelity": "fast"},
                                  "protocols": {**BENCH_ONLY, "replay": {"mode": "prescribed-grf"},
                                                "energy_return": {}}}, "tiny.json")
     out = tmp_path / "r.parquet"
