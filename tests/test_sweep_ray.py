@@ -64,6 +64,7 @@ def _ray_task_processes() -> list[int]:
     return out
 
 
+@pytest.mark.slow
 def test_killed_ray_worker_loses_no_case(tmp_path):
     """SIGKILL a Ray worker in the middle of a case: Ray runs the case again on a new
     worker, and the sweep ends with every case done, numbers as on the local pool."""
@@ -98,6 +99,7 @@ def test_killed_ray_worker_loses_no_case(tmp_path):
     assert _numbers(rows) == _numbers(read_results(tmp_path / "local.csv")[0])
 
 
+@pytest.mark.slow
 def test_joins_a_running_cluster_by_address(tmp_path):
     """--ray-address host:port joins a running Ray (here one started by this test) and
     leaves it running."""

@@ -75,8 +75,12 @@ def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: i
         from tqdm import tqdm
         bar = tqdm(total=len(cases), initial=run.skipped, unit="case", desc="sweep", smoothing=0.1)
     try:
-        rows = (run_local(todo, n_workers) if executor == "local"
-                else run_ray(todo, ray_address, workers, info=run.info))
+        if not todo:               # nothing left: no pool, no Ray to start
+            rows = iter(())
+        elif executor == "local":
+            rows = run_local(todo, n_workers)
+        else:
+            rows = run_ray(todo, ray_address, workers, info=run.info)
         for row in rows:
             store.append(row)
             run.ran += 1
