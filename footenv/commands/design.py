@@ -45,7 +45,7 @@ def run(args) -> int:
     design = load_design(args.design)
     if args.design_command == "segment":
         from ..outputs import Outputs
-        out = Outputs({"--out": (args.out, (".json",))}, inputs={"--design": args.design})
+        out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": args.design})
         new = resegmented(design, _counts(args.segments))
         with out.target("--out") as tmp:
             tmp.write_text(json.dumps(new.to_dict(), indent=1) + "\n", encoding="utf-8")

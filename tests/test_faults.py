@@ -1,0 +1,453 @@
+"""Fault suite: bad inputs and faults, one table per class (RELIABILITY.md counts them).
+
+Each table row is a fault; the test says what handling it well means for its
+class: refused before any work with a message naming the value, one line on the
+command line, no data lost, a warning for the implausible, the same answer as a
+fresh model. The physics of forces at any step length is in
+``test_step_length.py``, copies in ``test_copies.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import stat
+import warnings
+
+import numpy as np
+import pytest
+
+from footenv import cli
+from footenv.budget import MAX_SUBSTEPS_PER_STEP, SlowStepWarning, WorkRefused
+from footenv.design import design_from_dict, load_design, resegmented
+from footenv.envs.foot_stance import FootStanceEnv
+from footenv.model import FootModel, SimulationDiverged
+from footenv.outputs import atomic_target, write_json
+from footenv.plausibility import ImplausibleInputWarning
+from footenv.protocols.quasistatic import QuasiStaticError
+from footenv.protocols.replay import replay
+from footenv.stance import StanceData, load_stance, stance_to_csv_text
+from footenv.statics import StaticSolverError
+
+
+@pytest.fixture(scope="module")
+def placed():
+    model = FootModel("variflex", pylon="servo")
+    model.place(0.0)
+    return model
+
+
+def _pose(model):
+    return [(tuple(b.position), b.angle, tuple(b.velocity)) for b in model.bodies]
+
+
+# ----------------------------------------------------------------- bounded work
+STEP_TOO_LONG = {
+    "step of 1e6 s": 1e6,
+    "step of 1e300 s": 1e300,
+    "step 1 % above the substep cap": None,      # 1.01 × cap × physics step
+}
+
+
+@pytest.mark.parametrize("case", STEP_TOO_LONG)
+def test_work_a_step_above_the_cap_is_refused_before_any_work(placed, case):
+    duration = STEP_TOO_LONG[case] or 1.01 * MAX_SUBSTEPS_PER_STEP * placed.physics_step_s
+    before, t0 = _pose(placed), placed.time_s
+    with pytest.raises(WorkRefused, match=r"would take .* substeps .*about .* of wall time"):
+        placed.step(duration)
+    assert _pose(placed) == before and placed.time_s == t0
+
+
+def _resegmented(n_keel, n_heel):
+    return resegmented(load_design("variflex"), {"keel": n_keel, "heel": n_heel})
+
+
+SLOW_CONFIGURATIONS = {
+    # configuration -> (model factory, refused?)
+    "damping 10 N·m·s/rad (step 7 ns)": (lambda: FootModel("variflex", damping_Nms_per_rad=10.0), True),
+    "damping 1 N·m·s/rad (step 75 ns)": (lambda: FootModel("variflex", damping_Nms_per_rad=1.0), False),
+    "200 segments (step 22 ns)": (lambda: FootModel(_resegmented(120, 80)), False),
+    "physics_step_s = 5e-9 given": (lambda: FootModel("variflex", physics_step_s=5e-9), True),
+}
+
+
+@pytest.mark.parametrize("case", SLOW_CONFIGURATIONS)
+def test_work_a_physics_step_below_the_floor_is_refused_and_a_short_one_warns(case):
+    make, refused = SLOW_CONFIGURATIONS[case]
+    if refused:
+        with pytest.raises(WorkRefused, match=r"one second of simulated time is .* substeps, about .*"
+                                              r"below the floor of 1e-08 s"):
+            make()
+    else:
+        with pytest.warns(SlowStepWarning, match=r"one second of simulated time is .* substeps"):
+            make()
+
+
+def test_work_the_environment_refuses_a_control_step_of_100_ns():
+    with pytest.raises(ValueError, match=r"control_step_s = 1e-07: must be >= 0.0001 s"):
+        FootStanceEnv(control_step_s=1e-7)
+
+
+def test_work_the_fmu_refuses_a_huge_communication_step_and_stays_usable():
+    from footenv.fmu.slave import FootSlave
+    slave = FootSlave()
+    slave.setup_experiment(False, 0.0, 0.0, False, 0.0)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
+    with pytest.raises(Exception, match="substeps"):
+        slave.do_step(0.0, 1e300)
+    assert slave.time_s == 0.0
+    slave.do_step(0.0, 0.001)          # the FMU goes on from where it was
+    assert slave.time_s == pytest.approx(0.001)
+
+
+# ------------------------------------------------------------- strict types
+STRICT = {
+    # call on a placed model -> expected message
+    "step('0.01')": (lambda m: m.step("0.01"), r"duration_s = '0.01': expected a finite number, not a string"),
+    "step(True)": (lambda m: m.step(True), r"duration_s = True: .*not a boolean"),
+    "step(0.01+0j)": (lambda m: m.step(0.01 + 0j), r"not a complex one"),
+    "step(None)": (lambda m: m.step(None), r"duration_s = None: expected a finite number, not NoneType"),
+    "step([0.01])": (lambda m: m.step([0.01]), r"not list"),
+    "step(nan)": (lambda m: m.step(float("nan")), r"NaN and inf are not allowed"),
+    "set_pylon_force((1.0,))": (lambda m: m.set_pylon_force((1.0,)), r"expected 2 numbers, got 1"),
+    "set_pylon_force((1, 2, 3))": (lambda m: m.set_pylon_force((1.0, 2.0, 3.0)), r"expected 2 numbers, got 3"),
+    "set_pylon_force('ab')": (lambda m: m.set_pylon_force("ab"), r"expected a sequence of 2 numbers"),
+    "set_pylon_force((0, '-800'))": (lambda m: m.set_pylon_force((0.0, "-800")), r"force_N\[1\] .*not a string"),
+    "set_pylon_force(2x2 array)": (lambda m: m.set_pylon_force(np.zeros((2, 2))), r"array of shape \(2, 2\)"),
+    "set_pylon_angle('0.1')": (lambda m: m.set_pylon_angle("0.1"), r"angle_rad = '0.1'.*not a string"),
+    "set_pylon_angle(True)": (lambda m: m.set_pylon_angle(True), r"not a boolean"),
+    "set_pylon_angle(0.1j)": (lambda m: m.set_pylon_angle(0.1j), r"not a complex one"),
+    "place('0')": (lambda m: m.place("0"), r"pylon_angle_rad = '0'.*not a string"),
+    "set_load point of 1 number": (lambda m: m.set_load("x", "sr20", (0.0,), (0.0, 1.0)), r"expected a point"),
+    "FootModel(young_modulus_Pa='55e9')": (lambda m: FootModel(young_modulus_Pa="55e9"), r"not a string"),
+    "FootModel(damping_Nms_per_rad=True)": (lambda m: FootModel(damping_Nms_per_rad=True), r"not a boolean"),
+}
+
+
+@pytest.mark.parametrize("case", STRICT)
+def test_strict_types_are_refused_with_the_field_and_value(placed, case):
+    call, match = STRICT[case]
+    before = _pose(placed)
+    with pytest.raises(ValueError, match=match):
+        call(placed)
+    assert _pose(placed) == before
+
+
+ACCEPTED_NUMBERS = {
+    "np.float64 duration": lambda m: m.step(np.float64(1e-4)),
+    "0-d array duration": lambda m: m.step(np.array(1e-4)),
+    "int angle": lambda m: m.set_pylon_angle(0),
+    "array force": lambda m: m.set_pylon_force(np.array([0.0, -10.0])),
+}
+
+
+@pytest.mark.parametrize("case", ACCEPTED_NUMBERS)
+def test_strict_types_still_take_numpy_numbers(case):
+    model = FootModel("variflex", pylon="servo")
+    model.place(0.0)
+    ACCEPTED_NUMBERS[case](model)
+
+
+BAD_ACTIONS = {"'0.5'": "0.5", "True": True, "[True]": [True], "0.5+1j": 0.5 + 1j,
+               "[0.5+1j]": [0.5 + 1j], "['0.5']": ["0.5"], "[None]": [None]}
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = FootStanceEnv()
+    e.reset(seed=0)
+    return e
+
+
+@pytest.mark.parametrize("case", BAD_ACTIONS)
+def test_strict_types_the_environment_refuses_non_real_actions(env, case):
+    with pytest.raises(ValueError, match=r"expected an array of shape \(1,\) of real numbers"):
+        env.step(BAD_ACTIONS[case])
+
+
+# ------------------------------------------------------------- plausibility
+def _stance_csv(tmp_path, name, **changes) -> str:
+    ref = load_stance()
+    fields = {f: getattr(ref, f) for f in ("time_s", "pylon_angle_rad", "grf_vertical_bw", "grf_ap_bw",
+                                          "cop_fraction")}
+    fields.update(changes)
+    path = tmp_path / f"{name}.csv"
+    path.write_text(stance_to_csv_text(StanceData(**fields)), encoding="utf-8")
+    return str(path)
+
+
+REF_TIME = load_stance().time_s
+STANCES = {
+    "COP as a 0-1 fraction": (dict(cop_fraction=load_stance().cop_fraction / 100.0),
+                              r"never exceeds 1 % .*looks like a 0-1 fraction"),
+    "time column in ms": (dict(time_s=REF_TIME * 1000.0), r"looks like milliseconds \(as seconds: 1.23 s\)"),
+    "90 µs stance": (dict(time_s=REF_TIME * 90e-6 / REF_TIME[-1]), r"lasts 9e-05 s; a walking stance lasts 0.2-5 s"),
+    "6 s stance": (dict(time_s=REF_TIME * 6.0 / REF_TIME[-1]), r"lasts 6 s"),
+}
+
+
+@pytest.mark.parametrize("case", STANCES)
+def test_plausibility_stances_with_unit_mistakes_are_refused(tmp_path, case):
+    changes, match = STANCES[case]
+    path = _stance_csv(tmp_path, "bad", **changes)
+    with pytest.raises(ValueError, match=match):
+        load_stance(path)
+
+
+def _design(change) -> dict:
+    raw = load_design("variflex").to_dict()
+    change(raw)
+    return raw
+
+
+def _loop(raw):            # a curl: 80° turns, the sixth edge crosses the first
+    x0, y0 = raw["laminas"][0]["polyline_m"][0]
+    angles = np.radians(np.arange(0, 560, 80))
+    pts = [[x0 + 0.03 * (np.cos(a) - 1), y0 + 0.03 * np.sin(a)] for a in angles]
+    raw["laminas"][0]["polyline_m"] = pts + raw["laminas"][0]["polyline_m"][1:]
+
+
+def _double_back(raw):
+    line = raw["laminas"][0]["polyline_m"]
+    (xa, ya), (xb, yb) = line[-2], line[-1]
+    line.append([xb + 0.5 * (xa - xb), yb + 0.5 * (ya - yb)])
+
+
+DESIGNS = {
+    "keel mid-line crosses itself": (_loop, r"laminas\[keel\].polyline_m: the mid-line crosses itself"),
+    "keel mid-line doubles back": (_double_back, r"the mid-line doubles back at point .* \(turns 180°"),
+    "ankle 5 m off the pylon": (lambda r: r["base"].__setitem__("ankle_m", [5.0, 0.1]),
+                                r"base.ankle_m = \[5.0, 0.1\] is \d+ mm from the pylon axis"),
+    "load point 20 cm off the pylon": (lambda r: r["base"].__setitem__("load_point_m", [0.2, 0.4]),
+                                       r"base.load_point_m .* from the pylon axis"),
+    "sole segment listed twice": (lambda r: r["sole_segments"].append(r["sole_segments"][0]),
+                                  r"sole_segments lists 'sr25' twice"),
+    "Young's modulus 10 MPa": (lambda r: r["material"].__setitem__("young_modulus_Pa", 1e7),
+                               r"young_modulus_Pa = 1e\+07 Pa: outside 0.1 GPa-10 TPa"),
+    "Young's modulus 100 TPa": (lambda r: r["material"].__setitem__("young_modulus_Pa", 1e14),
+                                r"cannot be valid"),
+    "Young's modulus as a string": (lambda r: r["material"].__setitem__("young_modulus_Pa", "55e9"),
+                                    r"not a string"),
+}
+
+
+@pytest.mark.parametrize("case", DESIGNS)
+def test_plausibility_broken_designs_are_refused(case):
+    change, match = DESIGNS[case]
+    with pytest.raises(ValueError, match=match):
+        design_from_dict(_design(change), source="test design")
+
+
+WARNED = {
+    "E = 0.5 GPa": (lambda: FootModel(young_modulus_Pa=0.5e9), r"outside 1 GPa-1 TPa"),
+    "E = 2 TPa": (lambda: FootModel(young_modulus_Pa=2e12), r"check the unit \(Pa, not GPa\)"),
+    "body weight 5000 N": (lambda: FootStanceEnv(body_weight_N=5000.0), r"above 3000 N"),
+}
+
+
+@pytest.mark.parametrize("case", WARNED)
+def test_plausibility_absurd_values_warn(case):
+    make, match = WARNED[case]
+    with pytest.warns(ImplausibleInputWarning, match=match):
+        make()
+
+
+def test_plausibility_a_body_weight_of_1e9_n_is_refused_before_the_run():
+    with pytest.raises(ValueError, match=r"body_weight_N = 1e\+09 N: above 30000 N"):
+        replay("contact", body_weight_N=1e9)
+
+
+def test_plausibility_the_shipped_inputs_pass_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for name in ("variflex", "lowprofile", "beam"):
+            load_design(name)
+        load_stance()
+        FootModel("variflex", young_modulus_Pa=55e9)
+        FootStanceEnv(body_weight_N=784.8)
+
+
+# ------------------------------------------------------- reuse after divergence
+def test_reuse_env_reset_after_divergence_is_a_fresh_episode():
+    env, fresh = FootStanceEnv(), FootStanceEnv()
+    env.reset(seed=1)
+    seg = env.model.geometry.segment("sr20")
+    env.model.set_load("fault", "sr20", tuple(seg.a), (0.0, 1e9))   # a fault injected into the model
+    _, _, terminated, _, info = env.step(np.array([0.0]))
+    assert terminated and info["termination_reason"] == "diverged"
+    a, _ = env.reset(seed=1)
+    b, _ = fresh.reset(seed=1)
+    assert np.array_equal(a, b)
+    for _ in range(5):
+        assert np.array_equal(env.step(np.array([0.2]))[0], fresh.step(np.array([0.2]))[0])
+
+
+# ------------------------------------------------------------- command line
+def _run(argv, capsys):
+    rc = cli.main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    return rc, err
+
+
+@pytest.fixture
+def files(tmp_path):
+    """A stance, a design, a curves file, a folder; plus a symlink and a hard link to the stance."""
+    stance = tmp_path / "stance.csv"
+    stance.write_text(stance_to_csv_text(load_stance()), encoding="utf-8")
+    design = tmp_path / "foot.json"
+    design.write_text(json.dumps(load_design("variflex").to_dict()), encoding="utf-8")
+    curves = tmp_path / "curves.csv"
+    curves.write_text("test,force_N,deflection_m\nheel10,0.0,0.0\nheel10,100.0,0.001\n", encoding="utf-8")
+    broken = tmp_path / "broken.json"
+    broken.write_text("{not json", encoding="utf-8")
+    (tmp_path / "folder").mkdir()
+    os.symlink(stance, tmp_path / "link.json")
+    os.link(stance, tmp_path / "hard.json")
+    return {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
+                                        folder=tmp_path / "folder", link=tmp_path / "link.json",
+                                        hard=tmp_path / "hard.json", dir=tmp_path).items()}
+
+
+CLI_FAULTS = {
+    # name -> (argv with {placeholders}, expected error text)
+    "missing stance file": ("replay --data {dir}/nope.csv", r"No such file or directory: .*nope.csv"),
+    "stance is a folder": ("replay --data {folder}", r"Is a directory"),
+    "stance file with garbage": ("replay --data {broken}", r"broken.json"),
+    "missing curves file": ("fit --curves {dir}/nope.csv", r"nope.csv"),
+    "unknown design": ("replay --design {dir}/nope.json", r"unknown design"),
+    "design not JSON": ("replay --design {broken}", r"not valid JSON"),
+    "body weight 1e9 N": ("replay --body-weight 1e9", r"body_weight_N = 1e\+09 N: above 30000 N"),
+    "negative body weight": ("replay --body-weight -5", r"positive finite number"),
+    "--json is the --data input": ("replay --data {stance} --json {stance}", r"is the input --data"),
+    "--json is a symlink to the input": ("replay --data {stance} --json {link}", r"is the input --data"),
+    "--json is a hard link to the input": ("replay --data {stance} --json {hard}", r"is the input --data"),
+    "--json is the --design file": ("replay --design {design} --json {design}", r"is the input --design"),
+    "--json equals --plot": ("replay --json {dir}/a.svg --plot {dir}/a.svg", r"--plot .*is also the --json output"),
+    "--gif with a .png name": ("replay --gif {dir}/a.png", r"expected a file ending in .gif"),
+    "quasistatic --json equals --csv": ("quasistatic --json {dir}/c.csv --csv {dir}/c.csv",
+                                        r"--csv .*is also the --json output"),
+    "fit --json is the --curves input": ("fit --curves {curves} --json {curves}", r"is the input --curves"),
+    "design segment --out is the design": ("design segment {design} --segments keel=10 "
+                                           "--out {design}", r"is the input DESIGN"),
+    "stance import --out is the recording": ("stance import {curves} --out {curves}", r"is the input FILE"),
+    "--json in a missing folder": ("beam --json {dir}/nodir/a.json", r"folder .*nodir does not exist"),
+    "--json is a folder": ("beam --json {folder}", r"is a directory"),
+}
+
+
+@pytest.mark.parametrize("case", CLI_FAULTS)
+def test_cli_an_expected_failure_is_one_line_and_exit_2(files, capsys, case):
+    argv, match = CLI_FAULTS[case]
+    rc, err = _run(argv.format(**files).split(), capsys)
+    command = argv.split()[0]
+    assert rc == 2
+    assert len(err) == 1 and err[0].startswith(f"footenv {command}: error: "), err
+    assert re.search(match, err[0]), err[0]
+    assert os.path.getsize(files["stance"]) > 1000 and os.path.getsize(files["design"]) > 1000   # inputs intact
+
+
+RAISED = {
+    # name -> (exception raised inside the command, expected text)
+    "simulation diverged": (SimulationDiverged("t = 0.01 s: joint j4 drifted 10 mm apart"),
+                            r"error: the simulation diverged: t = 0.01 s: joint j4"),
+    "quasi-static test failed": (QuasiStaticError("toe20: no rest after 2 s"), r"error: toe20: no rest"),
+    "static solver failed": (StaticSolverError("no convergence in 50 iterations"), r"error: no convergence"),
+    "permission denied": (PermissionError(13, "Permission denied", "/data/stance.csv"),
+                          r"error: Permission denied: /data/stance.csv"),
+    "folder not writable": (None, r"error: --json .*: folder .* is not writable \(permission denied\)"),
+}
+
+
+@pytest.mark.parametrize("case", RAISED)
+def test_cli_solver_and_system_failures_are_one_line_and_exit_2(tmp_path, monkeypatch, capsys, case):
+    exc, match = RAISED[case]
+    import footenv.commands.beam as beam
+    if exc is None:     # tests run as root, who may write anywhere: the check asks os.access
+        monkeypatch.setattr("footenv.outputs.os.access", lambda path, mode: False)
+    else:
+        def fail(*args, **kwargs):
+            raise exc
+        monkeypatch.setattr(beam, "run_beam", fail)
+    rc, err = _run(["beam", "--json", str(tmp_path / "out.json")], capsys)
+    assert rc == 2 and len(err) == 1 and err[0].startswith("footenv beam: error: ")
+    assert re.search(match, err[0]), err[0]
+    assert not (tmp_path / "out.json").exists()
+
+
+def test_cli_ctrl_c_exits_130_with_one_line(monkeypatch, capsys):
+    import footenv.commands.beam as beam
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(beam, "run_beam", interrupted)
+    rc, err = _run(["beam"], capsys)
+    assert rc == 130 and err == ["footenv beam: interrupted (files written before stay as they were)"]
+
+
+def test_cli_an_unexpected_exception_keeps_its_traceback(monkeypatch):
+    import footenv.commands.beam as beam
+    monkeypatch.setattr(beam, "run_beam", lambda *a, **k: 1 / 0)
+    with pytest.raises(ZeroDivisionError):
+        cli.main(["beam"])
+
+
+def test_cli_a_bad_option_value_is_argparse_s_one_line(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["replay", "--body-weight", "heavy"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert exit_info.value.code == 2 and err[-1].startswith("footenv replay: error: argument --body-weight")
+
+
+# ------------------------------------------------------------- output files
+def _beam_json(path, capsys):
+    rc, err = _run(["beam", "--segments", "1", "--json", str(path)], capsys)
+    assert rc == 0, err
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+@pytest.mark.parametrize("mode", [0o644, 0o600, 0o664])
+def test_outputs_an_existing_file_keeps_its_mode(tmp_path, capsys, mode):
+    path = tmp_path / "out.json"
+    path.write_text("old", encoding="utf-8")
+    os.chmod(path, mode)
+    assert _beam_json(path, capsys)["results"]
+    assert stat.S_IMODE(os.stat(path).st_mode) == mode
+
+
+def test_outputs_a_new_file_follows_the_umask(tmp_path, capsys):
+    old = os.umask(0o027)
+    try:
+        _beam_json(tmp_path / "new.json", capsys)
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(os.stat(tmp_path / "new.json").st_mode) == 0o640
+
+
+def test_outputs_a_symlink_keeps_pointing_at_its_replaced_target(tmp_path, capsys):
+    target, link = tmp_path / "target.json", tmp_path / "link.json"
+    target.write_text("old", encoding="utf-8")
+    os.symlink(target, link)
+    _beam_json(link, capsys)
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert json.loads(target.read_text(encoding="utf-8"))["results"]
+
+
+@pytest.mark.parametrize("fault", [KeyboardInterrupt, OSError])
+def test_outputs_an_interrupted_write_leaves_the_old_file(tmp_path, fault):
+    path = tmp_path / "out.json"
+    path.write_text("old", encoding="utf-8")
+    with pytest.raises(fault):
+        with atomic_target(path) as tmp:
+            tmp.write_text("half", encoding="utf-8")
+            raise fault()
+    assert path.read_text(encoding="utf-8") == "old" and os.listdir(tmp_path) == ["out.json"]
+
+
+def test_outputs_json_with_nan_is_refused_and_the_old_file_stays(tmp_path):
+    path = tmp_path / "out.json"
+    path.write_text("old", encoding="utf-8")
+    with pytest.raises(ValueError, match="non-finite number"):
+        write_json(path, {"x": float("nan")})
+    assert path.read_text(encoding="utf-8") == "old"
