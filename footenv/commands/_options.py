@@ -13,6 +13,8 @@ import argparse
 import sys
 from dataclasses import dataclass, field
 
+from ..fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
+
 
 @dataclass(frozen=True)
 class SharedOption:
@@ -22,6 +24,10 @@ class SharedOption:
 
 
 SHARED: dict[str, SharedOption] = {
+    "fidelity": SharedOption("--fidelity", dict(
+        choices=FIDELITY_NAMES, default=DEFAULT_FIDELITY,
+        help="fidelity preset: thesis (the thesis' chain, the reference), standard (the same chain "
+             "with rotary-inertia scaling, the default) or fast (a reduced chain); see footenv.fidelity")),
     "design": SharedOption("--design", dict(default="variflex", metavar="NAME|FILE",
                                             help="design name or design JSON file (default variflex)")),
     "young_modulus_gpa": SharedOption(

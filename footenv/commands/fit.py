@@ -21,6 +21,7 @@ def add_arguments(p) -> None:
     p.add_argument("--max-iterations", type=int, default=400, metavar="N", help="Nelder-Mead iterations (default 400)")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "design")
+    add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
     add_progress(p)
     add_shared(p, "json", help="write the fit result as JSON")
@@ -41,7 +42,8 @@ def run(args) -> int:
     curves = load_curves(args.curves)
     young = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = fit_stiffness(curves, parameters=args.parameters, initial=parse_initial(args.initial),
-                           method=args.method, design=args.design, young_modulus_Pa=young,
+                           method=args.method, design=args.design, fidelity=args.fidelity,
+                           young_modulus_Pa=young,
                            max_iterations=args.max_iterations, progress=show_progress(args))
     out.write_json("--json", result.to_dict())
     print(f"fit ({result.method}) of {', '.join(result.tests)}: {result.points} points, "

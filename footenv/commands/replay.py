@@ -13,6 +13,7 @@ def add_arguments(p) -> None:
                         "(the thesis' method: GRF applied to the sole segments)")
     add_shared(p, "data")
     add_shared(p, "design")
+    add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "damping")
@@ -30,7 +31,7 @@ def run(args) -> int:
                    "--gif": (args.gif, (".gif",))},
                   inputs={"--data": args.data, "--design": args.design})   # before the simulation
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
-    result = replay(args.mode, args.data, design=args.design, young_modulus_Pa=e,
+    result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                     lamina_contact=args.lamina_contact,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                     include_ap=not args.no_ap, record_poses=bool(args.gif),
@@ -48,7 +49,8 @@ def run(args) -> int:
             animate_replay(result, tmp)
     m = result.metrics
     synthetic = "SYNTHETIC reference data" if result.synthetic_data else f"data: {result.data_source}"
-    print(f"stance replay ({result.mode}), {result.design}, E = {result.young_modulus_Pa / 1e9:g} GPa, "
+    print(f"stance replay ({result.mode}), {result.design}, fidelity {result.fidelity}, "
+          f"E = {result.young_modulus_Pa / 1e9:g} GPa, "
           f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {synthetic}")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")
