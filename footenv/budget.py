@@ -8,9 +8,10 @@ damping of 10 N·m·s/rad) from turning into a run that never ends:
 * ``MAX_SUBSTEPS_PER_STEP``: a single :meth:`FootModel.step` (or FMU
   communication step) that would take more substeps is refused before any
   work, with :class:`WorkRefused` naming the substeps and the estimated wall
-  time. At the default step of the shipped foot (about 7 µs) the cap is about
-  70 s of simulated time per call (about two minutes of wall time), far above
-  any stance or FMU communication step.
+  time. For the shipped foot (a physics step of about 7 µs with the thesis
+  chain, 18 µs with the default preset) the cap is 70-180 s of simulated time
+  per call, a few minutes of wall time, far above any stance or FMU
+  communication step.
 * ``PHYSICS_STEP_WARN_S`` and ``PHYSICS_STEP_FLOOR_S``: a model whose physics
   step (from the stability estimate, the damping limit, or given) is below the
   first warns with :class:`SlowStepWarning` and the estimated wall time per

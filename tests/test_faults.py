@@ -65,8 +65,10 @@ def _resegmented(n_keel, n_heel):
 
 SLOW_CONFIGURATIONS = {
     # configuration -> (model factory, refused?)
-    "damping 10 N·m·s/rad (step 7 ns)": (lambda: FootModel("variflex", damping_Nms_per_rad=10.0), True),
-    "damping 1 N·m·s/rad (step 75 ns)": (lambda: FootModel("variflex", damping_Nms_per_rad=1.0), False),
+    "damping 10 N·m·s/rad, thesis chain (step 7 ns)": (
+        lambda: FootModel("variflex", fidelity="thesis", damping_Nms_per_rad=10.0), True),
+    "damping 10 N·m·s/rad, default preset (step 18 ns)": (
+        lambda: FootModel("variflex", damping_Nms_per_rad=10.0), False),
     "200 segments (step 22 ns)": (lambda: FootModel(_resegmented(120, 80)), False),
     "physics_step_s = 5e-9 given": (lambda: FootModel("variflex", physics_step_s=5e-9), True),
 }
