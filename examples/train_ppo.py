@@ -74,22 +74,15 @@ class LearningCurve(BaseCallback):
         self._returns = []
 
 
-# Faster physics for training: the env's "fast" fidelity preset where the model has
-# presets, else inertia scaling (x3) and a longer step (0.8 of the stability limit),
-# about 2.5 times faster than the accurate defaults at a measured cost in dynamic
-# accuracy (see the env docstring, BENCHMARKS.md).
-def training_settings() -> dict:
-    """Environment keyword arguments for training and evaluation."""
-    from footenv.envs.foot_stance import accepted_arguments
-    if "fidelity" in accepted_arguments():
-        return {"fidelity": "fast"}
-    return {"inertia_scale": 3.0, "physics_step_safety": 0.8}
+# Faster physics for training: the "fast" fidelity preset (a reduced chain, see
+# footenv.fidelity and BENCHMARKS.md for its accuracy), for training and evaluation.
+TRAINING_SETTINGS = {"fidelity": "fast"}
 
 
 def make_env() -> gym.Env:
     """One randomised training environment; registers first, so it also works in a worker process."""
     register_envs()
-    return gym.make(FOOT_STANCE_ID, domain_randomization=True, **training_settings())
+    return gym.make(FOOT_STANCE_ID, domain_randomization=True, **TRAINING_SETTINGS)
 
 
 def evaluate(env: gym.Env, policy, episodes: int, seed: int) -> list[float]:
@@ -163,7 +156,7 @@ def main(argv=None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     register_envs()
     torch.set_num_threads(1)   # the physics is the bottleneck; leave the cores to the env processes
-    settings = training_settings()
+    settings = dict(TRAINING_SETTINGS)
     env = gym.make(FOOT_STANCE_ID, domain_randomization=True, **settings)
     low, high = env.action_space.low, env.action_space.high
     eval_seed = 1000
