@@ -29,7 +29,6 @@ only from a trusted source (as any FMU state: the master saved it).
 
 from __future__ import annotations
 
-import inspect
 import json
 import math
 import pickle
@@ -68,10 +67,6 @@ class FmiError(Exception):
     def __init__(self, message: str, status: Status = Status.ERROR):
         super().__init__(message)
         self.status = status
-
-
-def _takes_fidelity() -> bool:
-    return "fidelity" in inspect.signature(FootModel).parameters
 
 
 class FootSlave:
@@ -138,7 +133,7 @@ class FootSlave:
         arguments = {"young_modulus_Pa": values["young_modulus"], "damping_Nms_per_rad": values["damping"],
                      "pylon": "servo",
                      "physics_step_s": None if values["physics_step"] == 0.0 else values["physics_step"]}
-        if "fidelity" in values and _takes_fidelity():
+        if "fidelity" in values:
             arguments["fidelity"] = values["fidelity"]
         return arguments
 

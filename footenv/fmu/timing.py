@@ -30,7 +30,8 @@ def _stance_inputs(n_steps: int, step_s: float):
 
 def measure(steps: int = 60, step_s: float = 0.01, repeats: int = 3, fidelity: str | None = None) -> dict:
     """Medians in ms (see module doc); ``real_time_factor`` = wall time / simulated time
-    of the FMU's doSteps (< 1 is faster than real time)."""
+    of the FMU's doSteps (< 1 is faster than real time). ``fidelity``: the FMU's fidelity
+    parameter (None: its start value, the model's default)."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -45,9 +46,6 @@ def measure(steps: int = 60, step_s: float = 0.01, repeats: int = 3, fidelity: s
         md = read_model_description(str(path))
         folder = extract(str(path))
         vr = {v.name: v.valueReference for v in md.modelVariables}
-        if fidelity is not None and "fidelity" not in vr:
-            raise ValueError(f"fidelity = {fidelity!r}: this FMU has no fidelity parameter "
-                             "(FootModel takes no fidelity preset)")
         start_ms, step_ms, direct_ms, save_ms, restore_ms, totals = [], [], [], [], [], []
         try:
             for _ in range(repeats):
@@ -95,7 +93,9 @@ def measure(steps: int = 60, step_s: float = 0.01, repeats: int = 3, fidelity: s
             shutil.rmtree(folder, ignore_errors=True)
     do_step = statistics.median(step_ms)
     direct = statistics.median(direct_ms)
-    return {"steps": steps, "step_s": step_s, "repeats": repeats, "fidelity": fidelity or "default",
+    from footenv.fidelity import DEFAULT_FIDELITY
+
+    return {"steps": steps, "step_s": step_s, "repeats": repeats, "fidelity": fidelity or DEFAULT_FIDELITY,
             "instantiate_ms": statistics.median(start_ms), "do_step_ms": do_step, "direct_step_ms": direct,
             "overhead_ratio": do_step / direct,
             "real_time_factor": statistics.median(totals) / (steps * step_s),
