@@ -304,3 +304,34 @@ def test_fidelity_is_one_more_parameter():
     for name in presets:
         direct = run_quasistatic("heel10", method="fixed-point", points=3, fidelity=name)
         assert rows[name]["bench_heel10_secant_stiffness_N_per_m"] == direct.secant_stiffness_N_per_m
+
+
+def test_design_and_stance_files_relative_to_the_spec(tmp_path):
+    """Files named in a spec are found next to it; a case is identified by their content."""
+    from footenv.design import load_design
+    from footenv.stance import save_stance, synthetic_reference_stance
+    folder = tmp_path / "study"
+    folder.mkdir()
+    soft = load_design("variflex").to_dict()
+    soft["name"] = "softer"
+    soft["material"]["young_modulus_Pa"] = 50e9
+    (folder / "softer.json").write_text(json.dumps(soft))
+    save_stance(synthetic_reference_stance(duration_s=1.0), folder / "short.csv")
+    spec = write_spec(folder, {"designs": ["softer.json"], "parameters": {"stance": ["reference", "short.csv"],
+                                                                           "fidelity": "fast"},
+                               "protocols": {"replay": {"mode": "prescribed-grf"}}})
+    cases = load_spec(spec).cases()
+    assert cases[0].design == str((folder / "softer.json").resolve())
+    assert cases[0].parameters["young_modulus_GPa"] == 50.0          # the file's own modulus
+    assert cases[1].parameters["stance"] == str((folder / "short.csv").resolve())
+    assert cases[0].id != cases[1].id
+    rows = [evaluate_case(c) for c in cases]
+    assert [r["status"] for r in rows] == ["ok", "ok"], [r["error"] for r in rows]
+    direct = replay("prescribed-grf", str(folder / "short.csv"), design=str(folder / "softer.json"),
+                    fidelity="fast")
+    assert rows[1]["ros_radius_m"] == direct.ros["radius_m"]
+    # the same content under another name is the same case
+    (folder / "copy.json").write_text(json.dumps(soft))
+    with pytest.raises(SpecError, match="same case more than once"):
+        spec_from_dict({"designs": ["softer.json", "copy.json"], "protocols": BENCH_ONLY},
+                       base_dir=str(folder)).cases()
