@@ -18,6 +18,9 @@ def add_arguments(p) -> None:
                    help="also the accuracy/cost study over chain resolutions and inertia scalings")
     p.add_argument("--scaling", action="store_true",
                    help="also the study against the number of segments of the thesis chain (several minutes)")
+    p.add_argument("--peer", choices=["opensim"], default=None,
+                   help="also time the same clamped chain in a peer simulator (OpenSim 4.6: "
+                        "pip install \".[peer]\"), a 300 N toe step beside each preset")
     add_shared(p, "json")
     add_shared(p, "plot", help="with --study and/or --scaling: plot them (.png, .pdf or .svg; one file each, "
                                "the scaling plot gets a _scaling suffix when both are asked)")
@@ -29,8 +32,18 @@ def run(args) -> int:
     out_files = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)})
     if args.plot and not (args.scaling or args.study):
         raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
+    if args.peer:
+        from ..peer import PeerUnavailable, require_peer
+        try:
+            require_peer(args.peer)                   # before the long part
+        except PeerUnavailable as exc:
+            raise ValueError(str(exc)) from None
     out = run_bench(quick=args.quick, presets=args.fidelity, progress=show_progress(args))
     out_files.write_json("--json", out)          # the main table is kept even if a study fails
+    if args.peer:
+        from ..peer import peer_bench
+        out["peer"] = peer_bench(args.peer, presets=list(out["presets"]), progress=show_progress(args))
+        out_files.write_json("--json", out)
     if args.study:
         out["study"] = preset_study(progress=show_progress(args))
         if args.plot:
@@ -82,6 +95,8 @@ def print_tables(out: dict) -> None:
                 value *= 1e6
             cells.append(f"{'-' if value is None else fmt.format(value):>12}")
         print(f"  {label:<36}" + "".join(cells))
+    if "peer" in out:
+        print_peer(out["peer"])
     if "study" in out:
         print(f"  {'case':>14} {'step [µs]':>10} {'replay [s]':>10} {'GRF %BW':>8} {'defl %':>7} "
               f"{'COP %':>6} {'ROS %':>6} {'freq %':>7} {'compl %':>8}")
@@ -98,3 +113,20 @@ def print_tables(out: dict) -> None:
             print(f"  {row['segments']:>4} {row['physics_step_s']:>10.2e} {row['replay_wall_per_simulated_s']:>12.1f} "
                   f"{row['quasistatic_toe20_s']:>9.2f} {row['toe_300N_deflection_m'] * 1e3:>13.2f} "
                   f"{row['beam_error_percent_analytic']:>15.4f} {row['beam_error_percent_fey_miller']:>10.2f}")
+
+
+def print_peer(peer: dict) -> None:
+    e = peer["experiment"]
+    print(f"peer: {peer['peer']} {peer['opensim_version']}, {e['load_N'][1]:g} N toe step from rest, "
+          f"b = {e['damping_Nms_per_rad']:g} N·m·s/rad, {e['duration_s']:g} s simulated, median of {e['repeats']}")
+    footenv_rows = [n for n in peer["rows"] if n.startswith("footenv")]
+    print(f"  {'':<30}{'wall/sim s':>11}{'CPU/sim s':>11}{'toe dy [mm]':>12}"
+          + "".join(f"{'/' + n.split()[1]:>11}" for n in footenv_rows))
+    for name, row in peer["rows"].items():
+        ratios = peer["ratio_opensim_to_footenv"].get(name, {})
+        print(f"  {name:<30}{row['wall_per_simulated_s']:>11.2f}{row['cpu_per_simulated_s']:>11.2f}"
+              f"{row['toe_deflection_m'][1] * 1e3:>12.3f}"
+              + "".join(f"{ratios[n]:>11.1f}" if n in ratios else f"{'':>11}" for n in footenv_rows))
+    s = peer["statics"]
+    print(f"  statics: OpenSim toe dy {s['opensim_toe_deflection_m'][1] * 1e3:.6f} mm, solve_static "
+          f"{s['solve_static_toe_deflection_m'][1] * 1e3:.6f} mm, difference {s['difference_m']:.2e} m")
