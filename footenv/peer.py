@@ -56,6 +56,7 @@ def _opensim():
     except ImportError as exc:
         raise PeerUnavailable('--peer opensim: OpenSim is not installed; install it with '
                               'pip install ".[peer]" (opensim>=4.6 from PyPI)') from exc
+    opensim.Logger.removeFileSink()   # by default OpenSim writes opensim.log into the working directory
     return opensim
 
 
