@@ -192,9 +192,10 @@ def _time_opensim(chain: OpenSimChain, method: str, accuracy: float, duration_s:
         state.setTime(0.0)
         manager.initialize(state)
         start, start_cpu = time.perf_counter(), time.process_time()
-        final = manager.integrate(duration_s)
+        end = manager.integrate(duration_s)
         times.append(time.perf_counter() - start)
         cpu.append(time.process_time() - start_cpu)
+        final = osim.State(end)   # a copy: the manager owns the state it returns
     return {"times_s": times, "cpu_s": cpu, "state": final}
 
 
