@@ -25,8 +25,7 @@ def add_arguments(p) -> None:
     bench.add_argument("--steps", type=int, default=60, metavar="N",
                        help="doSteps per repeat (default 60: 0.6 s of stance)")
     bench.add_argument("--repeats", type=int, default=3, metavar="N", help="repeats; medians over them (default 3)")
-    bench.add_argument("--fidelity", default=None, metavar="NAME",
-                       help="the FMU's fidelity parameter (default: its start value)")
+    add_shared(bench, "fidelity")
     add_shared(bench, "json")
 
 
