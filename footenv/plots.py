@@ -259,6 +259,7 @@ def plot_preset_study(study: dict, path, presets: dict | None = None) -> Path:
     measured presets marked."""
     path = _check_target(path, (".png", ".pdf", ".svg"))
     plt = _pyplot()
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
     rows = study["rows"]
     panels = (("grf_rms_percent_bw", "vertical GRF RMS difference [% BW]"),
               ("deflection_rms_percent", "marker deflection RMS difference [% of peak]"),
@@ -276,20 +277,28 @@ def plot_preset_study(study: dict, path, presets: dict | None = None) -> Path:
                 ax.annotate(f"{r['keel_joints']}+{r['heel_joints']}", (r["replay_contact_s"], max(r[key], 1e-4)),
                             fontsize=6, xytext=(3, 2), textcoords="offset points")
         for name, p in (presets or {}).items():
-            value = p.get(key if key != "compliance_error_percent" else "static_error_percent")
+            if key == "compliance_error_percent":
+                value = max(p["detail"]["statics"]["compliance_error_percent"].values())
+            else:
+                value = p.get(key)
             if value is not None:
                 ax.scatter([p["replay_contact_s"]], [max(value, 1e-4)], marker="*", s=180, edgecolor="k",
                            facecolor="none", zorder=5)
                 ax.annotate(name, (p["replay_contact_s"], max(value, 1e-4)), fontsize=9, weight="bold",
                             xytext=(6, -10), textcoords="offset points")
         ax.set_xscale("log"), ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks([0.1, 0.2, 0.3, 0.5, 1, 2, 3, 5, 10])
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        wall = [r["replay_contact_s"] for r in rows]
+        ax.set_xlim(0.8 * min(wall), 1.25 * max(wall))
         ax.set_xlabel("contact replay of the 1.23 s stance, wall time [s]")
         ax.set_ylabel(label, fontsize=9)
         ax.grid(alpha=0.3, which="both")
     axes[0, 0].legend(fontsize=7, loc="upper right")
     fig.suptitle("Fidelity presets: accuracy against the thesis chain at the reference solver, "
                  "against cost\n(labels: keel + heel joints kept; stars: the presets as measured by the bench; "
-                 "SYNTHETIC stance)", fontsize=10)
+                 "an error of 0 is drawn at 1e-4; SYNTHETIC stance)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
