@@ -14,9 +14,8 @@ from dataclasses import dataclass
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
 
 import footenv
-from footenv.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
 from footenv.design import load_design
-from footenv.model import FootModel
+from footenv.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
 
 MODEL_NAME = "FootProsthesis"
 REFERENCE_DESIGN = "variflex"
