@@ -183,9 +183,8 @@ def test_model_description_declares_the_interface(unpacked):
         "physics_step": ("parameter", "fixed", "s"),
     }
     variables = {v.name: v for v in md.modelVariables}
-    if "fidelity" in variables:           # present when FootModel takes a fidelity preset
-        expected["fidelity"] = ("parameter", "fixed", None)
-        assert variables["fidelity"].start == "standard"
+    expected["fidelity"] = ("parameter", "fixed", None)
+    assert variables["fidelity"].start == "standard"
     assert set(variables) == set(expected)
     for name, (causality, variability, unit) in expected.items():
         var = variables[name]
@@ -623,8 +622,6 @@ def test_fidelity_parameter_selects_the_model_preset(unpacked):
     naming the presets, and the instance resets."""
     _, md = unpacked
     variables = {v.name: v for v in md.modelVariables}
-    if "fidelity" not in variables:
-        pytest.skip("FootModel takes no fidelity preset in this version")
     from footenv import fidelity
     assert variables["fidelity"].start == fidelity.DEFAULT_FIDELITY
     for name in fidelity.FIDELITY_NAMES:
