@@ -285,8 +285,8 @@ def rocker_design(radius_m: float, segments: int = 40, span_deg: float = 70.0, t
     """A rigid circular rocker: one lamina on an arc whose sole surface has radius ``radius_m``.
 
     Every segment but the first is rigid to its neighbour; the first joins the pylon by
-    one joint, made stiff with a 100x modulus (the model needs at least one joint); under
-    a body-weight load it turns by less than 0.1 mrad.
+    one joint, made stiff with a 1 TPa modulus (the model needs at least one joint); under
+    a body-weight load it turns by about 0.2 mrad.
     """
     from footenv.design import design_from_dict
     mid = radius_m - thickness_m / 2                       # capsules of radius h/2 on the mid-line
@@ -295,7 +295,7 @@ def rocker_design(radius_m: float, segments: int = 40, span_deg: float = 70.0, t
     names = [f"sr{i}" for i in range(1, segments + 1)]
     return design_from_dict({
         "name": "rocker", "description": "rigid circular rocker (test)",
-        "material": {"young_modulus_Pa": 5.5e12, "density_kg_m3": 1800.0, "damping_Nms_per_rad": 0.01},
+        "material": {"young_modulus_Pa": 1e12, "density_kg_m3": 1800.0, "damping_Nms_per_rad": 0.01},
         "laminas": [{"name": "keel", "polyline_m": poly, "segments": segments, "width_m": 0.05,
                      "thickness_m": thickness_m}],
         "rigid_segments": names[1:], "sole_segments": names,
