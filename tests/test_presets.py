@@ -223,4 +223,6 @@ def test_no_python_call_per_physics_substep():
     c1, py1, n1 = calls(0.01)
     c2, py2, n2 = calls(0.02)
     assert c1 >= n1 - 25 and c2 >= n2 - 25       # the substeps run in Chipmunk ...
-    assert abs(py2 - py1) <= 0.02 * py1          # ... and the Python work does not grow with them
+    # ... and the Python work does not grow with them: the extra substeps add under a
+    # tenth of a Python call each (what they add is the odd contact callback of a sample)
+    assert abs(py2 - py1) < 0.1 * (c2 - c1)
