@@ -203,6 +203,7 @@ def test_no_python_call_per_physics_substep():
     # substeps straight in Chipmunk (cpSpaceStep) with the same Python work (the
     # contact samples); the time share is measured by footenv bench (BENCHMARKS.md)
     import cProfile
+    import gc
     import pstats
 
     def calls(duration_s):
@@ -211,10 +212,15 @@ def test_no_python_call_per_physics_substep():
         m.set_pylon_force((0.0, -700.0))
         m.step(0.01)
         m.set_pylon_angle(0.01)
+        gc.collect()      # earlier models (cycles through their collision handlers) are freed
+        gc.disable()      # here, not inside the profile by a collection that happens to fall there
         prof = cProfile.Profile()
-        prof.enable()
-        m.step(duration_s)
-        prof.disable()
+        try:
+            prof.enable()
+            m.step(duration_s)
+            prof.disable()
+        finally:
+            gc.enable()
         stats = pstats.Stats(prof).stats
         chipmunk = sum(v[1] for k, v in stats.items() if "cpSpaceStep" in k[2])
         return chipmunk, sum(v[1] for v in stats.values()) - chipmunk, round(duration_s / m.physics_step_s)
