@@ -16,10 +16,10 @@ and rolls over, and the body vaults over it until the leg force returns to zero
 (take-off). What this minimal body leaves out shows in the numbers: with no second
 leg there is no double support, so the stance leg takes the whole weight from heel
 strike on, its load peaks near 2 body weights (walking: about 1.2) and the stance
-is short (about 0.35 s), a bouncing spring-mass gait. The GRF ripples around the
+is short (about 0.38 s), a bouncing spring-mass gait. The GRF ripples around the
 smooth leg load: that is the foot model's own lightly damped mode of the pylon on
-the foot (about 60 Hz), excited by the load; it is there with a prescribed smooth
-load ramp too. At every communication point the master reads the ankle, gives it to
+the foot (about 60 Hz), excited by the load held over each communication step (a
+1 ms step halves it); a prescribed smooth load ramp shows it too. At every communication point the master reads the ankle, gives it to
 the body, reads the body's load and angle (which depend directly on the ankle:
 ``ModelStructure`` says so, and the foot's outputs depend on no input, so there is
 no algebraic loop), gives those to the foot, and steps both.
