@@ -152,6 +152,7 @@ ERROR_CASES = [
     (f"step 0.5 {STEP_S}", ERROR, ("steps only forward",)),
     ("step 0 -0.01", ERROR, ("communicationStepSize = -0.01",)),
     ("step 0 nan", ERROR, ("communicationStepSize = nan",)),
+    ("step 0 1e300", ERROR, ("substeps", "split it into shorter steps")),
     ("setup 1", ERROR, ("not allowed in the step state",)),
     ("enter", ERROR, ("not allowed in the step state",)),
     ("restore 5", ERROR, ("not an FMU state",)),

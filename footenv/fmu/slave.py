@@ -174,6 +174,8 @@ class FootSlave:
             self.diverged = str(exc)
             raise FmiError(f"fmi2DoStep: the simulation diverged ({exc}); outputs keep the values of "
                            f"t = {now!r} s. Restore an earlier FMU state or reset the FMU.") from None
+        except ValueError as exc:    # refused before stepping (e.g. too many substeps): nothing changed
+            raise FmiError(f"fmi{self.fmi_version}DoStep: {exc}") from None
         self._publish(sensors)
 
     @staticmethod
