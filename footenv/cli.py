@@ -20,7 +20,7 @@ COMMANDS = {
     "replay": ("footenv.commands.replay", "replay one stance phase (the main job)"),
     "quasistatic": ("footenv.commands.quasistatic",
                     "quasi-static bench tests (§3.1-3.2): plate contact or the thesis' fixed point"),
-    "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (Nelder-Mead)"),
+    "fit": ("footenv.commands.fit", "fit joint stiffness factors to bench-test curves (least squares)"),
     "ros": ("footenv.commands.ros", "roll-over shape radius against Young's modulus"),
     "design": ("footenv.commands.design", "list, validate and resegment foot designs (design JSON)"),
     "stance": ("footenv.commands.stance", "measured gait data (C3D, force-plate tables) to stance CSVs"),
