@@ -109,3 +109,22 @@ def test_stance_replay_reports_its_energy_return():
     assert e["stored_J"] - e["returned_J"] == pytest.approx(
         e["damping_loss_J"] + e["spring_energy_end_J"] - e["spring_energy_start_J"], rel=1e-9, abs=1e-12)
     assert 0.9 < e["energy_return"] < 1.0
+
+
+def test_structural_damping_counts_every_joints_own_damping():
+    """With stiffness-proportional damping each joint has its own b_i: the replay's loss is
+    Σ b_i·Δq_i²/Δt with those b_i (not the uniform b), and it grows with the damping ratio."""
+    from footenv.protocols.replay import replay
+    losses = []
+    for zeta in (0.0, 0.02):
+        r = replay("prescribed-grf", fidelity="fast", structural_damping_ratio=zeta)
+        model = FootModel(fidelity="fast", structural_damping_ratio=zeta, ground=False)
+        b = model.joint_damping_Nms_per_rad
+        k = [j.stiffness_Nm_per_rad for j in model.geometry.joints]
+        q = np.vstack([np.zeros(len(k)), np.array(r.joint_angles_rad)])
+        own = energy_return([0.0, *r.time_s], q, k, b)
+        assert r.energy["damping_loss_J"] == pytest.approx(own.damping_loss_J, rel=1e-12)
+        losses.append(own.damping_loss_J)
+        if zeta:
+            assert np.ptp(b) > 0       # the joints' dampings differ
+    assert losses[1] > 2 * losses[0]

@@ -46,6 +46,7 @@ def write_spec(tmp_path, spec: dict, name="spec.json") -> Path:
      "scale = 'cubic': unknown; allowed: linear, log"),
     ({"parameters": {"stiffness": 1}}, "parameters.stiffness: unknown parameter; allowed: young_modulus_GPa"),
     ({"parameters": {"body_weight_N": 0}}, "parameters.body_weight_N = 0: must be > 0"),
+    ({"parameters": {"structural_damping_ratio": 1.5}}, "structural_damping_ratio = 1.5: must be < 1"),
     ({"parameters": {"stance": "missing.csv"}}, "no such stance file"),
     ({"designs": ["beam"], "parameters": {"heel_stiffness_scale": 0.9}},
      "design 'beam' has no stiffness group 'heel'"),

@@ -310,7 +310,7 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
     times = [0.0, *result.time_s]
     angles = np.vstack([np.zeros(len(model.geometry.joints)), np.array(result.joint_angles_rad)])
     k = [j.stiffness_Nm_per_rad for j in model.geometry.joints]
-    result.energy = energy_return(times, angles, k, model.damping).to_dict()
+    result.energy = energy_return(times, angles, k, model.joint_damping_Nms_per_rad).to_dict()
 
 
 def _rocker(result: ReplayResult, data: StanceData) -> dict:

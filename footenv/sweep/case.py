@@ -18,7 +18,8 @@ from ..protocols.quasistatic import run_quasistatic
 from ..protocols.replay import replay
 from .spec import REFERENCE_STANCE, STIFFNESS_GROUPS, Case, SweepSpec
 
-PARAMETER_COLUMNS = ("design", "young_modulus_GPa", "damping_Nms_per_rad", "keel_stiffness_scale",
+PARAMETER_COLUMNS = ("design", "young_modulus_GPa", "damping_Nms_per_rad", "structural_damping_ratio",
+                     "keel_stiffness_scale",
                      "heel_stiffness_scale", "junction_stiffness_scale", "thickness_scale",
                      "body_weight_N", "stance", "fidelity")
 BENCH_METRICS = ("secant_stiffness_N_per_m", "tangent_stiffness_20_N_per_m",
@@ -90,7 +91,10 @@ def _replay_columns(case: Case, options: dict) -> dict:
     p = case.parameters
     mode = case.protocols.get("replay", {"mode": "contact"})["mode"]
     stance = None if p["stance"] == REFERENCE_STANCE else p["stance"]
-    r = replay(mode, stance, body_weight_N=p["body_weight_N"], **options)
+    extra = {}
+    if p.get("structural_damping_ratio"):        # a replay option only: rest states do not depend on it
+        extra["structural_damping_ratio"] = p["structural_damping_ratio"]
+    r = replay(mode, stance, body_weight_N=p["body_weight_N"], **options, **extra)
     out = {}
     if "replay" in case.protocols:
         m = r.metrics

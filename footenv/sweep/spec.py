@@ -58,6 +58,7 @@ REFERENCE_STANCE = "reference"
 NUMERIC_PARAMETERS = {
     "young_modulus_GPa": v.positive,
     "damping_Nms_per_rad": v.non_negative,
+    "structural_damping_ratio": lambda name, value: _below_one(name, v.non_negative(name, value)),
     "keel_stiffness_scale": v.positive,
     "heel_stiffness_scale": v.positive,
     "junction_stiffness_scale": v.positive,
@@ -65,6 +66,13 @@ NUMERIC_PARAMETERS = {
     "body_weight_N": lambda name, value: validate_body_weight(v.positive(name, value)),
 }
 TEXT_PARAMETERS = ("stance", "fidelity")
+
+
+def _below_one(name: str, value: float) -> float:
+    if value >= 1.0:
+        raise ValueError(f"{name} = {value!r}: must be < 1 (a fraction of critical damping)")
+    return value
+
 PARAMETERS = (*NUMERIC_PARAMETERS, *TEXT_PARAMETERS)
 
 PROTOCOLS = {
@@ -456,7 +464,7 @@ def expand_cases(spec: SweepSpec) -> list[Case]:
 
 def _defaults(design) -> dict:
     return {"young_modulus_GPa": design.material.young_modulus_Pa / 1e9,
-            "damping_Nms_per_rad": design.material.damping_Nms_per_rad,
+            "damping_Nms_per_rad": design.material.damping_Nms_per_rad, "structural_damping_ratio": 0.0,
             "keel_stiffness_scale": 1.0, "heel_stiffness_scale": 1.0, "junction_stiffness_scale": 1.0,
             "thickness_scale": 1.0, "body_weight_N": DEFAULT_BODY_WEIGHT_N,
             "stance": REFERENCE_STANCE, "fidelity": default_fidelity()}
