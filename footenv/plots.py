@@ -112,6 +112,19 @@ def replay_figure(result):
     return fig
 
 
+def _ros_label(ros: dict) -> str:
+    """Radius, centre, arc, residual and window of a roll-over fit, for a legend."""
+    cx, cy = np.array(ros["center_m"]) * 1e3
+    text = (f"R = {ros['radius_m'] * 100:.1f} cm, centre ({cx:.0f}, {cy:.0f}) mm,\n"
+            f"arc {ros.get('arc_length_m', 0.0) * 1e3:.0f} mm, RMS residual {ros.get('rms_residual_m', 0.0) * 1e3:.2f} mm")
+    w = ros.get("window")
+    if w:
+        text += (f"; window {w['start_time_s']:.2f}-{w['end_time_s']:.2f} s, {w['points']} points\n"
+                 f"(load > {w['load_threshold_bw']:g} BW, COP moved > {w['progression_tolerance_m'] * 1e3:.1f} mm "
+                 f"from its heel and toe rests)")
+    return text
+
+
 def _ros_panel(ax, fits, margin_mm: float = 30.0) -> None:
     """Roll-over points and fitted circles in the shank frame, at equal aspect (circles stay round).
 
@@ -128,7 +141,7 @@ def _ros_panel(ax, fits, margin_mm: float = 30.0) -> None:
         ax.plot(pts[:, 0], pts[:, 1], ".", color=colour, ms=4,
                 label=(f"{prefix}: " if prefix else "") + "COP in the fit window")
         ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", color=colour, lw=0.9,
-                label=(f"{prefix}: " if prefix else "") + f"Pratt fit, R = {r / 10:.1f} cm")
+                label=(f"{prefix}: " if prefix else "") + "Pratt fit, " + _ros_label(ros))
         lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
     if np.all(np.isfinite(lo)):
         ax.set_xlim(lo[0] - margin_mm, hi[0] + margin_mm)
@@ -210,7 +223,9 @@ def ros_figure(points, mode: str = "contact", synthetic: bool = True, design: st
     """The figure of :func:`plot_ros` (matplotlib Figure, not saved)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 6))
-    fits = [(dict(points_m=p.points_m, center_m=p.center_m, radius_m=p.radius_m), f"C{i}",
+    fits = [(dict(points_m=p.points_m, center_m=p.center_m, radius_m=p.radius_m,
+                  rms_residual_m=p.rms_residual_m, arc_length_m=getattr(p, "arc_length_m", 0.0),
+                  window=getattr(p, "window", None)), f"C{i}",
              f"E = {p.young_modulus_Pa / 1e9:g} GPa") for i, p in enumerate(points)]
     _ros_panel(ax, fits)
     moduli = ", ".join(f"{p.young_modulus_Pa / 1e9:g}" for p in points)
@@ -253,12 +268,50 @@ def plot_scaling(rows, path) -> Path:
     return path
 
 
+def plot_grf_highpass(results, labels, path) -> Path:
+    """Vertical GRF and its high-pass residual above 30 Hz (% BW) for several contact
+    replays, e.g. before and after structural damping; RMS and peak over loaded stance
+    (footenv.analysis.grf) in the legend."""
+    from .analysis.grf import CUTOFF_HZ, ORDER, grf_highpass
+    from scipy.signal import butter, filtfilt
+    path = _check_target(path, (".png", ".pdf", ".svg"))
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
+    synthetic = False
+    for i, (result, label) in enumerate(zip(results, labels)):
+        bw = result.body_weight_N
+        pct = _percent_stance(result)
+        grf = np.array(result.grf_vertical_N)
+        hp = grf_highpass(result.time_s, grf, -np.array(result.applied_vertical_N), bw)
+        b, a = butter(ORDER, CUTOFF_HZ, btype="highpass", fs=hp.sample_rate_hz)
+        axes[0].plot(pct, 100 * grf / bw, color=f"C{i}", lw=1.0, label=label)
+        axes[1].plot(pct, 100 * filtfilt(b, a, grf) / bw, color=f"C{i}", lw=1.0,
+                     label=f"{label}: RMS {hp.rms_percent_bw:.2f} % BW, peak {hp.peak_percent_bw:.2f} % BW")
+        synthetic = synthetic or result.synthetic_data
+    axes[0].plot(pct, -100 * np.array(results[0].applied_vertical_N) / results[0].body_weight_N, "k--",
+                 lw=0.8, label="applied load")
+    axes[0].set_ylabel("vertical GRF [% body weight]")
+    axes[1].set_ylabel(f"GRF above {CUTOFF_HZ:g} Hz [% BW]\n(4th-order Butterworth, zero phase)")
+    axes[1].set_xlabel("stance [%]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_xlim(0, 100)
+    fig.suptitle(run_title("GRF smoothness (contact replay)", results[0].design, results[0].young_modulus_Pa))
+    label_synthetic(fig, synthetic)
+    fig.tight_layout(rect=(0, 0.03, 1, 1))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_preset_study(study: dict, path, presets: dict | None = None) -> Path:
     """Accuracy against cost: each study case's replay wall time against its errors
     (vertical GRF RMS, marker deflection RMS, lowest-three frequencies), with the
     measured presets marked."""
     path = _check_target(path, (".png", ".pdf", ".svg"))
     plt = _pyplot()
+    from matplotlib.ticker import FormatStrFormatter, NullFormatter
     rows = study["rows"]
     panels = (("grf_rms_percent_bw", "vertical GRF RMS difference [% BW]"),
               ("deflection_rms_percent", "marker deflection RMS difference [% of peak]"),
@@ -276,20 +329,28 @@ def plot_preset_study(study: dict, path, presets: dict | None = None) -> Path:
                 ax.annotate(f"{r['keel_joints']}+{r['heel_joints']}", (r["replay_contact_s"], max(r[key], 1e-4)),
                             fontsize=6, xytext=(3, 2), textcoords="offset points")
         for name, p in (presets or {}).items():
-            value = p.get(key if key != "compliance_error_percent" else "static_error_percent")
+            if key == "compliance_error_percent":
+                value = max(p["detail"]["statics"]["compliance_error_percent"].values())
+            else:
+                value = p.get(key)
             if value is not None:
                 ax.scatter([p["replay_contact_s"]], [max(value, 1e-4)], marker="*", s=180, edgecolor="k",
                            facecolor="none", zorder=5)
                 ax.annotate(name, (p["replay_contact_s"], max(value, 1e-4)), fontsize=9, weight="bold",
                             xytext=(6, -10), textcoords="offset points")
         ax.set_xscale("log"), ax.set_yscale("log")
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xticks([0.1, 0.2, 0.3, 0.5, 1, 2, 3, 5, 10])
+        ax.xaxis.set_major_formatter(FormatStrFormatter("%g"))
+        wall = [r["replay_contact_s"] for r in rows]
+        ax.set_xlim(0.8 * min(wall), 1.25 * max(wall))
         ax.set_xlabel("contact replay of the 1.23 s stance, wall time [s]")
         ax.set_ylabel(label, fontsize=9)
         ax.grid(alpha=0.3, which="both")
     axes[0, 0].legend(fontsize=7, loc="upper right")
     fig.suptitle("Fidelity presets: accuracy against the thesis chain at the reference solver, "
                  "against cost\n(labels: keel + heel joints kept; stars: the presets as measured by the bench; "
-                 "SYNTHETIC stance)", fontsize=10)
+                 "an error of 0 is drawn at 1e-4; SYNTHETIC stance)", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -46,6 +46,7 @@ def write_spec(tmp_path, spec: dict, name="spec.json") -> Path:
      "scale = 'cubic': unknown; allowed: linear, log"),
     ({"parameters": {"stiffness": 1}}, "parameters.stiffness: unknown parameter; allowed: young_modulus_GPa"),
     ({"parameters": {"body_weight_N": 0}}, "parameters.body_weight_N = 0: must be > 0"),
+    ({"parameters": {"structural_damping_ratio": 1.5}}, "structural_damping_ratio = 1.5: must be < 1"),
     ({"parameters": {"stance": "missing.csv"}}, "no such stance file"),
     ({"designs": ["beam"], "parameters": {"heel_stiffness_scale": 0.9}},
      "design 'beam' has no stiffness group 'heel'"),
@@ -124,7 +125,7 @@ def test_case_hash_follows_every_input(tmp_path):
 def test_case_row_is_the_protocols_result():
     """A sweep row carries exactly what the bench test and replay return for its inputs."""
     spec = spec_from_dict({"parameters": {"young_modulus_GPa": 60, "heel_stiffness_scale": 0.8,
-                                          "thickness_scale": 1.05, "body_weight_N": 700},
+                                          "thickness_scale": 1.05, "body_weight_N": 700, "fidelity": "fast"},
                            "protocols": {**BENCH_ONLY, "replay": {"mode": "prescribed-grf"},
                                          "energy_return": {}}})
     row = evaluate_case(spec.cases()[0])
@@ -132,7 +133,7 @@ def test_case_row_is_the_protocols_result():
     from footenv.design import load_design
     design = load_design("variflex").with_changes(thickness_scale=1.05)
     foot = dict(design=design, young_modulus_Pa=60e9, damping_Nms_per_rad=0.01,
-                stiffness_scale={"keel": 1.0, "heel": 0.8, "junction": 1.0})
+                stiffness_scale={"keel": 1.0, "heel": 0.8, "junction": 1.0}, fidelity="fast")
     bench = run_quasistatic("heel10", method="fixed-point", points=3, **foot)
     assert row["bench_heel10_secant_stiffness_N_per_m"] == bench.secant_stiffness_N_per_m
     assert row["bench_heel10_k90_k20_ratio"] == bench.tangent_stiffness_ratio
@@ -257,7 +258,7 @@ def test_interrupted_run_keeps_rows_and_resumes(tmp_path, how):
 
 def test_parquet_metadata_and_plot(tmp_path):
     pytest.importorskip("pyarrow")
-    spec = write_spec(tmp_path, {"name": "tiny", "parameters": {"young_modulus_GPa": [55, 75]},
+    spec = write_spec(tmp_path, {"name": "tiny", "parameters": {"young_modulus_GPa": [55, 75], "fidelity": "fast"},
                                  "protocols": {**BENCH_ONLY, "replay": {"mode": "prescribed-grf"},
                                                "energy_return": {}}}, "tiny.json")
     out = tmp_path / "r.parquet"
@@ -304,3 +305,34 @@ def test_fidelity_is_one_more_parameter():
     for name in presets:
         direct = run_quasistatic("heel10", method="fixed-point", points=3, fidelity=name)
         assert rows[name]["bench_heel10_secant_stiffness_N_per_m"] == direct.secant_stiffness_N_per_m
+
+
+def test_design_and_stance_files_relative_to_the_spec(tmp_path):
+    """Files named in a spec are found next to it; a case is identified by their content."""
+    from footenv.design import load_design
+    from footenv.stance import save_stance, synthetic_reference_stance
+    folder = tmp_path / "study"
+    folder.mkdir()
+    soft = load_design("variflex").to_dict()
+    soft["name"] = "softer"
+    soft["material"]["young_modulus_Pa"] = 50e9
+    (folder / "softer.json").write_text(json.dumps(soft))
+    save_stance(synthetic_reference_stance(duration_s=1.0), folder / "short.csv")
+    spec = write_spec(folder, {"designs": ["softer.json"], "parameters": {"stance": ["reference", "short.csv"],
+                                                                           "fidelity": "fast"},
+                               "protocols": {"replay": {"mode": "prescribed-grf"}}})
+    cases = load_spec(spec).cases()
+    assert cases[0].design == str((folder / "softer.json").resolve())
+    assert cases[0].parameters["young_modulus_GPa"] == 50.0          # the file's own modulus
+    assert cases[1].parameters["stance"] == str((folder / "short.csv").resolve())
+    assert cases[0].id != cases[1].id
+    rows = [evaluate_case(c) for c in cases]
+    assert [r["status"] for r in rows] == ["ok", "ok"], [r["error"] for r in rows]
+    direct = replay("prescribed-grf", str(folder / "short.csv"), design=str(folder / "softer.json"),
+                    fidelity="fast")
+    assert rows[1]["ros_radius_m"] == direct.ros["radius_m"]
+    # the same content under another name is the same case
+    (folder / "copy.json").write_text(json.dumps(soft))
+    with pytest.raises(SpecError, match="same case more than once"):
+        spec_from_dict({"designs": ["softer.json", "copy.json"], "protocols": BENCH_ONLY},
+                       base_dir=str(folder)).cases()

@@ -28,7 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.energy import energy_return
-from ..analysis.rollover import rollover_shape
+from ..analysis.grf import grf_highpass
+from ..analysis.rollover import rollover_by_window, rollover_window
 from ..model import FootModel, Sensors
 from ..plausibility import check_body_weight, check_stance
 from ..stance import StanceData, load_stance, validate_body_weight
@@ -76,6 +77,7 @@ class ReplayResult:
     control_step_s: float
     physics_step_s: float
     fidelity: str = "standard"
+    structural_damping_ratio: float = 0.0
     time_s: list = field(default_factory=list)
     pylon_angle_rad: list = field(default_factory=list)
     applied_vertical_N: list = field(default_factory=list)
@@ -173,12 +175,14 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            control_step_s: float = 0.01, physics_step_s: float | None = None,
            inertia_scale: float = 1.0, record_poses: bool = False,
            solver: dict | None = None, stiffness_scale: dict[str, float] | None = None,
-           lamina_contact: bool | None = None, progress: bool = False) -> ReplayResult:
+           lamina_contact: bool | None = None, structural_damping_ratio: float = 0.0,
+           progress: bool = False) -> ReplayResult:
     """Replay one stance phase; see the module doc for the two modes.
 
     ``stiffness_scale`` multiplies joint stiffnesses by group (see :class:`FootModel`).
     ``lamina_contact`` switches keel-heel contact on or off (default: the design's,
-    off for the shipped foot).
+    off for the shipped foot). ``structural_damping_ratio``: the laminate's damping
+    ratio at the first mode (stiffness-proportional joint damping, :mod:`footenv.damping`).
 
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
     ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
@@ -197,14 +201,15 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                       damping_Nms_per_rad=damping_Nms_per_rad,
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
                       physics_step_s=physics_step_s, inertia_scale=inertia_scale,
-                      stiffness_scale=stiffness_scale, lamina_contact=lamina_contact, **solver)
+                      stiffness_scale=stiffness_scale, lamina_contact=lamina_contact,
+                      structural_damping_ratio=structural_damping_ratio, **solver)
     n_steps = max(1, int(round(data.duration_s / dt_c)))
     times = np.linspace(0.0, data.duration_s, n_steps + 1)
     heel_x, toe_x = foot_length_m(model)
     model.place(float(data.pylon_angle_rad[0]))
     result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
                           data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
-                          model.fidelity.name)
+                          model.fidelity.name, model.structural_damping_ratio)
     weights = sole_schedule(model, data, times) if mode == "prescribed-grf" else None
     sole = model.geometry.sole
     iterator = range(1, n_steps + 1)
@@ -267,13 +272,18 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
     loaded = has_cop & (applied > 0.2 * result.body_weight_N)
     metrics = {}
     if loaded.sum() >= 3:
-        cop = np.array([c if c is not None else np.nan for c in result.cop_m])
         angle = np.array(result.pylon_angle_rad)
         ankle = np.array(result.ankle_m)
-        ros_x, ros_y, fit = rollover_shape(cop[loaded], model.ground_height_m, ankle[loaded, 0],
-                                           ankle[loaded, 1], angle[loaded])
-        result.ros = {**fit.to_dict(), "points_m": [[float(a), float(b)] for a, b in zip(ros_x, ros_y)],
-                      "time_s": [float(t) for t in np.array(result.time_s)[loaded]]}   # the fit window
+        try:
+            window = rollover_window(result.time_s, result.cop_m, applied / result.body_weight_N,
+                                     foot_length_m=toe_x - heel_x)
+            shape = rollover_by_window(window, result.cop_m, model.ground_height_m, ankle[:, 0],
+                                       ankle[:, 1], angle)
+            result.ros = shape.to_dict()
+            result.ros["time_s"] = [float(t) for t in result.time_s[window.start:window.end + 1]]
+        except ValueError as exc:        # too few progressing samples: no shape, and why
+            result.ros = {}
+            metrics["ros_note"] = str(exc)
         cop_foot = np.array([c if c is not None else np.nan for c in result.cop_foot_m])
         err = cop_foot[loaded] - np.array(result.cop_reference_m)[loaded]
         metrics["cop_rmse_percent_foot"] = float(100 * np.sqrt(np.mean(err**2)) / (toe_x - heel_x))
@@ -286,6 +296,12 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
         weight = model.total_mass_kg * model.gravity_m_s2
         metrics["foot_weight_N"] = weight
         metrics["grf_vertical_mean_ratio_with_weight"] = float(np.mean(grf[mask]) / np.mean(applied[mask] + weight))
+        try:   # smoothness: the GRF's content above 30 Hz during loaded stance (footenv.analysis.grf)
+            hp = grf_highpass(result.time_s, grf, applied, result.body_weight_N)
+            metrics["grf_highpass_rms_percent_bw"] = hp.rms_percent_bw
+            metrics["grf_highpass_peak_percent_bw"] = hp.peak_percent_bw
+        except ValueError as exc:     # e.g. a control step too long for a 30 Hz high-pass
+            metrics["grf_highpass_note"] = str(exc)
     metrics["rocker_effect"] = _rocker(result, data)
     metrics["lamina_contact_fraction"] = float(np.mean(result.lamina_contact))
     metrics["foot_heel_x_m"], metrics["foot_toe_x_m"] = heel_x, toe_x
@@ -294,7 +310,7 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
     times = [0.0, *result.time_s]
     angles = np.vstack([np.zeros(len(model.geometry.joints)), np.array(result.joint_angles_rad)])
     k = [j.stiffness_Nm_per_rad for j in model.geometry.joints]
-    result.energy = energy_return(times, angles, k, model.damping).to_dict()
+    result.energy = energy_return(times, angles, k, model.joint_damping_Nms_per_rad).to_dict()
 
 
 def _rocker(result: ReplayResult, data: StanceData) -> dict:
@@ -326,6 +342,8 @@ class RosPoint:
     rms_residual_m: float
     points_m: list
     wall_time_s: float
+    arc_length_m: float = 0.0
+    window: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -345,7 +363,7 @@ def ros_vs_modulus(young_moduli_Pa=(55e9, 65e9, 75e9), mode: str = "contact", st
     for e in iterator:
         r = replay(mode, stance, young_modulus_Pa=e, **replay_kwargs)
         if not r.ros:
-            raise ValueError(f"E = {e:g} Pa: too few loaded samples to fit a roll-over shape")
+            raise ValueError(f"E = {e:g} Pa: no roll-over shape ({r.metrics.get('ros_note', 'too few loaded samples')})")
         out.append(RosPoint(e, r.ros["radius_m"], r.ros["center_m"], r.ros["rms_residual_m"],
-                            r.ros["points_m"], r.wall_time_s))
+                            r.ros["points_m"], r.wall_time_s, r.ros["arc_length_m"], r.ros["window"]))
     return out
