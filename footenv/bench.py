@@ -208,7 +208,7 @@ def bench_fmu(steps: int, repeats: int, fidelity: str | None = None) -> dict:
             ratios.append(t_fmu / t_direct)
     return {"median_ratio": statistics.median(ratios), "fmu_do_step_ms": statistics.median(fmu_ms),
             "direct_step_ms": statistics.median(direct_ms), "steps": steps, "repeats": len(ratios),
-            "real_time_factor": comm * 1e3 / statistics.median(fmu_ms)}
+            "real_time_factor": statistics.median(fmu_ms) / (comm * 1e3)}   # wall / simulated time
 
 
 PRESET_NAMES = ("thesis", "standard", "fast")
