@@ -24,8 +24,6 @@ import numpy as np
 from .protocols.replay import replay
 from . import validation as v
 
-# the most accurate configuration of the model (footenv.accuracy), as one dict
-REFERENCE = {"step_safety": 0.25, "iterations": 40, "contact_samples": None, "inertia_scale": 1.0}
 
 
 def machine_info() -> dict:
@@ -54,32 +52,6 @@ def timed(fn, repeats: int) -> dict:
         times.append(time.perf_counter() - start)
     return {"median_s": statistics.median(times), "min_s": min(times), "max_s": max(times),
             "repeats": len(times)}
-
-
-@dataclass
-class SignalError:
-    grf_error_percent: float          # max |ΔGRF| over loaded samples / peak GRF
-    deflection_error_percent: float   # max over markers of max |Δdeflection| / peak |deflection|
-    cop_error_mm: float
-
-    def to_dict(self) -> dict:
-        return dict(self.__dict__)
-
-
-def replay_error(result, reference) -> SignalError:
-    """Errors of one contact replay against another run of the same stance."""
-    applied = -np.array(reference.applied_vertical_N)
-    loaded = applied > 0.2 * reference.body_weight_N
-    g, g0 = np.array(result.grf_vertical_N), np.array(reference.grf_vertical_N)
-    grf = float(np.max(np.abs(g - g0)[loaded]) / np.max(np.abs(g0)) * 100)
-    defl = 0.0
-    for key in ("back", "mid", "front"):
-        d, d0 = np.array(result.deflection_m[key]), np.array(reference.deflection_m[key])
-        defl = max(defl, float(np.max(np.abs(d - d0)) / np.max(np.abs(d0)) * 100))
-    c = np.array([np.nan if x is None else x for x in result.cop_foot_m])
-    c0 = np.array([np.nan if x is None else x for x in reference.cop_foot_m])
-    cop = float(np.nanmax(np.abs(c - c0)[loaded]) * 1e3)
-    return SignalError(grf, defl, cop)
 
 
 def truncated_stance(stance, duration_s: float):

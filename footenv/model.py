@@ -553,7 +553,6 @@ class FootModel:
         # Contact impulses (and the servo's) are read on the sampled substeps only;
         # the others run inside Chipmunk with no Python callback.
         servo_impulse = 0.0
-        done = 0
         reads = self._sampled_substeps(n_sub)
         sampled = len(reads)
         self._read_contacts(reads[0] == 0)

@@ -264,16 +264,16 @@ class FootStanceEnv(gymnasium.Env):
 
     ## Speed and accuracy of the defaults
 
-    The defaults are the model's own (``inertia_scale=1``, step 0.5 × the
-    stability limit, about 7e-6 s), whose accuracy the benchmark checks (GRF
-    within 1 %, marker deflections within 2 % of the most accurate
-    configuration); ``footenv bench`` reports their steps per second
-    (BENCHMARKS.md). For faster, less accurate training, ``inertia_scale=3,
-    physics_step_safety=0.8`` (``examples/train_ppo.py`` uses them) runs about
-    2.5 times faster; inertia scaling keeps weights and statics but not the
-    dynamics: on the contact replay it costs up to 5 % of the peak GRF and 9 %
-    of the peak marker deflection (1.3 % BW RMS), measured by
-    ``footenv.bench.replay_error``.
+    The environment runs the ``standard`` fidelity preset by default (the
+    thesis chain with selective rotary-inertia scaling, step 18 µs);
+    ``fidelity="fast"`` (a reduced chain, step 42 µs) is about 3 times faster and
+    ``fidelity="thesis"`` is the reference chain. ``footenv bench`` measures each
+    preset's steps per second and its accuracy against the thesis chain at the
+    reference solver settings (``footenv.accuracy``; BENCHMARKS.md): on the
+    shipped stance the vertical GRF within 0.22 % (standard) and 0.28 % (fast)
+    of body weight RMS, the marker deflections within 0.6 % and 1.1 % of their
+    peaks. ``inertia_scale`` (uniform mass scaling) is still accepted; it keeps
+    weights and statics but moves every mode alike.
 
     ## Known limits
 
