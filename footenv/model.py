@@ -23,6 +23,8 @@ Modelling choices
   critically damped rotary spring to a kinematic reference body, whose torque
   is the pylon moment), or
   ``"free"``. A wall base is always clamped.
+* ``sole_layer`` adds a foam pad under every ground-facing segment, on damped
+  springs (:mod:`footenv.sole`); the laminas still meet the ground if it bottoms out.
 * The physics step is fixed; :meth:`step` takes equal substeps no longer than
   it. The default step is from :mod:`footenv.stability`.
 * ``inertia_scale`` s multiplies the segment masses and moments (the pylon
@@ -55,6 +57,7 @@ from .design import Design, load_design
 from .fidelity import _PRESET, Fidelity, preset_geometry, resolve as resolve_fidelity
 from .geometry import BASE, FootGeometry, build_geometry
 from .loads import ConstantForce
+from . import sole as sole_layers
 from .stability import stability_estimate
 from . import budget
 from .plausibility import check_young_modulus
@@ -73,7 +76,8 @@ MIN_SUBSTEP_FRACTION = 1e-3
 # collision types and categories
 _GROUND, _FOOT, _PLATE = 1, 2, 3
 _CAT_GROUND, _CAT_PLATE = 0x1, 0x2
-_CAT_LAMINA0 = 0x4  # lamina i uses bit 2 + i
+_CAT_SOLE = 0x4     # the sole layer's pads
+_CAT_LAMINA0 = 0x8  # lamina i uses bit 3 + i
 
 
 class SimulationDiverged(RuntimeError):
@@ -87,6 +91,13 @@ class Sensors:
     Forces and the COP are averages over that step, from the contact impulses
     read on the model's ``contact_samples`` substeps (the last substep always);
     ``in_contact`` and ``lamina_contact`` say whether a contact was seen on those.
+    Where the ground is the only thing the foot and pylon push on through a force
+    (a servo or free pylon, no plate, no drag), the GRF is instead the exact mean
+    over the step from the momentum balance: the change of the bodies' momentum
+    minus gravity and the held loads, every substep counted at no extra cost. It
+    equals the mean of every substep's contact impulses (tested), which the
+    samples only estimate: a sole layer's pads ring against the ground at a few
+    hundred hertz, which sampled readings alias into the gait band.
     ``pylon_moment_Nm`` is the servo's torque on the pylon (counter-clockwise
     positive), 0 without a servo (``clamped`` and ``free`` pylons).
     """
@@ -148,6 +159,9 @@ class FootModel:
         first mode, b_i = β·k_i added to the uniform damping (:mod:`footenv.damping`); default 0.
     lamina_contact: keel-heel contact on or off; default the design's ``lamina_contact``
         (off for the shipped foot, as the thesis' Single model; :mod:`footenv.contact`).
+    sole_layer: a compliant, damped layer under the sole (:mod:`footenv.sole`): a name
+        (``"none"``, ``"shoe"``), a :class:`~footenv.sole.SoleLayer`, or None (the default,
+        the bare foot). Its pads' springs can shorten the default physics step.
     stiffness_scale: joint stiffness factors by group, e.g. ``{"keel": 1.0, "heel": 1.0,
         "junction": 1.0}`` (see :func:`footenv.geometry.build_geometry`); default none.
     """
@@ -163,7 +177,7 @@ class FootModel:
                  stiffness_scale: dict[str, float] | None = None,
                  contact_samples: int | None | str = "default", lamina_contact: bool | None = None,
                  reduced_joints=_PRESET, rotary_inertia_shift=_PRESET,
-                 structural_damping_ratio: float = 0.0):
+                 structural_damping_ratio: float = 0.0, sole_layer=None):
         self.design = load_design(design) if not isinstance(design, Design) else design
         if lamina_contact is not None:
             if not isinstance(lamina_contact, bool):
@@ -200,7 +214,13 @@ class FootModel:
                                                        self.damping, reference=physical)
         self.stability = stability_estimate(self.geometry, safety=step_safety,
                                             damping_Nms_per_rad=self.joint_damping_Nms_per_rad)
-        self.physics_step_s = (self.stability.default_step_s if physics_step_s is None
+        self.sole_layer = sole_layers.resolve(sole_layer)
+        self.pads = sole_layers.pads(self.geometry, self.sole_layer) if self.sole_layer is not None else []
+        self.sole_step_limit_s = math.inf
+        if self.pads:
+            stiff, damp = sole_layers.step_limits(self.geometry, self.pads, self.inertia_scale)
+            self.sole_step_limit_s = min(step_safety * stiff, damp)
+        self.physics_step_s = (min(self.stability.default_step_s, self.sole_step_limit_s) if physics_step_s is None
                                else v.positive("physics_step_s", physics_step_s))
         budget.check_physics_step(self.physics_step_s, len(self.geometry.bodies),
                                   self._step_reason(physics_step_s is not None))
@@ -232,6 +252,9 @@ class FootModel:
         if given:
             return "given as physics_step_s"
         n = len(self.geometry.segments)
+        if self.sole_step_limit_s < est.default_step_s:
+            return (f"limited by the sole layer's springs (step limit {self.sole_step_limit_s:.3g} s); the "
+                    f"stability limit of the {n} segments is {est.stable_step_limit_s:.3g} s")
         if est.damping_step_limit_s <= est.default_step_s:
             return (f"limited by the joint damping {self.damping:g} N·m·s/rad; the stability limit "
                     f"of the {n} segments is {est.stable_step_limit_s:.3g} s")
@@ -318,7 +341,8 @@ class FootModel:
             self.pivots.append(pivot)
             self.springs.append(spring)
             space.add(pivot, spring)
-        self._solver_state = SolverState(space, self.pivots, self.bodies)
+        self._build_sole_layer(space)
+        self._solver_state = SolverState(space, self.pivots, self.bodies + self.pad_bodies)
         self._rest_angles = np.array([s.rest_angle for s in self.springs])
         self._k = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
         self.servo_body = None
@@ -376,6 +400,42 @@ class FootModel:
             self._load_local = self._ankle_local
         self._pylon_load = ConstantForce(space, self.base, self._load_local)
 
+    def _build_sole_layer(self, space: pymunk.Space) -> None:
+        """The pads of the sole layer (:mod:`footenv.sole`): bodies, capsules and springs,
+        at the reference configuration (every body at angle 0, as built)."""
+        self.pad_bodies: list[pymunk.Body] = []
+        self._pad_frames = []     # (segment body, pad centre and angle in that body's frame)
+        for pad in self.pads:
+            body = self.bodies[pad.body]
+            s = self.inertia_scale
+            pad_body = pymunk.Body(pad.mass_kg * s, pad.moment_kg_m2 * s)
+            pad_body.position = pad.centre_m
+            c = np.array(pad.centre_m)
+            a, b = (np.array(p) - c for p in pad.capsule_m)
+            shape = pymunk.Segment(pad_body, tuple(a), tuple(b), pad.radius_m)
+            shape.friction = self.ground_friction
+            shape.elasticity = 0.0
+            shape.collision_type = _FOOT
+            shape.filter = pymunk.ShapeFilter(categories=_CAT_SOLE, mask=_CAT_GROUND | _CAT_PLATE)
+            springs = []
+            cb = np.array(body.position)
+            for sp in pad.springs:
+                springs.append(pymunk.DampedSpring(body, pad_body, tuple(np.array(sp.anchor_body_m) - cb),
+                                                   tuple(np.array(sp.anchor_pad_m) - c), sp.rest_length_m,
+                                                   sp.stiffness_N_per_m, sp.damping_Ns_per_m))
+            space.add(pad_body, shape, *springs)
+            self.shapes["sole:" + pad.segment] = shape
+            self.pad_bodies.append(pad_body)
+            self._pad_frames.append((body, body.world_to_local(pad.centre_m)))
+
+    def _place_pads(self) -> None:
+        """Put every pad where its segment's body carries it, at rest, uncompressed."""
+        for pad_body, (body, local) in zip(self.pad_bodies, self._pad_frames):
+            pad_body.angle = body.angle
+            pad_body.position = body.local_to_world(local)
+            pad_body.velocity = body.velocity_at_world_point(pad_body.position)
+            pad_body.angular_velocity = body.angular_velocity
+
     # ----------------------------------------------------------- contacts
     def _read_contacts(self, on: bool) -> None:
         """Switch the contact-reading callbacks on or off (off costs nothing per substep)."""
@@ -387,7 +447,7 @@ class FootModel:
 
     def _zero_accumulators(self):
         return {"ground": np.zeros(3), "plate": np.zeros(3), "lamina": 0, "servo": 0.0, "dt": 0.0,
-                "contact_dt": 0.0}
+                "contact_dt": 0.0, "ground_step_impulse": None}
 
     def _on_ground(self, arbiter, space, data):
         j = arbiter.total_impulse
@@ -547,6 +607,9 @@ class FootModel:
         gain = math.exp(self.drag_rate_per_s * dt)   # the drag scales the load springs' impulses too
         for force in self._active_forces():
             force.refresh(gain)
+        balance = self._ground_by_momentum()
+        if balance:
+            momentum0 = self._momentum()
         if clamped_pylon and rate != 0.0:
             # velocities for the whole step at its mid angle; the pose is set exactly at the end
             self._drive_clamped(angle0 + 0.5 * rate * duration, rate, pose=False)
@@ -581,6 +644,8 @@ class FootModel:
                 self.plate_body.position = tuple(self._plate_normal * (self._plate_offset - 0.02))
             self._plate_target = None
         self._read_contacts(True)
+        if balance:
+            acc["ground_step_impulse"] = self._momentum() - momentum0 - duration * self._external_force()
         acc["servo"] = servo_impulse
         acc["dt"] = duration
         acc["contact_dt"] = sampled * dt
@@ -589,6 +654,33 @@ class FootModel:
         self._last_dt = dt
         self._check_divergence()
         return self.sensors()
+
+    def _ground_by_momentum(self) -> bool:
+        """Whether the ground's impulse over a step follows from the momentum balance: the
+        foot and pylon hang on no kinematic body through a force (servo or free pylon; the
+        servo acts by a torque only), no plate, no drag, and a ground to push on."""
+        return (self.ground_shape is not None and self.plate_body is None and self.drag_rate_per_s == 0.0
+                and self.pylon_mode in ("servo", "free") and self.design.base.kind == "pylon")
+
+    def _momentum(self) -> np.ndarray:
+        """Linear momentum of the dynamic bodies as simulated [N·s]."""
+        p = np.zeros(2)
+        for b in self.bodies + self.pad_bodies:
+            if b.body_type == pymunk.Body.DYNAMIC:
+                vx, vy = b.velocity
+                p[0] += b.mass * vx
+                p[1] += b.mass * vy
+        return p
+
+    def _external_force(self) -> np.ndarray:
+        """The forces other than contacts on the dynamic bodies [N]: gravity as simulated
+        and the held loads (:class:`~footenv.loads.ConstantForce`)."""
+        mass = sum(b.mass for b in self.bodies + self.pad_bodies if b.body_type == pymunk.Body.DYNAMIC)
+        f = np.array(self.space.gravity) * mass
+        for force in self._active_forces():
+            if force._added:
+                f += force.force
+        return f
 
     def _sampled_substeps(self, n_sub: int) -> list[int]:
         """Indices of the substeps whose impulses are read: ``contact_samples`` of them,
@@ -670,12 +762,16 @@ class FootModel:
             for node in (seg.a, seg.b):
                 y = (ankle + rot @ (node - ankle))[1] - seg.thickness_m / 2
                 lowest = min(lowest, y)
+        for pad in self.pads:
+            for p in pad.capsule_m:
+                lowest = min(lowest, (ankle + rot @ (np.array(p) - ankle))[1] - pad.radius_m)
         shift = np.array([0.0, self.ground_height_m + clearance - lowest])
         for rb, body in zip(self.geometry.bodies, self.bodies):
             body.angle = angle
             body.position = tuple(ankle + rot @ (rb.centre_m - ankle) + shift)
             body.velocity = (0.0, 0.0)
             body.angular_velocity = 0.0
+        self._place_pads()
         if self.servo_body is not None:
             self.servo_body.angle = angle
             self.servo_body.angular_velocity = 0.0
@@ -685,7 +781,7 @@ class FootModel:
         self.time_s = 0.0
         self._last = self._acc = self._zero_accumulators()   # no reading from before the placing
         self._last_rate = None
-        for body in self.bodies:
+        for body in self.bodies + self.pad_bodies:
             self.space.reindex_shapes_for_body(body)
         for force in self._active_forces():
             force.refresh()
@@ -735,6 +831,8 @@ class FootModel:
         contact_duration = max(acc["contact_dt"], 1e-300)
         g = acc["ground"]
         fy, fx = g[1] / contact_duration, g[0] / contact_duration
+        if acc["ground_step_impulse"] is not None:     # the exact mean over the step (momentum balance)
+            fx, fy = acc["ground_step_impulse"] / duration / self._impulse_sign
         in_contact = abs(g[1]) > 0.0
         cop = float(g[2] / g[1]) if in_contact else None
         plate = acc["plate"]
@@ -790,7 +888,7 @@ class FootModel:
         return ""
 
     def _divergence(self) -> str | None:
-        for i, body in enumerate(self.bodies):
+        for i, body in enumerate(self.bodies + self.pad_bodies):
             x, y = body.position
             vx, vy = body.velocity
             if not all(map(math.isfinite, (x, y, vx, vy, body.angle, body.angular_velocity))):
@@ -821,6 +919,7 @@ class FootModel:
             if body.body_type == pymunk.Body.DYNAMIC:
                 pylon = self.design.base.mass_kg if rb.is_base and self.design.base.kind == "pylon" else 0.0
                 total += (rb.mass_kg - pylon) / self.inertia_scale + pylon
+        total += sum(pad.mass_kg for pad in self.pads)
         return float(total)
 
     @property
@@ -834,7 +933,7 @@ class FootModel:
         pymunk's ``Body.kinetic_energy`` is m·v² + I·ω² (no halves), so it is not used.
         """
         total = 0.0
-        for b in self.bodies:
+        for b in self.bodies + self.pad_bodies:
             if b.body_type == pymunk.Body.DYNAMIC:
                 vx, vy = b.velocity
                 total += 0.5 * b.mass * (vx * vx + vy * vy) + 0.5 * b.moment * b.angular_velocity**2
@@ -874,7 +973,8 @@ class FootModel:
             while elapsed < max_time_s:
                 sensors = self.step(check_every_s)
                 elapsed += check_every_s
-                speed = max(b.velocity.length for b in self.bodies if b.body_type == pymunk.Body.DYNAMIC)
+                speed = max(b.velocity.length for b in self.bodies + self.pad_bodies
+                            if b.body_type == pymunk.Body.DYNAMIC)
                 if speed < speed_tolerance_m_s:
                     if rate * self._last_dt < bias_tolerance:
                         settled = True

@@ -14,6 +14,7 @@ import sys
 from dataclasses import dataclass, field
 
 from ..fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
+from ..sole import SOLE_LAYER_NAMES
 
 
 @dataclass(frozen=True)
@@ -44,6 +45,10 @@ SHARED: dict[str, SharedOption] = {
         "--lamina-contact", dict(action="store_const", const=True, default=None,
                                  help="switch keel-heel contact on (default: the design's; off for "
                                       "the shipped foot, as the thesis' Single model)")),
+    "sole_layer": SharedOption(
+        "--sole-layer", dict(choices=SOLE_LAYER_NAMES, default="none",
+                             help="compliant, damped layer under the sole: none (default, the bare foot "
+                                  "as in the thesis) or shoe (foot shell and walking shoe; footenv.sole)")),
     "json": SharedOption("--json", dict(metavar="FILE", help="write the results as JSON")),
     "plot": SharedOption("--plot", dict(metavar="PNG", help="write a figure (.png, .pdf or .svg)")),
 }

@@ -15,6 +15,7 @@ def add_arguments(p) -> None:
     add_shared(p, "design")
     add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
+    add_shared(p, "sole_layer")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "damping")
     p.add_argument("--structural-damping", type=float, default=0.0, metavar="ZETA",
@@ -36,6 +37,7 @@ def run(args) -> int:
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                     lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
+                    sole_layer=None if args.sole_layer == "none" else args.sole_layer,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                     include_ap=not args.no_ap, record_poses=bool(args.gif),
                     progress=show_progress(args))
@@ -55,6 +57,10 @@ def run(args) -> int:
     print(f"stance replay ({result.mode}), {result.design}, fidelity {result.fidelity}, "
           f"E = {result.young_modulus_Pa / 1e9:g} GPa, "
           f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {synthetic}")
+    if result.sole_layer is not None:
+        layer = result.sole_layer
+        print(f"  sole layer {layer['name']}: {layer['thickness_m'] * 1e3:g} mm, E = {layer['modulus_Pa'] / 1e6:g} MPa, "
+              f"loss factor {layer['loss_factor']:g} at {layer['loss_frequency_Hz']:g} Hz")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")
     if "grf_vertical_mean_ratio" in m:

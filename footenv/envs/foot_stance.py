@@ -20,6 +20,7 @@ from gymnasium import spaces
 
 from ..design import Design, load_design
 from ..fidelity import DEFAULT_FIDELITY, resolve as resolve_fidelity
+from ..sole import resolve as resolve_sole_layer
 from ..model import FootModel, Sensors, SimulationDiverged
 from ..protocols.replay import DEFAULT_BODY_WEIGHT_N, cop_in_foot_frame, foot_length_m, pylon_load_N
 from ..plausibility import check_body_weight, check_stance
@@ -227,6 +228,7 @@ class FootStanceEnv(gymnasium.Env):
     |-----------------------------|-------------|--------------------|-------------|
     | ``design``                  | str, Design | ``"variflex"``     | shipped design name, design file path or ``Design`` (needs a pylon and the four markers) |
     | ``fidelity``                | str         | ``"standard"``     | fidelity preset (``footenv.fidelity``): ``"thesis"``, ``"standard"`` or ``"fast"`` |
+    | ``sole_layer``              | str or None | ``None``           | compliant, damped layer under the sole (``footenv.sole``): ``None``/``"none"`` (bare foot) or ``"shoe"`` |
     | ``young_modulus_Pa``        | float, None | None               | E [Pa]; None = the design's (variflex: 55 GPa) |
     | ``damping_Nms_per_rad``     | float, None | None               | joint damping [N·m·s/rad]; None = the design's (0.01) |
     | ``body_weight_N``           | float       | 784.8 (80 kg)      | body weight [N] scaling the stance's GRF |
@@ -302,7 +304,7 @@ class FootStanceEnv(gymnasium.Env):
                  stance: StanceData | str | Path | None = None, include_ap_load: bool = True,
                  control_step_s: float = 0.01, physics_step_s: float | None = None,
                  physics_step_safety: float | None = DEFAULT_PHYSICS_STEP_SAFETY,
-                 inertia_scale: float = DEFAULT_INERTIA_SCALE,
+                 inertia_scale: float = DEFAULT_INERTIA_SCALE, sole_layer: str | None = None,
                  max_pylon_rate_rad_s: float = DEFAULT_MAX_PYLON_RATE_RAD_S,
                  load_scale_action: bool = False, load_scale_range: tuple[float, float] = (0.5, 1.5),
                  pylon_angle_range_rad: tuple[float, float] = (-0.8, 0.8),
@@ -348,6 +350,7 @@ class FootStanceEnv(gymnasium.Env):
             raise ValueError(f"physics_step_safety = {physics_step_safety!r}: must be < 1 "
                              "(1 is the stability limit itself)")
         self.inertia_scale = v.positive("inertia_scale", inertia_scale)
+        self.sole_layer = resolve_sole_layer(sole_layer)
         # -- agent interface
         self.max_pylon_rate_rad_s = v.positive("max_pylon_rate_rad_s", max_pylon_rate_rad_s)
         self.load_scale_action = _flag("load_scale_action", load_scale_action)
@@ -435,7 +438,7 @@ class FootStanceEnv(gymnasium.Env):
         model = FootModel(design, fidelity=self.fidelity, young_modulus_Pa=p["young_modulus_Pa"],
                           damping_Nms_per_rad=p["damping_Nms_per_rad"], pylon="servo", ground=True,
                           physics_step_s=self.physics_step_s, step_safety=self.physics_step_safety,
-                          inertia_scale=self.inertia_scale)
+                          inertia_scale=self.inertia_scale, sole_layer=self.sole_layer)
         stance: StanceData = p["stance"]
         angle0 = float(stance.pylon_angle_rad[0])
         lo, hi = self.pylon_angle_range_rad

@@ -78,6 +78,7 @@ class ReplayResult:
     physics_step_s: float
     fidelity: str = "standard"
     structural_damping_ratio: float = 0.0
+    sole_layer: dict | None = None      # the sole layer's parameters (footenv.sole), None without one
     time_s: list = field(default_factory=list)
     pylon_angle_rad: list = field(default_factory=list)
     applied_vertical_N: list = field(default_factory=list)
@@ -176,13 +177,16 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            inertia_scale: float = 1.0, record_poses: bool = False,
            solver: dict | None = None, stiffness_scale: dict[str, float] | None = None,
            lamina_contact: bool | None = None, structural_damping_ratio: float = 0.0,
-           progress: bool = False) -> ReplayResult:
+           sole_layer=None, progress: bool = False) -> ReplayResult:
     """Replay one stance phase; see the module doc for the two modes.
 
     ``stiffness_scale`` multiplies joint stiffnesses by group (see :class:`FootModel`).
     ``lamina_contact`` switches keel-heel contact on or off (default: the design's,
     off for the shipped foot). ``structural_damping_ratio``: the laminate's damping
     ratio at the first mode (stiffness-proportional joint damping, :mod:`footenv.damping`).
+    ``sole_layer``: a compliant, damped layer under the sole (a name of
+    :data:`footenv.sole.SOLE_LAYERS`, e.g. ``"shoe"``, or a :class:`footenv.sole.SoleLayer`);
+    default none, the bare foot.
 
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
     ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
@@ -202,14 +206,15 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
                       physics_step_s=physics_step_s, inertia_scale=inertia_scale,
                       stiffness_scale=stiffness_scale, lamina_contact=lamina_contact,
-                      structural_damping_ratio=structural_damping_ratio, **solver)
+                      structural_damping_ratio=structural_damping_ratio, sole_layer=sole_layer, **solver)
     n_steps = max(1, int(round(data.duration_s / dt_c)))
     times = np.linspace(0.0, data.duration_s, n_steps + 1)
     heel_x, toe_x = foot_length_m(model)
     model.place(float(data.pylon_angle_rad[0]))
     result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
                           data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
-                          model.fidelity.name, model.structural_damping_ratio)
+                          model.fidelity.name, model.structural_damping_ratio,
+                          model.sole_layer.to_dict() if model.sole_layer is not None else None)
     weights = sole_schedule(model, data, times) if mode == "prescribed-grf" else None
     sole = model.geometry.sole
     iterator = range(1, n_steps + 1)
