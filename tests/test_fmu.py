@@ -185,6 +185,8 @@ def test_model_description_declares_the_interface(unpacked):
     variables = {v.name: v for v in md.modelVariables}
     expected["fidelity"] = ("parameter", "fixed", None)
     assert variables["fidelity"].start == "standard"
+    expected["sole_layer"] = ("parameter", "fixed", None)
+    assert variables["sole_layer"].type == "String" and variables["sole_layer"].start == "none"
     assert set(variables) == set(expected)
     for name, (causality, variability, unit) in expected.items():
         var = variables[name]
@@ -649,6 +651,36 @@ def test_fidelity_parameter_selects_the_model_preset(unpacked):
             foot.initialise()
         assert failure.value.status == fmi2Error
         assert "'no-such-preset'" in foot.errors()[0] and fidelity.DEFAULT_FIDELITY in foot.errors()[0]
+        foot.fmu.reset()
+    finally:
+        foot.close()
+
+
+def test_sole_layer_parameter_gives_the_shod_model(unpacked):
+    """The FMU's sole_layer parameter is FootModel's ``sole_layer``: the shod FMU equals the
+    shod model, step for step; an unknown layer is an fmi2Error naming the allowed ones."""
+    foot = Instance(unpacked, sole_layer="shoe")
+    try:
+        foot.initialise(pylon_angle=0.1)
+        model = FootModel("variflex", pylon="servo", sole_layer="shoe")
+        model.place(0.1)
+        for k in range(4):
+            foot.set(pylon_angle=0.1, vertical_load=400.0, horizontal_load=0.0)
+            foot.fmu.doStep(currentCommunicationPoint=k * 0.005, communicationStepSize=0.005)
+            model.set_pylon_angle(0.1)
+            model.set_pylon_force((0.0, -400.0))
+            s = model.step(0.005)
+        out = foot.outputs()
+        assert out["grf_vertical"] == pytest.approx(s.grf_vertical_N, rel=1e-9)
+        assert out["deflection_back"] == pytest.approx(s.deflection_m["back"], rel=1e-9)
+    finally:
+        foot.close()
+    foot = Instance(unpacked, sole_layer="sandal")
+    try:
+        with pytest.raises(FMICallException) as failure:
+            foot.initialise()
+        assert failure.value.status == fmi2Error
+        assert "'sandal'" in foot.errors()[0] and "shoe" in foot.errors()[0]
         foot.fmu.reset()
     finally:
         foot.close()

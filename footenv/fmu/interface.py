@@ -16,6 +16,7 @@ from xml.etree.ElementTree import Element, SubElement, indent, tostring
 import footenv
 from footenv.design import load_design
 from footenv.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
+from footenv.sole import SOLE_LAYER_NAMES
 
 MODEL_NAME = "FootProsthesis"
 REFERENCE_DESIGN = "variflex"
@@ -110,6 +111,9 @@ def _table() -> tuple[Variable, ...]:
     if choices:
         rows.append(("fidelity", "String", "parameter", None,
                      "Fidelity preset of the model: " + ", ".join(choices) + f" (default {default_fidelity()})."))
+    rows.append(("sole_layer", "String", "parameter", None,
+                 "Compliant, damped layer under the sole (footenv.sole): " + ", ".join(SOLE_LAYER_NAMES)
+                 + " (default none, the bare foot)."))
     return tuple(Variable(name, vr, kind, causality, unit, text)
                  for vr, (name, kind, causality, unit, text) in enumerate(rows, start=1))
 
@@ -128,6 +132,7 @@ def start_values() -> dict[str, float | str | bool]:
               "physics_step": 0.0, "design": REFERENCE_DESIGN}
     if "fidelity" in BY_NAME:
         values["fidelity"] = default_fidelity()
+    values["sole_layer"] = "none"
     return values
 
 

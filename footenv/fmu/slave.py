@@ -135,6 +135,8 @@ class FootSlave:
                      "physics_step_s": None if values["physics_step"] == 0.0 else values["physics_step"]}
         if "fidelity" in values:
             arguments["fidelity"] = values["fidelity"]
+        if "sole_layer" in values:
+            arguments["sole_layer"] = values["sole_layer"]
         return arguments
 
     def _build_model(self) -> FootModel:
@@ -143,7 +145,7 @@ class FootSlave:
             model = FootModel(values["design"], **self._model_arguments())
         except (ValueError, TypeError, OSError) as exc:
             described = ", ".join(f"{name} = {values[name]!r}" for name in
-                                  ("design", "young_modulus", "damping", "physics_step", "fidelity")
+                                  ("design", "young_modulus", "damping", "physics_step", "fidelity", "sole_layer")
                                   if name in values)
             raise FmiError(f"fmi2ExitInitializationMode: cannot build the foot model from the parameters "
                            f"{described}: {exc}") from None
