@@ -82,11 +82,15 @@ def replay_figure(result):
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
     fig.suptitle(run_title(f"Stance replay ({result.mode} mode)", result.design, result.young_modulus_Pa,
                            getattr(result, "fidelity", None))
-                 + f"\nbody weight {bw:.0f} N, data: "
+                 + f"\nbody weight {bw:.0f} N, sole layer: "
+                 + (getattr(result, "sole_layer", None) or {}).get("name", "none (bare foot)") + ", data: "
                  + ("SYNTHETIC reference stance" if result.synthetic_data else str(result.data_source)))
     ax = axes[0, 0]
     ax.plot(pct, -100 * np.array(result.applied_vertical_N) / bw, "k--", label="applied load, vertical")
-    ax.plot(pct, 100 * np.array(result.grf_vertical_N) / bw, color="C0", label="GRF vertical")
+    m = getattr(result, "metrics", {}) or {}
+    smooth = (f" (above 30 Hz: RMS {m['grf_highpass_rms_percent_bw']:.2f}, peak "
+              f"{m['grf_highpass_peak_percent_bw']:.2f} % BW)" if "grf_highpass_rms_percent_bw" in m else "")
+    ax.plot(pct, 100 * np.array(result.grf_vertical_N) / bw, color="C0", label="GRF vertical" + smooth)
     ax.plot(pct, -100 * np.array(result.applied_horizontal_N) / bw, "k:", label="applied load, AP")
     ax.plot(pct, 100 * np.array(result.grf_horizontal_N) / bw, color="C1", label="GRF AP (+ forward)")
     ax.set_ylabel("force [% body weight]")

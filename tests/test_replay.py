@@ -109,3 +109,27 @@ def test_stiffer_foot_rolls_over_a_larger_circle(contact):
 
 def test_contact_grf_balances_load_plus_foot_weight(contact):
     assert contact.metrics["grf_vertical_mean_ratio_with_weight"] == pytest.approx(1.0, abs=0.005)
+
+
+def test_prescribed_grf_loads_do_not_pump_the_foot(monkeypatch):
+    """The prescribed GRF follows the stance quasi-statically: held over 2 ms pieces, not
+    whole 10 ms control steps, the loads do not drive the foot's first mode (101 Hz at
+    75 GPa), so the kinetic energy stays small against the strain energy, and at the
+    end of stance, under 22 N, the toe has sprung back (it swung by 25 mm before)."""
+    import footenv.protocols.replay as rp
+    from footenv.model import FootModel
+    log = []
+
+    class Logged(FootModel):
+        def step(self, duration_s):
+            s = super().step(duration_s)
+            log.append((self.kinetic_energy(), s.spring_energy_J))
+            return s
+
+    monkeypatch.setattr(rp, "FootModel", Logged)
+    result = rp.replay("prescribed-grf", young_modulus_Pa=75e9)
+    kinetic, strain = np.array(log).T
+    assert strain.max() > 5.0                  # the stance loads the foot by joules
+    assert kinetic.max() < 0.02 * strain.max()
+    assert -result.applied_vertical_N[-1] < 30.0
+    assert abs(result.deflection_m["front"][-1]) < 0.003

@@ -12,6 +12,14 @@ Two modes:
     applied to the sole segments chosen by the data's COP, with the thesis'
     second strategy: each segment's share of the load ramps down over the last
     30 % of its dwell time while the next segment's ramps up, total unchanged.
+    The loads are held over pieces of at most ``LOAD_STEP_S`` (2 ms), each
+    control step split evenly, with the GRF and the shares taken at each piece's
+    middle. Held over whole 10 ms control steps instead, the loads jump at 100 Hz,
+    next to the foot's first mode (86.5 Hz at 55 GPa, 101 Hz at 75 GPa), and pump
+    the nearly undamped foot: at 75 GPa its kinetic energy reached 4.9 J in late
+    stance and the toe still swung by 25 mm at the end of stance under 22 N. With
+    2 ms pieces (500 Hz) it stays below 0.11 J at 55 GPa and 0.04 J at 75 GPa
+    (``tests/test_replay.py``); 1 ms pieces give no less (0.15 / 0.07 J).
 
 Both record, every control step: GRF, COP, the three marker deflections, joint
 angles and the pylon moment (the servo's torque in ``contact`` mode; 0 in
@@ -22,6 +30,7 @@ shape is fitted afterwards, and the joints' energy return over the stance
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -38,6 +47,7 @@ from .. import validation as v
 MODES = ("contact", "prescribed-grf")
 RAMP_FRACTION = 0.7  # §5: a segment's load starts to hand over at 70 % of its dwell time
 DEFAULT_BODY_WEIGHT_N = 80.0 * 9.81
+LOAD_STEP_S = 0.002  # prescribed-grf: longest time a load is held constant (see the module doc)
 SOLVER_OPTIONS = {"step_safety", "iterations", "contact_samples"}
 
 
@@ -215,7 +225,9 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                           data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
                           model.fidelity.name, model.structural_damping_ratio,
                           model.sole_layer.to_dict() if model.sole_layer is not None else None)
-    weights = sole_schedule(model, data, times) if mode == "prescribed-grf" else None
+    pieces = max(1, int(math.ceil(dt_c / LOAD_STEP_S - 1e-9))) if mode == "prescribed-grf" else 1
+    fine = np.linspace(0.0, data.duration_s, n_steps * pieces + 1)
+    weights = sole_schedule(model, data, fine) if mode == "prescribed-grf" else None
     sole = model.geometry.sole
     iterator = range(1, n_steps + 1)
     if progress:
@@ -230,18 +242,18 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
             model.set_pylon_force(applied)
             grf_applied = (-applied[0], -applied[1])
         else:
-            mid = data.interpolate(0.5 * (t0 + t1))
-            fy = mid["grf_vertical_bw"] * bw
-            fx = mid["grf_ap_bw"] * bw if include_ap else 0.0
-            w = 0.5 * (weights[k - 1] + weights[k])
-            for name, share in zip(sole, w):
-                if share > 0.0:      # at most two segments share the load at a time
-                    seg = model.geometry.segment(name)
-                    model.set_load(name, name, tuple(seg.midpoint), (fx * share, fy * share))
-                else:
-                    model.remove_load(name)
-            grf_applied = (fx, fy)
-        s = model.step(t1 - t0)
+            for j in range(pieces):      # loads held over pieces of at most LOAD_STEP_S
+                i = (k - 1) * pieces + j
+                w_piece = 0.5 * (weights[i] + weights[i + 1])
+                grf_piece = _stance_grf(data, 0.5 * (fine[i] + fine[i + 1]), bw, include_ap)
+                _apply_sole_loads(model, sole, w_piece, grf_piece)
+                model.set_pylon_angle(data.interpolate(fine[i + 1])["pylon_angle_rad"])
+                if j < pieces - 1:
+                    model.step(fine[i + 1] - fine[i])
+            t_last = fine[k * pieces - 1]
+            w = 0.5 * (weights[(k - 1) * pieces] + weights[k * pieces])     # the step's, for the record
+            grf_applied = _stance_grf(data, 0.5 * (t0 + t1), bw, include_ap)
+        s = model.step(t1 - t0 if mode == "contact" else t1 - t_last)
         if mode == "prescribed-grf":
             s = _with_applied_grf(model, s, sole, w, grf_applied)
             cop_foot = float(np.dot(w, [model.geometry.segment(n).midpoint[0] for n in sole]) / np.sum(w))
@@ -254,6 +266,23 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     result.wall_time_s = time.perf_counter() - start
     _finish(result, model, data, heel_x, toe_x)
     return result
+
+
+def _stance_grf(data: StanceData, t: float, bw: float, include_ap: bool) -> tuple[float, float]:
+    """The stance's GRF (x, y) [N] at time ``t``."""
+    ref = data.interpolate(t)
+    return (ref["grf_ap_bw"] * bw if include_ap else 0.0, ref["grf_vertical_bw"] * bw)
+
+
+def _apply_sole_loads(model: FootModel, sole, weights, grf) -> None:
+    """The GRF shared over the sole segments by ``weights``, at their midpoints."""
+    fx, fy = grf
+    for name, share in zip(sole, weights):
+        if share > 0.0:      # at most two segments share the load at a time
+            seg = model.geometry.segment(name)
+            model.set_load(name, name, tuple(seg.midpoint), (fx * share, fy * share))
+        else:
+            model.remove_load(name)
 
 
 def _with_applied_grf(model: FootModel, s: Sensors, sole, weights, grf) -> Sensors:
