@@ -148,6 +148,8 @@ def test_bad_sole_layers_are_refused_with_the_allowed_values():
     with pytest.raises(ValueError, match="shear_ratio"):
         SoleLayer("x", shear_ratio=1.5)
     assert resolve("none") is None and resolve(None) is None
+    with pytest.raises(ValueError, match="sole_layer = 'shoe'.*prescribed-grf"):
+        replay("prescribed-grf", sole_layer="shoe")
 
 
 def test_stiff_layers_shorten_the_default_step_and_say_so():

@@ -206,6 +206,10 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     if unknown:
         raise ValueError(f"solver: unknown option(s) {sorted(unknown)}; allowed: {sorted(SOLVER_OPTIONS)}")
     v.choice("mode", mode, MODES)
+    if mode == "prescribed-grf" and sole_layer not in (None, "none"):
+        raise ValueError(f"sole_layer = {sole_layer!r}: a sole layer acts through ground contact, which "
+                         "mode 'prescribed-grf' has none of (it applies the GRF to the laminas); use mode "
+                         "'contact' or sole_layer 'none'")
     data = stance if isinstance(stance, StanceData) else load_stance(stance)
     check_stance(data, data.source or "stance")
     bw = check_body_weight(validate_body_weight(body_weight_N))
