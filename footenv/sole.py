@@ -3,11 +3,12 @@
 The bare foot meets the ground with rigid, inelastic capsules: each sole segment
 takes its share of the load at once when it touches, which makes the GRF jagged
 while the heel and the toe roll on (:mod:`footenv.analysis.grf`). A real foot
-stands in a foam foot shell and a shoe. This module models that layer as one pad
-per ground-facing segment of the design (``sole_segments``):
+stands in a foam foot shell and a shoe. This module models that layer as pads
+under the ground-facing segments of the design (``sole_segments``),
+``pads_per_segment`` of them side by side under each:
 
-* a rigid pad of the layer's thickness t under the segment, as long and as wide
-  as it (L, W), of mass ρ·W·L·t, whose contact capsule (radius t/2) has its inner
+* a rigid pad of the layer's thickness t, as wide as the segment (W) and as long
+  as its share of it (L), of mass ρ·W·L·t, whose contact capsule (radius t/2) has its inner
   surface on the lamina surface and its outer surface t below it;
 * four linear springs from the lamina surface to the pad: two normal ones at the
   segment's ends and two diagonal ones between opposite ends, sized so that the pad
@@ -31,8 +32,15 @@ its whole thickness bottoms out on the carbon. The layer adds its mass and its
 series compliance: under a stance load the ankle sits lower by the foam's
 compression, while the laminas bend as before.
 
+A pad engages its whole stiffness when it touches down, a kink in the load that
+shows above 30 Hz; shorter pads make the kinks smaller and more frequent, which
+is the discretisation of a continuous layer. The GRF residual of the shipped
+stance (``footenv.analysis.grf``) with 1, 2, 3, 4 and 6 pads per segment:
+0.085, 0.038, 0.055, 0.053 and 0.057 % BW RMS: from 3 pads on it has converged
+within its scatter, so the ``shoe`` uses 3 (pads about 6-7 mm long).
+
 Named layers (:data:`SOLE_LAYERS`): ``"none"`` (the bare foot, the thesis' model
-and the default) and ``"shoe"``, a foot shell in a walking shoe: 15 mm of foam
+and the default) and ``"shoe"``, a foot shell in a walking shoe: three pads per segment, 15 mm of foam
 with E = 1 MPa (a soft EVA/PU midsole and shell; about 4-5 mm compression under
 body weight on the heel), density 1000 kg/m³ (shell and outsole, about 0.2 kg
 under the shipped foot), η = 0.3 at 20 Hz (EVA and PU foams: 0.1-0.5), G = 0.38·E
@@ -64,6 +72,7 @@ class SoleLayer:
     loss_factor: float = 0.3
     loss_frequency_Hz: float = 20.0
     shear_ratio: float = 0.38
+    pads_per_segment: int = 1
 
     def __post_init__(self):
         v.positive("sole_layer.thickness_m", self.thickness_m)
@@ -72,6 +81,9 @@ class SoleLayer:
         v.non_negative("sole_layer.loss_factor", self.loss_factor)
         v.positive("sole_layer.loss_frequency_Hz", self.loss_frequency_Hz)
         v.positive("sole_layer.shear_ratio", self.shear_ratio)
+        v.positive_int("sole_layer.pads_per_segment", self.pads_per_segment)
+        if self.pads_per_segment > 8:
+            raise ValueError(f"sole_layer.pads_per_segment = {self.pads_per_segment}: must be <= 8")
         if self.thickness_m > 0.1:
             raise ValueError(f"sole_layer.thickness_m = {self.thickness_m}: must be <= 0.1 m")
         if self.loss_factor > 2.0:
@@ -90,7 +102,7 @@ class SoleLayer:
 
 SOLE_LAYERS: dict[str, SoleLayer | None] = {
     "none": None,
-    "shoe": SoleLayer("shoe"),
+    "shoe": SoleLayer("shoe", pads_per_segment=3),
 }
 SOLE_LAYER_NAMES = tuple(SOLE_LAYERS)
 
@@ -144,34 +156,43 @@ def pads(geometry: FootGeometry, layer: SoleLayer) -> list[Pad]:
     out = []
     for name in geometry.sole:
         seg = geometry.segment(name)
-        a, b = np.asarray(seg.a, float), np.asarray(seg.b, float)
-        length = float(np.linalg.norm(b - a))
-        u = (b - a) / length
+        a0, b0 = np.asarray(seg.a, float), np.asarray(seg.b, float)
+        u = (b0 - a0) / float(np.linalg.norm(b0 - a0))
         n = np.array([-u[1], u[0]])
         if n[1] > 0.0:        # the side facing the ground
             n = -n
         h = seg.thickness_m / 2.0
-        width = seg.width_m
-        area = width * length
-        k_normal = layer.modulus_Pa * area / t
-        k_shear = layer.shear_ratio * k_normal
-        sa, sb = a + n * h, b + n * h          # lamina surface at the segment's ends
-        qa, qb = sa + n * t, sb + n * t        # the pad's outer face below them
-        # two diagonals at angle θ from the normal carry the shear, k_d·sin²θ each;
-        # the normal springs make up the rest of the compression stiffness
-        theta = math.atan2(length, t)
-        k_diag = k_shear / (2.0 * math.sin(theta) ** 2)
-        k_norm = (k_normal - 2.0 * k_diag * math.cos(theta) ** 2) / 2.0
-        if k_norm <= 0.0:
-            raise ValueError(f"sole layer under {name}: shear_ratio {layer.shear_ratio} too high for a pad "
-                             f"{length * 1e3:.1f} mm long and {t * 1e3:.1f} mm thick")
-        springs = tuple(PadSpring(tuple(s), tuple(q), k, tau * k)
-                        for s, q, k in ((sa, qa, k_norm), (sb, qb, k_norm), (sa, qb, k_diag), (sb, qa, k_diag)))
-        mass = layer.density_kg_m3 * area * t
-        centre = 0.5 * (sa + sb) + n * (t / 2.0)
-        mid = n * (h + t / 2.0)
-        out.append(Pad(name, seg.body, tuple(centre), (tuple(a + mid), tuple(b + mid)), t / 2.0, float(mass),
-                       float(PAD_ROTARY_INERTIA_SCALE * mass * (length**2 + t**2) / 12.0), springs, float(k_normal), float(k_shear)))
+        pieces = layer.pads_per_segment
+        for i in range(pieces):
+            a = a0 + (b0 - a0) * (i / pieces)
+            b = a0 + (b0 - a0) * ((i + 1) / pieces)
+            length = float(np.linalg.norm(b - a))
+            area = seg.width_m * length
+            k_normal = layer.modulus_Pa * area / t
+            k_shear = layer.shear_ratio * k_normal
+            sa, sb = a + n * h, b + n * h          # lamina surface at the pad's ends
+            qa, qb = sa + n * t, sb + n * t        # the pad's outer face below them
+            # two diagonals, from each end of the pad's face to the lamina a span d
+            # along it (at least the thickness, so at least 45° from the normal), carry
+            # the shear, k_d·sin²θ each; the normal springs make up the rest of the
+            # compression stiffness
+            span = max(length, t)
+            theta = math.atan2(span, t)
+            k_diag = k_shear / (2.0 * math.sin(theta) ** 2)
+            k_norm = (k_normal - 2.0 * k_diag * math.cos(theta) ** 2) / 2.0
+            if k_norm <= 0.0:
+                raise ValueError(f"sole layer under {name}: shear_ratio {layer.shear_ratio} too high for a pad "
+                                 f"{length * 1e3:.1f} mm long and {t * 1e3:.1f} mm thick")
+            springs = tuple(PadSpring(tuple(s), tuple(q), k, tau * k)
+                            for s, q, k in ((sa, qa, k_norm), (sb, qb, k_norm),
+                                            (sa + u * span, qa, k_diag), (sb - u * span, qb, k_diag)))
+            mass = layer.density_kg_m3 * area * t
+            centre = 0.5 * (sa + sb) + n * (t / 2.0)
+            mid = n * (h + t / 2.0)
+            label = name if pieces == 1 else f"{name}.{i + 1}"
+            out.append(Pad(label, seg.body, tuple(centre), (tuple(a + mid), tuple(b + mid)), t / 2.0,
+                           float(mass), float(PAD_ROTARY_INERTIA_SCALE * mass * (length**2 + t**2) / 12.0),
+                           springs, float(k_normal), float(k_shear)))
     return out
 
 

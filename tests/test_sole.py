@@ -22,15 +22,18 @@ def _springs_of(model):
             if isinstance(c, pymunk.DampedSpring) and id(c.b) in pad_bodies]
 
 
-def test_each_pad_is_a_foam_block_of_the_segment_size():
-    """Compression stiffness E·W·L/t, shear stiffness G·W·L/t, mass ρ·W·L·t, from the springs."""
+@pytest.mark.parametrize("per_segment", [1, 3])
+def test_each_pad_is_a_foam_block_of_its_size(per_segment):
+    """Compression stiffness E·W·L/t, shear stiffness G·W·L/t, mass ρ·W·L·t, from the springs
+    (L the pad's length: the segment's, or its share when a segment has several pads)."""
     geo = build_geometry(load_design("variflex"))
-    layer = SoleLayer("t", thickness_m=0.012, modulus_Pa=2e6, density_kg_m3=800.0, shear_ratio=0.3)
+    layer = SoleLayer("t", thickness_m=0.012, modulus_Pa=2e6, density_kg_m3=800.0, shear_ratio=0.3,
+                      pads_per_segment=per_segment)
     out = pads(geo, layer)
-    assert [p.segment for p in out] == geo.sole
+    assert len(out) == per_segment * len(geo.sole)
     for pad in out:
-        seg = geo.segment(pad.segment)
-        area = seg.width_m * seg.length_m
+        seg = geo.segment(pad.segment.split(".")[0])
+        area = seg.width_m * seg.length_m / per_segment
         u = (np.asarray(seg.b) - np.asarray(seg.a)) / seg.length_m
         normal = np.array([-u[1], u[0]])
         k_n = k_t = 0.0
@@ -81,6 +84,23 @@ def test_standing_foot_pads_carry_the_ground_force():
     deepest = min(sh.body.local_to_world(e).y - sh.radius for name, sh in model.shapes.items()
                   if name.startswith("sole:") for e in (sh.a, sh.b))
     assert -5e-5 < deepest < 1e-5
+
+
+def test_pads_split_a_segment_without_changing_the_block():
+    """Several pads per segment share its length: their compression and shear stiffnesses
+    and masses add up to the one block's."""
+    geo = build_geometry(load_design("variflex"))
+    one = pads(geo, SoleLayer("one", pads_per_segment=1))
+    three = pads(geo, SoleLayer("three", pads_per_segment=3))
+    assert len(three) == 3 * len(one)
+    for k, pad in enumerate(one):
+        parts = three[3 * k:3 * k + 3]
+        assert [p.segment for p in parts] == [f"{pad.segment}.{i}" for i in (1, 2, 3)]
+        assert sum(p.normal_stiffness_N_per_m for p in parts) == pytest.approx(pad.normal_stiffness_N_per_m)
+        assert sum(p.shear_stiffness_N_per_m for p in parts) == pytest.approx(pad.shear_stiffness_N_per_m)
+        assert sum(p.mass_kg for p in parts) == pytest.approx(pad.mass_kg)
+        assert parts[0].capsule_m[0] == pytest.approx(pad.capsule_m[0])
+        assert parts[-1].capsule_m[1] == pytest.approx(pad.capsule_m[1])
 
 
 @pytest.mark.parametrize("layer", [None, "shoe"])
@@ -172,7 +192,7 @@ def test_env_and_cli_take_the_sole_layer(tmp_path):
     for _ in range(5):
         obs, reward, terminated, truncated, info = env.step(env.action_space.sample() * 0)
     assert np.all(np.isfinite(obs))
-    assert len(env.model.pads) == 13
+    assert len(env.model.pads) == 3 * 13        # the shoe: three pads per sole segment
     with pytest.raises(ValueError, match="sole_layer"):
         FootStanceEnv(sole_layer="sandal")
     out = tmp_path / "r.json"
