@@ -219,15 +219,37 @@ def test_fit_recovers_one_from_its_own_fixed_point_curves(tmp_path):
 
 @pytest.mark.slow
 def test_fit_recovers_one_from_its_own_contact_curves(tmp_path):
-    """Curves of the pymunk contact bench test, fitted by the contact evaluator from the
-    default start (as ``footenv fit`` does): factors of 1 within 1 %. (From a start 20-25 %
-    off the search stops within about 1 %: the evaluator's plate forces are within 0.5 %
-    of their targets, a noise the finite-difference Jacobian sees.)"""
+    """Curves of the pymunk contact bench test, fitted by the contact evaluator from a
+    start 20-25 % off: factors of 1 within 1 % (about 0.07 % measured, in 27 evaluations
+    of the four curves), and a finite conditioning (about 18; the fixed-point fit of
+    fixed-point curves about 140, its junction group hardly seen). This needs the
+    Jacobian's fixed finite-difference step in ln(factor): scipy's relative
+    ``diff_step`` shrank with ln(factor) towards 0, into the evaluator's noise."""
     curves = _quasistatic_curves(tmp_path, "contact")
-    result = fit_stiffness(curves, method="contact")
+    result = fit_stiffness(curves, initial=PERTURBED, method="contact")
     for group in ("keel", "heel", "junction"):
         assert result.stiffness_scale[group] == pytest.approx(1.0, rel=0.01)
-    assert math.isfinite(result.condition_number)
+    assert result.converged and result.rmse_m < 2e-3 * result.initial_rmse_m
+    assert len(result.jacobian_singular_values) == 3
+    assert result.condition_number == pytest.approx(
+        result.jacobian_singular_values[0] / result.jacobian_singular_values[-1])
+    assert 1.0 < result.condition_number < 1e4
+    assert all(math.isfinite(se) and se < 0.01 for se in result.standard_error_log_factor.values())
+
+
+def test_contact_evaluator_gives_back_its_own_curve_at_the_recorded_forces():
+    """The plate force of a recorded point is only within 0.5 % of its target; the
+    contact evaluator gives the travel at exactly the asked force (``exact_targets``),
+    so at the recorded forces of a contact curve it returns the curve's own deflections
+    to a few 1e-5 (interpolating along the recorded curve instead was 4e-4 off at
+    toe20's last point, an error that jumps with the number of plate corrections)."""
+    from footenv.protocols.quasistatic import run_quasistatic
+    recorded = run_quasistatic("toe20", points=3)
+    curve = Curve.from_result(recorded)
+    again = model_deflections(curve, {}, method="contact")
+    assert recorded.force_N[-1] != recorded.target_force_N[-1]      # the plate force missed its target
+    assert again[1:] == pytest.approx(curve.deflection_m[1:], rel=1e-4)
+    assert again[0] == 0.0
 
 
 def test_with_lamina_contact_the_fixed_point_fit_runs_the_pymunk_bench_test():

@@ -241,6 +241,9 @@ def test_tangent_stiffness_is_the_chord_derivative_of_the_curve():
     (dict(test="toe20", force_tolerance=0.2), r"force_tolerance = 0.2: must be < 0.1"),
     (dict(test="toe20", design="beam"), r"design 'beam': the bench tests need a pylon base"),
     (dict(test="toe20", stiffness_scale={"toe": 2.0}), r"group 'toe' is unknown"),
+    (dict(test="toe20", exact_targets="yes"), r"exact_targets = 'yes': expected True or False"),
+    (dict(test="toe20", loading="displacement", max_travel_m=0.01, exact_targets=True),
+     r"exact_targets: only with loading = 'force'"),
 ])
 def test_bad_options_are_refused_with_the_field_and_what_is_allowed(kwargs, match):
     test = kwargs.pop("test")

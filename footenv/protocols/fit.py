@@ -39,7 +39,25 @@ Evaluators (``method``): the same physics as ``footenv quasistatic``
     bench test itself is the evaluator (about 0.5 s per curve).
 ``contact``
     The pymunk contact bench test (:func:`footenv.protocols.quasistatic.run_quasistatic`)
-    at the data's forces, about 1–2 s of wall time per curve per evaluation.
+    at the data's forces, about 0.1–1 s of wall time per curve per evaluation. Its
+    deflection at each force is the plate travel at exactly that force
+    (``exact_targets``: linear through the two presses nearest it), not the recorded
+    curve interpolated there: the recorded forces are only within ``force_tolerance``
+    (0.5 %) of their targets, and interpolating along a chord of the curve made an
+    error of up to 8e-4 of the data's RMS deflection that jumped with the number of
+    plate corrections. What remains is a noise of up to a few 1e-4 of the RMS at a
+    few points (stiff, two-contact states, where the contact slop leaves the rest
+    state a little path-dependent), none at most points.
+
+The Jacobian is taken by forward differences at a fixed step in ln(factor)
+(``DIFF_STEP``: 1e-4 for the smooth static solver, 1e-2 for the contact evaluator,
+far above its noise). scipy's own ``diff_step`` is relative to the variable, and
+ln(factor) tends to 0 as the factors approach 1 (at 1 % off the step was 1e-4, at
+exactly 1 about 1e-8): the step shrank into the contact evaluator's noise just where
+the fit ends, so its last Jacobians were mostly noise (the search stopped up to about
+1 % off, or wandered for about 100 evaluations). scipy's step tolerance is relative
+to the variable as well; the search variable is offset so that ``xatol`` acts as an
+absolute tolerance on ln(factor).
 
 Both take the same model options as ``quasistatic`` (``lamina_contact``, and
 ``quasistatic_options`` passed on to :func:`run_quasistatic`), so that a fit of
@@ -73,6 +91,7 @@ from .. import validation as v
 COLUMNS = ("test", "force_N", "deflection_m")
 FIT_METHODS = ("fixed-point", "contact")
 DIFF_STEP = {"fixed-point": 1e-4, "contact": 1e-2}   # finite-difference steps in ln(factor)
+XATOL = {"fixed-point": 1e-6, "contact": 1e-4}       # default step tolerances in ln(factor)
 DAMPING_NOTE = ("joint damping is not fitted: every point of a quasi-static curve is an "
                 "equilibrium, which does not depend on damping")
 
@@ -117,7 +136,7 @@ class FitResult:
     rmse_by_test_m: dict
     at_bound: list
     bounds: list
-    evaluations: int
+    evaluations: int                         # least-squares steps tried (scipy's nfev)
     iterations: int
     converged: bool
     message: str
@@ -127,6 +146,7 @@ class FitResult:
     standard_error_log_factor: dict = field(default_factory=dict)   # 1-σ of ln(factor), from the residual
     damping_fitted: bool = False
     damping_note: str = DAMPING_NOTE
+    model_evaluations: int = 0               # every evaluation of the curves, finite differences included
     wall_time_s: float = 0.0
     history_rmse_m: list = field(default_factory=list)
 
@@ -224,9 +244,10 @@ def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method
     if forces.size == 0:
         return out
     result = run_quasistatic(curve.test, method=method, forces_N=forces, design=design, fidelity=fidelity,
-                             young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale, **options)
-    # the plate force is within force_tolerance of each target: interpolate on the recorded curve
-    at = np.interp(curve.force_N, result.force_N, result.deflection_m)
+                             young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale,
+                             exact_targets=True, **options)
+    # the deflection at exactly each force (result.target_force_N[1:] are `forces`)
+    at = np.interp(curve.force_N, [0.0, *forces], result.deflection_at_target_m)
     out[curve.force_N > 0.0] = at[curve.force_N > 0.0]
     return out
 
@@ -234,7 +255,7 @@ def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method
 def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None = None,
                   method: str = "fixed-point", design: Design | str = "variflex",
                   young_modulus_Pa: float | None = None, lamina_contact: bool | None = None,
-                  max_iterations: int = 100, xatol: float = 1e-6, fatol: float = 1e-10,
+                  max_iterations: int = 100, xatol: float | None = None, fatol: float = 1e-10,
                   bounds: tuple[float, float] = (0.01, 100.0),
                   quasistatic_options: dict | None = None, contact_options: dict | None = None,
                   fidelity: str | None = None, progress: bool = False) -> FitResult:
@@ -251,7 +272,10 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
     design, young_modulus_Pa, lamina_contact, fidelity: the foot and the preset, as for
         :func:`run_quasistatic` (the fixed-point evaluator solves the preset's chain).
     max_iterations: largest number of Jacobian evaluations (least-squares iterations).
-    xatol: convergence tolerance on the step in the log factors (1e-6: 1e-4 %).
+    xatol: convergence tolerance on the step in the log factors; default 1e-6 (1e-4 %) for
+        the fixed-point static solver, 1e-4 (0.01 %) for the contact evaluator, whose
+        deflections carry a noise of up to a few 1e-4 of the data's RMS (the plate contact's
+        slop: the search cannot resolve smaller steps, it would only wander on that noise).
     fatol: convergence tolerance on the relative change of the error.
     bounds: (lowest, highest) factor searched; a fitted factor at a bound is listed in
         ``FitResult.at_bound`` (the data ask for more than the model can give).
@@ -276,7 +300,8 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
                              f"allowed: {', '.join(groups)}")
         start_scale[g] = v.positive(f"initial[{g!r}]", val)
     max_iterations = v.positive_int("max_iterations", max_iterations)
-    xatol, fatol = v.positive("xatol", xatol), v.positive("fatol", fatol)
+    xatol = XATOL[method] if xatol is None else v.positive("xatol", xatol)
+    fatol = v.positive("fatol", fatol)
     if not isinstance(bounds, (tuple, list)) or len(bounds) != 2:
         raise ValueError(f"bounds = {bounds!r}: expected (lowest, highest) factors")
     low, high = v.positive("bounds[0]", bounds[0]), v.positive("bounds[1]", bounds[1])
@@ -300,9 +325,16 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         from tqdm import tqdm
         bar = tqdm(desc=f"fit ({method})", unit="evaluation", delay=1.0)  # shown after 1 s
 
+    # search variables x = 1 + ln(factor / lowest bound) >= 1: scipy's step test
+    # |dx| < xtol·(xtol + |x|) is relative to |x|, which for ln(factor) would vanish at
+    # factors of 1; with |x| >= 1 and xtol = xatol / |x0| it is about xatol on ln(factor)
+    offset = 1.0 - math.log(low)
+    h = DIFF_STEP[method]
+    last: dict = {}
+
     def scales(x):
         out = dict(start_scale)
-        out.update({g: float(math.exp(xi)) for g, xi in zip(names, x)})
+        out.update({g: float(math.exp(xi - offset)) for g, xi in zip(names, x)})
         return out
 
     def residuals(scale):
@@ -317,15 +349,27 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         if bar is not None:
             bar.update(1)
             bar.set_postfix(rmse_mm=f"{history[-1] * 1e3:.4g}")
-        return r / data_rms
+        last["x"], last["f"] = np.array(x), r / data_rms
+        return last["f"]
 
-    x0 = np.array([math.log(start_scale[g]) for g in names])
-    lo, hi = math.log(low), math.log(high)
+    def jacobian(x):
+        """Forward differences at the step h in ln(factor) (backward at the upper bound)."""
+        f0 = last["f"] if "x" in last and np.array_equal(last["x"], x) else objective(x)
+        out = np.empty((f0.size, len(x)))
+        for i in range(len(x)):
+            step = h if x[i] + h <= hi else -h
+            xi = np.array(x, dtype=float)
+            xi[i] += step
+            out[:, i] = (objective(xi) - f0) / step
+        return out
+
+    lo, hi = offset + math.log(low), offset + math.log(high)
+    x0 = np.array([offset + math.log(start_scale[g]) for g in names])
     x0 = np.clip(x0, lo + 1e-12, hi - 1e-12)        # least_squares wants a strictly feasible start
     try:
         opt = least_squares(objective, x0, bounds=(np.full(len(names), lo), np.full(len(names), hi)),
-                            method="trf", diff_step=DIFF_STEP[method], x_scale=1.0,
-                            xtol=xatol, ftol=fatol, gtol=1e-12, max_nfev=max_iterations * (len(names) + 1))
+                            method="trf", jac=jacobian, x_scale=1.0,
+                            xtol=xatol / float(np.linalg.norm(x0)), ftol=fatol, gtol=1e-12, max_nfev=max_iterations * (len(names) + 1))
     finally:
         if bar is not None:
             bar.close()
@@ -356,7 +400,7 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         evaluations=int(opt.nfev), iterations=int(opt.njev or 0), converged=bool(opt.success),
         message=str(opt.message), lamina_contact=bool(design_obj.lamina_contact),
         condition_number=condition, jacobian_singular_values=[float(x) for x in singular],
-        standard_error_log_factor=stderr,
+        standard_error_log_factor=stderr, model_evaluations=len(history) + 1,   # + the final one above
         wall_time_s=time.perf_counter() - start, history_rmse_m=history)
 
 

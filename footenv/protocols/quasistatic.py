@@ -149,6 +149,7 @@ class QuasiStaticResult:
     tangent_stiffness_N_per_m: dict = field(default_factory=dict)   # at_20_percent, at_90_percent
     tangent_stiffness_ratio: float = 0.0
     corrections: list = field(default_factory=list)        # plate position corrections per point
+    deflection_at_target_m: list = field(default_factory=list)  # at exactly target_force_N (exact_targets)
     friction: float = 0.0
     gravity: bool = False
     design: str = ""
@@ -276,7 +277,7 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     drag_rate_per_s: float | None = None, settle_time_s: float = 1.0,
                     rest_speed_m_s: float = 1e-4, max_corrections: int = 12,
                     physics_step_s: float | None = None, lamina_contact: bool | None = None,
-                    iterations: int | None = None,
+                    iterations: int | None = None, exact_targets: bool = False,
                     progress: bool = False) -> QuasiStaticResult:
     """Run one bench test and return its force–deflection curve.
 
@@ -309,6 +310,13 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     physics_step_s: override the stability-derived physics step.
     lamina_contact: keel-heel contact on or off; default the design's (off for the shipped foot).
     iterations: pymunk solver iterations; default the fidelity preset's.
+    exact_targets: also give the deflection at exactly each target force
+        (``deflection_at_target_m``; contact method, force loading): linear through
+        the point's two presses nearest the target in force (one more press is made where
+        the first is already within ``force_tolerance``). Its error is second order in
+        the presses' force errors, so it is a smooth function of the model parameters,
+        unlike the recorded curve interpolated at the target (used by ``footenv fit``).
+        The fixed-point method applies the target itself: its deflections are given.
     progress: show a tqdm progress bar (it appears once the run has taken 1 s).
     """
     spec = _spec(test)
@@ -322,6 +330,10 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     friction = v.non_negative("friction", friction)
     if method == "fixed-point" and friction != 0.0:
         raise ValueError(f"friction = {friction}: only the contact method has a plate")
+    if not isinstance(exact_targets, bool):
+        raise ValueError(f"exact_targets = {exact_targets!r}: expected True or False")
+    if exact_targets and loading != "force":
+        raise ValueError("exact_targets: only with loading = 'force' (displacement loading has no targets)")
     tol = v.positive("force_tolerance", force_tolerance)
     if tol >= 0.1:
         raise ValueError(f"force_tolerance = {force_tolerance}: must be < 0.1 (a fraction of the target)")
@@ -357,8 +369,10 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
         steps = tqdm(steps, desc=f"{spec.name} ({method})", unit="point", delay=1.0)  # shown after 1 s
     if method == "fixed-point":
         bench.run_fixed_point(result, targets, steps)
+        if exact_targets:
+            result.deflection_at_target_m = list(result.deflection_m)
     elif loading == "force":
-        bench.run_force_control(result, targets, steps, friction)
+        bench.run_force_control(result, targets, steps, friction, exact_targets)
     else:
         bench.run_displacement(result, float(max_travel_m) * targets, steps, friction)
         result.max_force_N = float(max(result.force_N))
@@ -524,8 +538,10 @@ class _Bench:
             raise QuasiStaticError(f"{where}: the plate does not touch the foot at rest")
         return sensors.plate_force_N, sensors.plate_cop_m[0] - self.ankle_x
 
-    def run_force_control(self, result, targets, steps, friction):
+    def run_force_control(self, result, targets, steps, friction, exact_targets=False):
         y0 = self._start_plate(result, friction)
+        if exact_targets:
+            result.deflection_at_target_m.append(0.0)
         travel, force = 0.0, 0.0
         k = targets[-1] / self.static_deflection(targets[-1])   # first guess: the fixed-point stiffness
         for i in steps:
@@ -564,6 +580,13 @@ class _Bench:
                 raise QuasiStaticError(f"{where}: the plate force {f:.6g} N is not within "
                                        f"{self.tolerance:.3%} of the target after {self.max_corrections} "
                                        "corrections")
+            if exact_targets:
+                if len(tried) == 1:   # a second press, aimed by the chord from the last point
+                    chord = (f - force) / (d - travel)
+                    d = d + (target - f) / (chord if chord > 0.0 else k)
+                    f, x = self._press(y0 + d, where)
+                    tried.append((d, f))
+                result.deflection_at_target_m.append(_at_target(tried, target))
             k = (f - force) / (d - travel)
             travel, force = d, f
             self._record(result, f, target, d, x, corrections)
@@ -591,6 +614,17 @@ class _Bench:
             p = body.local_to_world(local)
             self._record(result, target, target, p.y - p0.y, p.x - self.ankle_x, 0)
             previous = target
+
+
+def _at_target(tried, target: float) -> float:
+    """Plate travel at exactly ``target`` force: linear through the two presses
+    ``(travel, force)`` nearest the target in force (interpolated or extrapolated; a
+    bracketing press far away would carry the curve's curvature, and kinks, into it)."""
+    near, *others = sorted(tried, key=lambda p: abs(p[1] - target))
+    other = next((p for p in others if p[1] != near[1]), None)
+    if other is None or near[1] == target:
+        return float(near[0])
+    return float(near[0] + (target - near[1]) * (other[0] - near[0]) / (other[1] - near[1]))
 
 
 def _summarise(result: QuasiStaticResult) -> None:
