@@ -220,7 +220,7 @@ def test_fit_recovers_one_from_its_own_fixed_point_curves(tmp_path):
 @pytest.mark.slow
 def test_fit_recovers_one_from_its_own_contact_curves(tmp_path):
     """Curves of the pymunk contact bench test, fitted by the contact evaluator from a
-    start 20-25 % off: factors of 1 within 1 % (about 0.07 % measured, in 27 evaluations
+    start 20-25 % off: factors of 1 within 1 % (about 0.07 % measured, in 26 evaluations
     of the four curves), and a finite conditioning (about 18; the fixed-point fit of
     fixed-point curves about 140, its junction group hardly seen). This needs the
     Jacobian's fixed finite-difference step in ln(factor): scipy's relative

@@ -49,7 +49,8 @@ def run(args) -> int:
                            max_iterations=args.max_iterations, progress=show_progress(args))
     out.write_json("--json", result.to_dict())
     print(f"fit ({result.method}) of {', '.join(result.tests)}: {result.points} points, "
-          f"{result.evaluations} evaluations, {result.wall_time_s:.1f} s; {result.message}")
+          f"{result.model_evaluations} evaluations ({result.evaluations} steps), {result.wall_time_s:.1f} s; "
+          f"{result.message}")
     for group in result.parameters:
         se = result.standard_error_log_factor.get(group, float("nan"))
         print(f"  {group:>10}: {result.initial_stiffness_scale[group]:.4f} -> {result.stiffness_scale[group]:.4f}"

@@ -330,31 +330,34 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
     # factors of 1; with |x| >= 1 and xtol = xatol / |x0| it is about xatol on ln(factor)
     offset = 1.0 - math.log(low)
     h = DIFF_STEP[method]
-    last: dict = {}
+    seen: dict = {}          # residuals by search point: the solution is not evaluated twice
 
     def scales(x):
         out = dict(start_scale)
         out.update({g: float(math.exp(xi - offset)) for g, xi in zip(names, x)})
         return out
 
-    def residuals(scale):
-        return [model_deflections(c, scale, method=method, design=design_obj,
-                                  young_modulus_Pa=young_modulus_Pa, quasistatic_options=options,
-                                  fidelity=fidelity)
-                - c.deflection_m for c in curves]
+    def residuals(x):
+        key = np.asarray(x, dtype=float).tobytes()
+        if key not in seen:
+            scale = scales(x)
+            seen[key] = [model_deflections(c, scale, method=method, design=design_obj,
+                                           young_modulus_Pa=young_modulus_Pa, quasistatic_options=options,
+                                           fidelity=fidelity)
+                         - c.deflection_m for c in curves]
+        return seen[key]
 
     def objective(x):
-        r = np.concatenate(residuals(scales(x)))
+        r = np.concatenate(residuals(x))
         history.append(float(np.sqrt(np.mean(r**2))))
         if bar is not None:
             bar.update(1)
             bar.set_postfix(rmse_mm=f"{history[-1] * 1e3:.4g}")
-        last["x"], last["f"] = np.array(x), r / data_rms
-        return last["f"]
+        return r / data_rms
 
     def jacobian(x):
         """Forward differences at the step h in ln(factor) (backward at the upper bound)."""
-        f0 = last["f"] if "x" in last and np.array_equal(last["x"], x) else objective(x)
+        f0 = np.concatenate(residuals(x)) / data_rms      # scipy has just evaluated it
         out = np.empty((f0.size, len(x)))
         for i in range(len(x)):
             step = h if x[i] + h <= hi else -h
@@ -369,12 +372,13 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
     try:
         opt = least_squares(objective, x0, bounds=(np.full(len(names), lo), np.full(len(names), hi)),
                             method="trf", jac=jacobian, x_scale=1.0,
-                            xtol=xatol / float(np.linalg.norm(x0)), ftol=fatol, gtol=1e-12, max_nfev=max_iterations * (len(names) + 1))
+                            xtol=xatol / float(np.linalg.norm(x0)), ftol=fatol, gtol=1e-12,
+                            max_nfev=max_iterations * (len(names) + 1))
     finally:
         if bar is not None:
             bar.close()
     fitted = scales(opt.x)
-    final = residuals(fitted)
+    final = residuals(opt.x)
     sse = float(sum(np.sum(r**2) for r in final))
     by_test = {}
     for c, r in zip(curves, final):
@@ -400,7 +404,7 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         evaluations=int(opt.nfev), iterations=int(opt.njev or 0), converged=bool(opt.success),
         message=str(opt.message), lamina_contact=bool(design_obj.lamina_contact),
         condition_number=condition, jacobian_singular_values=[float(x) for x in singular],
-        standard_error_log_factor=stderr, model_evaluations=len(history) + 1,   # + the final one above
+        standard_error_log_factor=stderr, model_evaluations=len(seen),
         wall_time_s=time.perf_counter() - start, history_rmse_m=history)
 
 
