@@ -662,21 +662,28 @@ class FootModel:
         return (self.ground_shape is not None and self.plate_body is None and self.drag_rate_per_s == 0.0
                 and self.pylon_mode in ("servo", "free") and self.design.base.kind == "pylon")
 
+    def _dynamic_masses(self) -> list[tuple[pymunk.Body, float]]:
+        """The dynamic bodies and their masses as simulated (fixed once built)."""
+        cached = getattr(self, "_dynamic_cache", None)
+        if cached is None or cached[0] is not self.space:
+            dynamic = [(b, b.mass) for b in self.bodies + self.pad_bodies if b.body_type == pymunk.Body.DYNAMIC]
+            cached = self._dynamic_cache = (self.space, dynamic, sum(m for _, m in dynamic))
+        return cached[1]
+
     def _momentum(self) -> np.ndarray:
         """Linear momentum of the dynamic bodies as simulated [N·s]."""
-        p = np.zeros(2)
-        for b in self.bodies + self.pad_bodies:
-            if b.body_type == pymunk.Body.DYNAMIC:
-                vx, vy = b.velocity
-                p[0] += b.mass * vx
-                p[1] += b.mass * vy
-        return p
+        px = py = 0.0
+        for b, m in self._dynamic_masses():
+            v = b.velocity
+            px += m * v.x
+            py += m * v.y
+        return np.array([px, py])
 
     def _external_force(self) -> np.ndarray:
         """The forces other than contacts on the dynamic bodies [N]: gravity as simulated
         and the held loads (:class:`~footenv.loads.ConstantForce`)."""
-        mass = sum(b.mass for b in self.bodies + self.pad_bodies if b.body_type == pymunk.Body.DYNAMIC)
-        f = np.array(self.space.gravity) * mass
+        self._dynamic_masses()
+        f = np.array(self.space.gravity) * self._dynamic_cache[2]
         for force in self._active_forces():
             if force._added:
                 f += force.force
