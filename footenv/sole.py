@@ -8,10 +8,14 @@ under the ground-facing segments of the design (``sole_segments``),
 ``pads_per_segment`` of them side by side under each:
 
 * a rigid pad of the layer's thickness t, as wide as the segment (W) and as long
-  as its share of it (L), of mass ρ·W·L·t, whose contact capsule (radius t/2) has its inner
-  surface on the lamina surface and its outer surface t below it;
+  as its share of it (L), of mass ρ·W·L·t, whose outer face, t below the lamina
+  surface, meets the ground: a thin contact capsule (radius
+  :data:`CONTACT_RADIUS_M`, 1 mm) along that face, so that the pads' faces form
+  the layer's flat underside (a capsule of radius t/2, round ends reaching 7.5 mm
+  past each pad, made the GRF rougher: 0.055 / 0.27 against 0.045 / 0.23 % BW on
+  the shipped stance);
 * four linear springs from the lamina surface to the pad: two normal ones at the
-  segment's ends and two diagonal ones between opposite ends, sized so that the pad
+  pad's ends and two diagonal ones, sized so that the pad
   has the compression stiffness E·W·L/t and the shear stiffness G·W·L/t of a foam
   block (G = ``shear_ratio``·E);
 * Kelvin–Voigt damping in every spring, c = τ·k with τ = η / (2π·f): the foam's
@@ -22,7 +26,7 @@ gait band that an explicit step resolves poorly: against the rigid ground it
 chatters, and the pads sink into the ground by millimetres (1.5 mm at the
 default step under a standing load, as much as the foam's own compression). The
 pads' moment of inertia is therefore scaled by :data:`PAD_ROTARY_INERTIA_SCALE`
-(100), which lowers that mode tenfold and keeps the pads within 0.01 mm of the
+(100), which lowers that mode tenfold and keeps the pads within 0.02 mm of the
 ground surface; their mass, and so their weight and every static result, is real.
 This is the same trade as the segments' rotary-inertia scaling (:mod:`footenv.inertia`).
 
@@ -36,13 +40,14 @@ A pad engages its whole stiffness when it touches down, a kink in the load that
 shows above 30 Hz; shorter pads make the kinks smaller and more frequent, which
 is the discretisation of a continuous layer. The GRF residual of the shipped
 stance (``footenv.analysis.grf``) with 1, 2, 3, 4 and 6 pads per segment:
-0.085, 0.038, 0.055, 0.053 and 0.057 % BW RMS: from 3 pads on it has converged
-within its scatter, so the ``shoe`` uses 3 (pads about 6-7 mm long).
+0.094, 0.047, 0.045, 0.046 and 0.047 % BW RMS: from 2-3 pads on it has converged,
+so the ``shoe`` uses 3 (pads about 6-7 mm long). On sharper loading the figure
+scatters more with the pads' number (``BENCHMARKS.md``).
 
 Named layers (:data:`SOLE_LAYERS`): ``"none"`` (the bare foot, the thesis' model
 and the default) and ``"shoe"``, a foot shell in a walking shoe: three pads per segment, 15 mm of foam
-with E = 1 MPa (a soft EVA/PU midsole and shell; about 4-5 mm compression under
-body weight on the heel), density 1000 kg/m³ (shell and outsole, about 0.2 kg
+with E = 1 MPa (a soft EVA/PU midsole and shell; about 4.5 mm compression under
+1.2 body weights on the heel), density 1000 kg/m³ (shell and outsole, about 0.2 kg
 under the shipped foot), η = 0.3 at 20 Hz (EVA and PU foams: 0.1-0.5), G = 0.38·E
 (Poisson's ratio 0.3). These are typical values from the footwear literature, not
 measurements of a particular shell.
@@ -59,6 +64,7 @@ from .geometry import FootGeometry
 from . import validation as v
 
 PAD_ROTARY_INERTIA_SCALE = 100.0
+CONTACT_RADIUS_M = 0.001     # radius of a pad's contact capsule along its outer face
 
 
 @dataclass(frozen=True)
@@ -188,9 +194,10 @@ def pads(geometry: FootGeometry, layer: SoleLayer) -> list[Pad]:
                                             (sa + u * span, qa, k_diag), (sb - u * span, qb, k_diag)))
             mass = layer.density_kg_m3 * area * t
             centre = 0.5 * (sa + sb) + n * (t / 2.0)
-            mid = n * (h + t / 2.0)
+            radius = min(CONTACT_RADIUS_M, t / 2.0)
+            face = n * (h + t - radius)            # the contact capsule's centre line
             label = name if pieces == 1 else f"{name}.{i + 1}"
-            out.append(Pad(label, seg.body, tuple(centre), (tuple(a + mid), tuple(b + mid)), t / 2.0,
+            out.append(Pad(label, seg.body, tuple(centre), (tuple(a + face), tuple(b + face)), radius,
                            float(mass), float(PAD_ROTARY_INERTIA_SCALE * mass * (length**2 + t**2) / 12.0),
                            springs, float(k_normal), float(k_shear)))
     return out
