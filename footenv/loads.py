@@ -68,6 +68,16 @@ class ConstantForce:
         self.spring.stiffness = magnitude * gain / FAR_M
         self.spring.anchor_a = (p.x + self.force[0] / magnitude * FAR_M, p.y + self.force[1] / magnitude * FAR_M)
 
+    def spring_force(self) -> tuple[float, float]:
+        """The force [N] the spring applies now (it equals ``force`` right after
+        :meth:`refresh`, and drifts by the point's motion over FAR_M as the point moves)."""
+        if not self._added:
+            return (0.0, 0.0)
+        p = self.body.local_to_world(self.local)
+        k = self.spring.stiffness
+        ax, ay = self.spring.anchor_a
+        return (k * (ax - p.x), k * (ay - p.y))
+
     def remove(self) -> None:
         """Stop applying the force (the spring leaves the space)."""
         self.set((0.0, 0.0))

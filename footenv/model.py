@@ -23,7 +23,7 @@ Modelling choices
   critically damped rotary spring to a kinematic reference body, whose torque
   is the pylon moment), or
   ``"free"``. A wall base is always clamped.
-* ``sole_layer`` adds a foam pad under every ground-facing segment, on damped
+* ``sole_layer`` adds foam pads under the ground-facing segments, on damped
   springs (:mod:`footenv.sole`); the laminas still meet the ground if it bottoms out.
 * The physics step is fixed; :meth:`step` takes equal substeps no longer than
   it. The default step is from :mod:`footenv.stability`.
@@ -72,6 +72,9 @@ PYLON_MODES = ("clamped", "servo", "free")
 # (see FootModel.step): its effect on the state is below the solver's tolerance,
 # while a substep that short divides the solver's velocity corrections by it.
 MIN_SUBSTEP_FRACTION = 1e-3
+# A momentum-balance GRF below this fraction of the loads and weight, with no contact on the
+# sampled substeps, is read as no force (see Sensors)
+BALANCE_FLOOR = 1e-6
 
 # collision types and categories
 _GROUND, _FOOT, _PLATE = 1, 2, 3
@@ -97,7 +100,10 @@ class Sensors:
     minus gravity and the held loads, every substep counted at no extra cost. It
     equals the mean of every substep's contact impulses (tested), which the
     samples only estimate: a sole layer's pads ring against the ground at a few
-    hundred hertz, which sampled readings alias into the gait band.
+    hundred hertz, which sampled readings alias into the gait band. Its error is
+    the held loads' drift within the step, about 1e-7 of a load; with no contact
+    on the samples, a reading below ``BALANCE_FLOOR`` (1e-6) of the loads and
+    weight is 0.
     ``pylon_moment_Nm`` is the servo's torque on the pylon (counter-clockwise
     positive), 0 without a servo (``clamped`` and ``free`` pylons).
     """
@@ -447,7 +453,8 @@ class FootModel:
 
     def _zero_accumulators(self):
         return {"ground": np.zeros(3), "plate": np.zeros(3), "lamina": 0, "servo": 0.0, "dt": 0.0,
-                "contact_dt": 0.0, "ground_step_impulse": None}
+                "contact_dt": 0.0, "ground_step_impulse": None,
+                "ground_floor_N": 0.0}
 
     def _on_ground(self, arbiter, space, data):
         j = arbiter.total_impulse
@@ -645,7 +652,12 @@ class FootModel:
             self._plate_target = None
         self._read_contacts(True)
         if balance:
-            acc["ground_step_impulse"] = self._momentum() - momentum0 - duration * self._external_force()
+            external = self._external_force()
+            acc["ground_step_impulse"] = self._momentum() - momentum0 - duration * external
+            # the balance's own error: the load springs' drift within the step (about 1e-7 of a
+            # load in free flight), far below this floor
+            acc["ground_floor_N"] = BALANCE_FLOOR * (float(np.hypot(*external)) + sum(
+                math.hypot(*force.force) for force in self._active_forces()))
         acc["servo"] = servo_impulse
         acc["dt"] = duration
         acc["contact_dt"] = sampled * dt
@@ -680,13 +692,17 @@ class FootModel:
         return np.array([px, py])
 
     def _external_force(self) -> np.ndarray:
-        """The forces other than contacts on the dynamic bodies [N]: gravity as simulated
-        and the held loads (:class:`~footenv.loads.ConstantForce`)."""
+        """The forces other than contacts on the dynamic bodies over the step just taken
+        [N, mean]: gravity as simulated and the held loads (:class:`~footenv.loads.ConstantForce`),
+        each the mean of its spring's force at the start and at the end of the step, which
+        follows the small drift of a load spring as its point moves."""
         self._dynamic_masses()
         f = np.array(self.space.gravity) * self._dynamic_cache[2]
         for force in self._active_forces():
             if force._added:
-                f += force.force
+                end = force.spring_force()
+                f[0] += 0.5 * (force.force[0] * force._gain + end[0])
+                f[1] += 0.5 * (force.force[1] * force._gain + end[1])
         return f
 
     def _sampled_substeps(self, n_sub: int) -> list[int]:
@@ -838,9 +854,11 @@ class FootModel:
         contact_duration = max(acc["contact_dt"], 1e-300)
         g = acc["ground"]
         fy, fx = g[1] / contact_duration, g[0] / contact_duration
+        in_contact = abs(g[1]) > 0.0
         if acc["ground_step_impulse"] is not None:     # the exact mean over the step (momentum balance)
             fx, fy = acc["ground_step_impulse"] / duration / self._impulse_sign
-        in_contact = abs(g[1]) > 0.0
+            if not in_contact and math.hypot(fx, fy) <= acc["ground_floor_N"]:
+                fx = fy = 0.0        # no contact seen and no force above the balance's error
         cop = float(g[2] / g[1]) if in_contact else None
         plate = acc["plate"]
         plate_force, plate_cop = 0.0, None
@@ -858,8 +876,8 @@ class FootModel:
         angle = self.base.angle
         return Sensors(
             time_s=self.time_s,
-            grf_vertical_N=float(fy * self._impulse_sign),
-            grf_horizontal_N=float(fx * self._impulse_sign),
+            grf_vertical_N=float(fy * self._impulse_sign) + 0.0,     # + 0.0: no -0.0
+            grf_horizontal_N=float(fx * self._impulse_sign) + 0.0,
             cop_x_m=cop,
             in_contact=in_contact,
             pylon_angle_rad=float(angle),

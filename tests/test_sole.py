@@ -200,3 +200,20 @@ def test_env_and_cli_take_the_sole_layer(tmp_path):
     data = json.loads(out.read_text())
     assert data["sole_layer"]["modulus_Pa"] == SHOE.modulus_Pa
     assert data["metrics"]["grf_highpass_rms_percent_bw"] > 0
+
+
+def test_momentum_balance_reads_no_force_in_the_air_and_the_impact_when_it_lands():
+    """In free flight the balance's error (the load springs' drift) is read as no force; the
+    landing is seen in the step it happens."""
+    model = FootModel(pylon="servo")
+    model.place(0.0, clearance_m=0.02)
+    model.set_pylon_force((3.0, -50.0))
+    s = model.step(0.01)
+    assert s.grf_vertical_N == 0.0 and s.grf_horizontal_N == 0.0 and not s.in_contact
+    landed = None
+    for _ in range(20):
+        s = model.step(0.01)
+        if s.grf_vertical_N > 0.0:
+            landed = s
+            break
+    assert landed is not None and landed.grf_vertical_N > 50.0
