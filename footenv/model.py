@@ -100,10 +100,16 @@ class Sensors:
     minus gravity and the held loads, every substep counted at no extra cost. It
     equals the mean of every substep's contact impulses (tested), which the
     samples only estimate: a sole layer's pads ring against the ground at a few
-    hundred hertz, which sampled readings alias into the gait band. Its error is
-    the held loads' drift within the step, about 1e-7 of a load; with no contact
-    on the samples, a reading below ``BALANCE_FLOOR`` (1e-6) of the loads and
-    weight is 0.
+    hundred hertz, which sampled readings alias into the gait band. It agrees with
+    the mean of every substep's contact impulses to about 1e-6 N in the median; in
+    rare steps where an arbiter touches again, they differ by up to about 0.1 % of
+    the load, there the impulse reading is the one that is off (Chipmunk carries a
+    cached arbiter's old accumulated impulse). Its own error is the held loads'
+    drift within the step, about 1e-7 of a load; with no contact on the samples, a
+    reading below ``BALANCE_FLOOR`` (1e-6) of the loads and weight is 0 (a free
+    pylon tumbling in the air can read a few mN). ``in_contact``, the COP and the
+    pylon moment still come from the samples, so in a step whose only contact fell
+    between samples the GRF is non-zero with ``in_contact`` False.
     ``pylon_moment_Nm`` is the servo's torque on the pylon (counter-clockwise
     positive), 0 without a servo (``clamped`` and ``free`` pylons).
     """
@@ -228,7 +234,7 @@ class FootModel:
             self.sole_step_limit_s = min(step_safety * stiff, damp)
         self.physics_step_s = (min(self.stability.default_step_s, self.sole_step_limit_s) if physics_step_s is None
                                else v.positive("physics_step_s", physics_step_s))
-        budget.check_physics_step(self.physics_step_s, len(self.geometry.bodies),
+        budget.check_physics_step(self.physics_step_s, len(self.geometry.bodies) + len(self.pads),
                                   self._step_reason(physics_step_s is not None))
         self.iterations = v.positive_int("iterations", iterations)
         self.drag_rate_per_s = v.non_negative("drag_rate_per_s", drag_rate_per_s)
@@ -592,7 +598,7 @@ class FootModel:
         advances the clock: the state and the readings of the last step stay.
         """
         duration = v.positive("duration_s", duration_s)
-        n_sub = budget.check_step(duration, self.physics_step_s, len(self.bodies))   # before any work
+        n_sub = budget.check_step(duration, self.physics_step_s, len(self.bodies) + len(self.pad_bodies))   # before any work
         dt = duration / n_sub
         if dt < MIN_SUBSTEP_FRACTION * self.physics_step_s:
             return self._advance_clock(duration)

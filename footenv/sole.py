@@ -81,13 +81,20 @@ class SoleLayer:
     pads_per_segment: int = 1
 
     def __post_init__(self):
-        v.positive("sole_layer.thickness_m", self.thickness_m)
-        v.positive("sole_layer.modulus_Pa", self.modulus_Pa)
-        v.positive("sole_layer.density_kg_m3", self.density_kg_m3)
-        v.non_negative("sole_layer.loss_factor", self.loss_factor)
-        v.positive("sole_layer.loss_frequency_Hz", self.loss_frequency_Hz)
-        v.positive("sole_layer.shear_ratio", self.shear_ratio)
-        v.positive_int("sole_layer.pads_per_segment", self.pads_per_segment)
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ValueError(f"sole_layer.name = {self.name!r}: must be a non-empty string")
+        checked = {
+            "thickness_m": v.positive("sole_layer.thickness_m", self.thickness_m),
+            "modulus_Pa": v.positive("sole_layer.modulus_Pa", self.modulus_Pa),
+            "density_kg_m3": v.positive("sole_layer.density_kg_m3", self.density_kg_m3),
+            "loss_factor": v.non_negative("sole_layer.loss_factor", self.loss_factor),
+            "loss_frequency_Hz": v.positive("sole_layer.loss_frequency_Hz", self.loss_frequency_Hz),
+            "shear_ratio": v.positive("sole_layer.shear_ratio", self.shear_ratio),
+        }
+        for key, value in checked.items():        # plain floats and ints: JSON-ready
+            object.__setattr__(self, key, float(value))
+        object.__setattr__(self, "pads_per_segment",
+                           int(v.positive_int("sole_layer.pads_per_segment", self.pads_per_segment)))
         if self.pads_per_segment > 8:
             raise ValueError(f"sole_layer.pads_per_segment = {self.pads_per_segment}: must be <= 8")
         if self.thickness_m > 0.1:

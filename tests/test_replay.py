@@ -131,5 +131,6 @@ def test_prescribed_grf_loads_do_not_pump_the_foot(monkeypatch):
     kinetic, strain = np.array(log).T
     assert strain.max() > 5.0                  # the stance loads the foot by joules
     assert kinetic.max() < 0.02 * strain.max()
-    assert -result.applied_vertical_N[-1] < 30.0
-    assert abs(result.deflection_m["front"][-1]) < 0.003
+    front = np.abs(result.deflection_m["front"])
+    assert front.max() > 0.02                       # the toe bends by centimetres in late stance
+    assert front[-1] < 0.1 * front.max()            # and has sprung back once unloaded

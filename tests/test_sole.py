@@ -79,11 +79,11 @@ def test_standing_foot_pads_carry_the_ground_force():
     # the foam is compressed by millimetres, not bottomed out: the laminas stay off the ground
     lowest_lamina = min(sh.body.local_to_world(e).y - sh.radius for name, sh in model.shapes.items()
                         if not name.startswith("sole:") for e in (sh.a, sh.b))
-    assert 0.003 < lowest_lamina < SHOE.thickness_m
+    assert 0.008 < lowest_lamina < SHOE.thickness_m
     # and the pads stand on the ground surface (their rocking mode resolved: see footenv.sole)
     deepest = min(sh.body.local_to_world(e).y - sh.radius for name, sh in model.shapes.items()
                   if name.startswith("sole:") for e in (sh.a, sh.b))
-    assert -5e-5 < deepest < 1e-5
+    assert -2e-5 < deepest < 1e-5
 
 
 def test_pads_split_a_segment_without_changing_the_block():
@@ -120,13 +120,20 @@ def test_momentum_balance_grf_equals_every_substep_contact_reading(layer):
     assert max(diffs) < 1e-3 * 800.0     # an arbiter's rare unreported impulse (see the model doc)
 
 
-def test_sampled_reading_is_kept_where_the_balance_does_not_hold():
-    """A clamped pylon pushes through a kinematic body: the GRF comes from the contact samples."""
-    model = FootModel(pylon="clamped", sole_layer="shoe")
+@pytest.mark.parametrize("case", ["clamped", "plate", "drag", "servo", "free"])
+def test_the_balance_is_used_only_where_it_holds(case):
+    """A clamped pylon or a plate pushes through a kinematic body, and a drag takes momentum:
+    there the GRF comes from the contact samples. Servo and free pylons use the balance."""
+    model = FootModel(pylon="clamped" if case == "clamped" else ("free" if case == "free" else "servo"),
+                      sole_layer="shoe")
     model.place(0.0)
-    model.set_pylon_angle(-0.02)
+    if case == "plate":
+        model.add_plate((0.0, -1.0), -0.3)
+    if case == "drag":
+        model.set_drag_rate(50.0)
     model.step(0.01)
-    assert model._last["ground_step_impulse"] is None
+    used = model._last["ground_step_impulse"] is not None
+    assert used == (case in ("servo", "free"))
 
 
 def test_the_shoe_smooths_the_contact_replay_grf():
@@ -149,11 +156,13 @@ def test_a_copy_of_a_shod_model_continues_bit_identically():
     model.set_pylon_force((0.0, -400.0))
     for _ in range(5):
         model.step(0.01)
+    import pickle
     twin = copy.deepcopy(model)
+    pickled = pickle.loads(pickle.dumps(model))
     for _ in range(10):
-        a, b = model.step(0.01), twin.step(0.01)
-        assert a.grf_vertical_N == b.grf_vertical_N
-        assert a.deflection_m == b.deflection_m
+        a, b, c = model.step(0.01), twin.step(0.01), pickled.step(0.01)
+        assert a.grf_vertical_N == b.grf_vertical_N == c.grf_vertical_N
+        assert a.deflection_m == b.deflection_m == c.deflection_m
 
 
 def test_bad_sole_layers_are_refused_with_the_allowed_values():
@@ -167,6 +176,16 @@ def test_bad_sole_layers_are_refused_with_the_allowed_values():
         SoleLayer("x", modulus_Pa=math.nan)
     with pytest.raises(ValueError, match="shear_ratio"):
         SoleLayer("x", shear_ratio=1.5)
+    with pytest.raises(ValueError, match="name"):
+        SoleLayer(None)
+    with pytest.raises(ValueError, match="pads_per_segment"):
+        SoleLayer("x", pads_per_segment=0)
+    layer = SoleLayer("x", thickness_m=np.float32(0.015), pads_per_segment=2.0)   # whole numbers pass
+    assert type(layer.thickness_m) is float and type(layer.pads_per_segment) is int
+    import json
+    json.dumps(layer.to_dict())
+    with pytest.raises(ValueError, match="unknown; allowed"):
+        replay("prescribed-grf", sole_layer="Shoe")
     assert resolve("none") is None and resolve(None) is None
     with pytest.raises(ValueError, match="sole_layer = 'shoe'.*prescribed-grf"):
         replay("prescribed-grf", sole_layer="shoe")

@@ -693,6 +693,11 @@ class FootStanceEnv(gymnasium.Env):
             shape = m.shapes[seg.name]
             pa, pb = shape.body.local_to_world(shape.a), shape.body.local_to_world(shape.b)
             segments.append(((pa.x, pa.y), (pb.x, pb.y), 2 * shape.radius, seg.lamina))
+        for pad, body in zip(m.pads, m.pad_bodies):      # the sole layer, as blocks of its thickness
+            shape = m.shapes["sole:" + pad.segment]
+            mid = (shape.a + shape.b) / 2                 # the contact capsule lies below the block's centre
+            pa, pb = body.local_to_world(shape.a - mid), body.local_to_world(shape.b - mid)
+            segments.append(((pa.x, pa.y), (pb.x, pb.y), m.sole_layer.thickness_m, "sole layer"))
         base = m.design.base
         c0 = m.geometry.bodies[0].centre_m
         pylon = [tuple(m.base.local_to_world((p[0] - c0[0], p[1] - c0[1]))) for p in

@@ -16,8 +16,8 @@ Two modes:
     control step split evenly, with the GRF and the shares taken at each piece's
     middle. Held over whole 10 ms control steps instead, the loads jump at 100 Hz,
     next to the foot's first mode (86.5 Hz at 55 GPa, 101 Hz at 75 GPa), and pump
-    the nearly undamped foot: at 75 GPa its kinetic energy reached 4.9 J in late
-    stance and the toe still swung by 25 mm at the end of stance under 22 N. With
+    the nearly undamped foot: at 75 GPa its kinetic energy reached 4.0 J in late
+    stance (4.9 J with ``--fidelity thesis``) and the toe still swung by 25 mm at the end of stance under 22 N. With
     2 ms pieces (500 Hz) it stays below 0.11 J at 55 GPa and 0.04 J at 75 GPa
     (``tests/test_replay.py``); 1 ms pieces give no less (0.15 / 0.07 J).
 
@@ -41,6 +41,7 @@ from ..analysis.grf import grf_highpass
 from ..analysis.rollover import rollover_by_window, rollover_window
 from ..model import FootModel, Sensors
 from ..plausibility import check_body_weight, check_stance
+from ..sole import resolve as resolve_sole_layer
 from ..stance import StanceData, load_stance, validate_body_weight
 from .. import validation as v
 
@@ -206,7 +207,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     if unknown:
         raise ValueError(f"solver: unknown option(s) {sorted(unknown)}; allowed: {sorted(SOLVER_OPTIONS)}")
     v.choice("mode", mode, MODES)
-    if mode == "prescribed-grf" and sole_layer not in (None, "none"):
+    if mode == "prescribed-grf" and resolve_sole_layer(sole_layer) is not None:
         raise ValueError(f"sole_layer = {sole_layer!r}: a sole layer acts through ground contact, which "
                          "mode 'prescribed-grf' has none of (it applies the GRF to the laminas); use mode "
                          "'contact' or sole_layer 'none'")
@@ -229,7 +230,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                           data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
                           model.fidelity.name, model.structural_damping_ratio,
                           model.sole_layer.to_dict() if model.sole_layer is not None else None)
-    pieces = max(1, int(math.ceil(dt_c / LOAD_STEP_S - 1e-9))) if mode == "prescribed-grf" else 1
+    step = float(times[1] - times[0])      # the control step as run (the stance in whole steps)
+    pieces = max(1, int(math.ceil(step / LOAD_STEP_S - 1e-9))) if mode == "prescribed-grf" else 1
     fine = np.linspace(0.0, data.duration_s, n_steps * pieces + 1)
     weights = sole_schedule(model, data, fine) if mode == "prescribed-grf" else None
     sole = model.geometry.sole
@@ -246,6 +248,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
             model.set_pylon_force(applied)
             grf_applied = (-applied[0], -applied[1])
         else:
+            touched = False
             for j in range(pieces):      # loads held over pieces of at most LOAD_STEP_S
                 i = (k - 1) * pieces + j
                 w_piece = 0.5 * (weights[i] + weights[i + 1])
@@ -253,13 +256,14 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                 _apply_sole_loads(model, sole, w_piece, grf_piece)
                 model.set_pylon_angle(data.interpolate(fine[i + 1])["pylon_angle_rad"])
                 if j < pieces - 1:
-                    model.step(fine[i + 1] - fine[i])
+                    touched = model.step(fine[i + 1] - fine[i]).lamina_contact or touched
             t_last = fine[k * pieces - 1]
             w = 0.5 * (weights[(k - 1) * pieces] + weights[k * pieces])     # the step's, for the record
             grf_applied = _stance_grf(data, 0.5 * (t0 + t1), bw, include_ap)
         s = model.step(t1 - t0 if mode == "contact" else t1 - t_last)
         if mode == "prescribed-grf":
             s = _with_applied_grf(model, s, sole, w, grf_applied)
+            s.lamina_contact = s.lamina_contact or touched     # over the whole control step
             cop_foot = float(np.dot(w, [model.geometry.segment(n).midpoint[0] for n in sole]) / np.sum(w))
         else:
             cop_foot = cop_in_foot_frame(model, s.cop_x_m)
