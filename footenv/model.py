@@ -680,18 +680,19 @@ class FootModel:
         return (self.ground_shape is not None and self.plate_body is None and self.drag_rate_per_s == 0.0
                 and self.pylon_mode in ("servo", "free") and self.design.base.kind == "pylon")
 
-    def _dynamic_masses(self) -> list[tuple[pymunk.Body, float]]:
-        """The dynamic bodies and their masses as simulated (fixed once built)."""
+    def _dynamic_masses(self) -> tuple[list[tuple[pymunk.Body, float]], float]:
+        """The dynamic bodies with their masses as simulated, and the total (fixed once the
+        space is built, so cached per space)."""
         cached = getattr(self, "_dynamic_cache", None)
         if cached is None or cached[0] is not self.space:
             dynamic = [(b, b.mass) for b in self.bodies + self.pad_bodies if b.body_type == pymunk.Body.DYNAMIC]
             cached = self._dynamic_cache = (self.space, dynamic, sum(m for _, m in dynamic))
-        return cached[1]
+        return cached[1], cached[2]
 
     def _momentum(self) -> np.ndarray:
         """Linear momentum of the dynamic bodies as simulated [N·s]."""
         px = py = 0.0
-        for b, m in self._dynamic_masses():
+        for b, m in self._dynamic_masses()[0]:
             v = b.velocity
             px += m * v.x
             py += m * v.y
@@ -702,8 +703,7 @@ class FootModel:
         [N, mean]: gravity as simulated and the held loads (:class:`~footenv.loads.ConstantForce`),
         each the mean of its spring's force at the start and at the end of the step, which
         follows the small drift of a load spring as its point moves."""
-        self._dynamic_masses()
-        f = np.array(self.space.gravity) * self._dynamic_cache[2]
+        f = np.array(self.space.gravity) * self._dynamic_masses()[1]
         for force in self._active_forces():
             if force._added:
                 end = force.spring_force()

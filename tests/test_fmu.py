@@ -618,6 +618,40 @@ def test_fmi3_errors_and_state_restore(fmu3_file):
         shutil.rmtree(folder, ignore_errors=True)
 
 
+def _fmu_equals_model(unpacked, angle, load, steps, **parameter):
+    """Run the FMU with ``parameter`` and FootModel with the same keyword ``steps`` steps of
+    5 ms under ``load`` at ``angle``; the last step's outputs of both."""
+    foot = Instance(unpacked, **parameter)
+    try:
+        foot.initialise(pylon_angle=angle)
+        model = FootModel("variflex", pylon="servo", **parameter)
+        model.place(angle)
+        for k in range(steps):
+            foot.set(pylon_angle=angle, vertical_load=load, horizontal_load=0.0)
+            foot.fmu.doStep(currentCommunicationPoint=k * 0.005, communicationStepSize=0.005)
+            model.set_pylon_angle(angle)
+            model.set_pylon_force((0.0, -load))
+            s = model.step(0.005)
+        return foot.outputs(), s
+    finally:
+        foot.close()
+
+
+def _refused_at_initialisation(unpacked, **parameter) -> str:
+    """An FMU instance with a bad ``parameter``: initialising it is an fmi2Error and the
+    instance resets; its first error message."""
+    foot = Instance(unpacked, **parameter)
+    try:
+        with pytest.raises(FMICallException) as failure:
+            foot.initialise()
+        assert failure.value.status == fmi2Error
+        message = foot.errors()[0]
+        foot.fmu.reset()
+        return message
+    finally:
+        foot.close()
+
+
 def test_fidelity_parameter_selects_the_model_preset(unpacked):
     """The FMU's fidelity parameter is FootModel's ``fidelity``: a run at each non-default
     preset equals the direct model at that preset; an unknown name is an fmi2Error
@@ -629,58 +663,18 @@ def test_fidelity_parameter_selects_the_model_preset(unpacked):
     for name in fidelity.FIDELITY_NAMES:
         if name == fidelity.DEFAULT_FIDELITY:
             continue
-        foot = Instance(unpacked, fidelity=name)
-        try:
-            foot.initialise(pylon_angle=0.2)
-            model = FootModel("variflex", pylon="servo", fidelity=name)
-            model.place(0.2)
-            for k in range(3):
-                foot.set(pylon_angle=0.2, vertical_load=500.0, horizontal_load=0.0)
-                foot.fmu.doStep(currentCommunicationPoint=k * 0.005, communicationStepSize=0.005)
-                model.set_pylon_angle(0.2)
-                model.set_pylon_force((0.0, -500.0))
-                s = model.step(0.005)
-            out = foot.outputs()
-            assert out["grf_vertical"] == pytest.approx(s.grf_vertical_N, rel=1e-9), name
-            assert out["deflection_back"] == pytest.approx(s.deflection_m["back"], rel=1e-9), name
-        finally:
-            foot.close()
-    foot = Instance(unpacked, fidelity="no-such-preset")
-    try:
-        with pytest.raises(FMICallException) as failure:
-            foot.initialise()
-        assert failure.value.status == fmi2Error
-        assert "'no-such-preset'" in foot.errors()[0] and fidelity.DEFAULT_FIDELITY in foot.errors()[0]
-        foot.fmu.reset()
-    finally:
-        foot.close()
+        out, s = _fmu_equals_model(unpacked, 0.2, 500.0, 3, fidelity=name)
+        assert out["grf_vertical"] == pytest.approx(s.grf_vertical_N, rel=1e-9), name
+        assert out["deflection_back"] == pytest.approx(s.deflection_m["back"], rel=1e-9), name
+    message = _refused_at_initialisation(unpacked, fidelity="no-such-preset")
+    assert "'no-such-preset'" in message and fidelity.DEFAULT_FIDELITY in message
 
 
 def test_sole_layer_parameter_gives_the_shod_model(unpacked):
     """The FMU's sole_layer parameter is FootModel's ``sole_layer``: the shod FMU equals the
     shod model, step for step; an unknown layer is an fmi2Error naming the allowed ones."""
-    foot = Instance(unpacked, sole_layer="shoe")
-    try:
-        foot.initialise(pylon_angle=0.1)
-        model = FootModel("variflex", pylon="servo", sole_layer="shoe")
-        model.place(0.1)
-        for k in range(4):
-            foot.set(pylon_angle=0.1, vertical_load=400.0, horizontal_load=0.0)
-            foot.fmu.doStep(currentCommunicationPoint=k * 0.005, communicationStepSize=0.005)
-            model.set_pylon_angle(0.1)
-            model.set_pylon_force((0.0, -400.0))
-            s = model.step(0.005)
-        out = foot.outputs()
-        assert out["grf_vertical"] == pytest.approx(s.grf_vertical_N, rel=1e-9)
-        assert out["deflection_back"] == pytest.approx(s.deflection_m["back"], rel=1e-9)
-    finally:
-        foot.close()
-    foot = Instance(unpacked, sole_layer="sandal")
-    try:
-        with pytest.raises(FMICallException) as failure:
-            foot.initialise()
-        assert failure.value.status == fmi2Error
-        assert "'sandal'" in foot.errors()[0] and "shoe" in foot.errors()[0]
-        foot.fmu.reset()
-    finally:
-        foot.close()
+    out, s = _fmu_equals_model(unpacked, 0.1, 400.0, 4, sole_layer="shoe")
+    assert out["grf_vertical"] == pytest.approx(s.grf_vertical_N, rel=1e-9)
+    assert out["deflection_back"] == pytest.approx(s.deflection_m["back"], rel=1e-9)
+    message = _refused_at_initialisation(unpacked, sole_layer="sandal")
+    assert "'sandal'" in message and "shoe" in message

@@ -242,28 +242,25 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     for k in iterator:
         t0, t1 = times[k - 1], times[k]
         ref = data.interpolate(t1)
-        model.set_pylon_angle(ref["pylon_angle_rad"])
         if mode == "contact":
+            model.set_pylon_angle(ref["pylon_angle_rad"])
             applied = pylon_load_N(data, 0.5 * (t0 + t1), bw, include_ap)
             model.set_pylon_force(applied)
             grf_applied = (-applied[0], -applied[1])
+            s = model.step(t1 - t0)
         else:
             touched = False
-            for j in range(pieces):      # loads held over pieces of at most LOAD_STEP_S
-                i = (k - 1) * pieces + j
-                w_piece = 0.5 * (weights[i] + weights[i + 1])
+            for i in range((k - 1) * pieces, k * pieces):     # loads held over pieces of at most LOAD_STEP_S
                 grf_piece = _stance_grf(data, 0.5 * (fine[i] + fine[i + 1]), bw, include_ap)
-                _apply_sole_loads(model, sole, w_piece, grf_piece)
+                _apply_sole_loads(model, sole, 0.5 * (weights[i] + weights[i + 1]), grf_piece)
                 model.set_pylon_angle(data.interpolate(fine[i + 1])["pylon_angle_rad"])
-                if j < pieces - 1:
-                    touched = model.step(fine[i + 1] - fine[i]).lamina_contact or touched
-            t_last = fine[k * pieces - 1]
+                s = model.step(fine[i + 1] - fine[i])
+                touched = touched or s.lamina_contact
             w = 0.5 * (weights[(k - 1) * pieces] + weights[k * pieces])     # the step's, for the record
             grf_applied = _stance_grf(data, 0.5 * (t0 + t1), bw, include_ap)
-        s = model.step(t1 - t0 if mode == "contact" else t1 - t_last)
-        if mode == "prescribed-grf":
             s = _with_applied_grf(model, s, sole, w, grf_applied)
-            s.lamina_contact = s.lamina_contact or touched     # over the whole control step
+            s.lamina_contact = touched                          # over the whole control step
+        if mode == "prescribed-grf":
             cop_foot = float(np.dot(w, [model.geometry.segment(n).midpoint[0] for n in sole]) / np.sum(w))
         else:
             cop_foot = cop_in_foot_frame(model, s.cop_x_m)
@@ -277,9 +274,9 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
 
 
 def _stance_grf(data: StanceData, t: float, bw: float, include_ap: bool) -> tuple[float, float]:
-    """The stance's GRF (x, y) [N] at time ``t``."""
-    ref = data.interpolate(t)
-    return (ref["grf_ap_bw"] * bw if include_ap else 0.0, ref["grf_vertical_bw"] * bw)
+    """The stance's GRF (x, y) [N] on the foot at time ``t``: the opposite of :func:`pylon_load_N`."""
+    fx, fy = pylon_load_N(data, t, bw, include_ap)
+    return (-fx, -fy)
 
 
 def _apply_sole_loads(model: FootModel, sole, weights, grf) -> None:
