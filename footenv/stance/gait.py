@@ -109,16 +109,21 @@ class GaitTrial:
     plates: list                   # [Plate]
     body_weight_N: float | None = None
     body_weight_source: str = ""
+    marker_start_s: float = 0.0    # time of the first marker frame
+    analog_start_s: float = 0.0    # time of the first force sample
+    plate_sides: list = field(default_factory=list)          # per plate: "r", "l" or None (unknown)
+    plate_side_sources: list = field(default_factory=list)   # per plate: where the side came from
+    plate_names: list = field(default_factory=list)          # per plate: its name in the file, if any
 
     @property
     def marker_time_s(self) -> np.ndarray:
         n = len(next(iter(self.markers.values()))) if self.markers else 0
-        return np.arange(n) / self.marker_rate_hz
+        return np.arange(n) / self.marker_rate_hz + self.marker_start_s
 
     @property
     def analog_time_s(self) -> np.ndarray:
         n = len(self.plates[0].force_N) if self.plates else 0
-        return np.arange(n) / self.analog_rate_hz
+        return np.arange(n) / self.analog_rate_hz + self.analog_start_s
 
 
 @dataclass(frozen=True)
