@@ -70,6 +70,8 @@ MIN_STANCE_S = 0.1
 FILTER_PADDING_S = 0.5            # filtered window around a stance
 GRAVITY_M_S2 = 9.81
 ROLES = ("knee", "ankle", "heel", "toe")
+FOOT_ROLES = ("heel", "toe")      # the roles needed when the shank angle comes from inverse kinematics
+MAX_GAP_FRAMES = 10               # marker gaps up to this many frames are filled (cubic spline)
 MARKER_SETS = (                   # tried in order when --markers is not given
     {"knee": "KNEE", "ankle": "ANKLE", "heel": "HEEL", "toe": "TOE"},
     {"knee": "RKNE", "ankle": "RANK", "heel": "RHEE", "toe": "RTOE"},   # Plug-in Gait, right
@@ -362,8 +364,13 @@ def _normal_force(plate: Plate, rate_hz: float, cutoff_hz: float) -> np.ndarray:
 
 
 def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
-                 force_cutoff_hz: float = FORCE_CUTOFF_HZ, plate: int | None = None) -> list[Stance]:
-    """Complete loaded intervals of the plates (normal force above ``threshold_N``), in time order."""
+                 force_cutoff_hz: float = FORCE_CUTOFF_HZ, plate: int | None = None,
+                 side: str | None = None) -> list[Stance]:
+    """Complete loaded intervals of the plates (normal force above ``threshold_N``), in time order.
+
+    With ``side`` ("r" or "l"; for recordings that say which plate or force set is which
+    foot, :attr:`GaitTrial.plate_sides`) only that foot's stances, numbered 1.. among them.
+    """
     if not trial.plates:
         raise GaitDataError(f"{trial.source}: no force plate in the recording")
     numbers = range(1, len(trial.plates) + 1) if plate is None else [_check_plate(trial, plate)]
@@ -379,6 +386,8 @@ def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
             if t[e] - t[s] >= MIN_STANCE_S:
                 found.append((t[s], t[e], float(fn[s:e + 1].max()), k))
     found.sort()
+    if side is not None:
+        found = [f for f in found if trial.plate_sides[f[3] - 1] == side]
     return [Stance(i + 1, k, float(a), float(b), peak) for i, (a, b, peak, k) in enumerate(found)]
 
 
@@ -388,8 +397,12 @@ def _check_plate(trial: GaitTrial, plate: int) -> int:
     return int(plate)
 
 
-def parse_markers(text: str | None) -> dict | None:
-    """``knee=RKNE,ankle=RANK,heel=RHEE,toe=RTOE`` -> {role: label}; all four roles required."""
+def parse_markers(text: str | None, roles=ROLES) -> dict | None:
+    """``knee=RKNE,ankle=RANK,heel=RHEE,toe=RTOE`` -> {role: label}; every role of ``roles`` required.
+
+    With the shank angle from inverse kinematics only ``heel`` and ``toe`` are needed
+    (knee and ankle, if given, are ignored).
+    """
     if text is None:
         return None
     out = {}
@@ -397,22 +410,57 @@ def parse_markers(text: str | None) -> dict | None:
         role, sep, label = item.partition("=")
         role, label = role.strip().lower(), label.strip()
         if not sep or not label or role not in ROLES:
-            raise GaitDataError(f"--markers {text!r}: expected {','.join(r + '=LABEL' for r in ROLES)}")
+            raise GaitDataError(f"--markers {text!r}: expected {','.join(r + '=LABEL' for r in roles)}")
         out[role] = label
-    missing = [r for r in ROLES if r not in out]
+    missing = [r for r in roles if r not in out]
     if missing:
-        raise GaitDataError(f"--markers {text!r}: missing {', '.join(missing)}; give all of {', '.join(ROLES)}")
-    return out
+        raise GaitDataError(f"--markers {text!r}: missing {', '.join(missing)}; give all of {', '.join(roles)}")
+    return {r: out[r] for r in roles}
 
 
-def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, window) -> dict:
+def fill_gaps(series: np.ndarray, max_gap_frames: int = MAX_GAP_FRAMES) -> tuple[np.ndarray, int]:
+    """Interior marker gaps of up to ``max_gap_frames`` frames filled by a cubic spline.
+
+    ``series`` is (n, 3) with NaN rows where the marker was not seen. The spline
+    (``scipy.interpolate.CubicSpline``, not-a-knot) runs through every seen frame, so
+    a filled gap follows the marker's path on both sides, as gait tools fill short
+    gaps. Gaps at the start or end of the recording and longer gaps stay NaN (no
+    extrapolation, no long guesses). Returns the filled series and the number of
+    frames filled.
+    """
+    from scipy.interpolate import CubicSpline
+
+    seen = np.all(np.isfinite(series), axis=1)
+    if seen.all() or seen.sum() < 4 or max_gap_frames <= 0:
+        return series, 0
+    fill = np.zeros_like(seen)
+    for start, length in _runs(~seen):
+        if start > 0 and start + length < len(seen) and length <= max_gap_frames:
+            fill[start:start + length] = True
+    if not fill.any():
+        return series, 0
+    frames = np.arange(len(seen))
+    out = series.copy()
+    out[fill] = CubicSpline(frames[seen], series[seen], axis=0)(frames[fill])
+    return out, int(fill.sum())
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, length) of each run of True in a boolean array."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return [(int(a), int(b - a)) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
+
+
+def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, window,
+                    roles=ROLES) -> dict:
     if markers is not None:
         missing = [f"{role}={label}" for role, label in markers.items() if label not in trial.markers]
         if missing:
             raise GaitDataError(f"{trial.source}: no marker(s) {', '.join(missing)}; the file has "
                                 f"{sorted(trial.markers)}")
         return markers
-    complete = [m for m in MARKER_SETS if all(label in trial.markers for label in m.values())]
+    complete = [{r: m[r] for r in roles} for m in MARKER_SETS
+                if all(m[r] in trial.markers for r in roles)]
     if not complete:
         raise GaitDataError(f"{trial.source}: none of the default marker sets "
                             f"({'; '.join(','.join(m.values()) for m in MARKER_SETS)}) is complete; the file "
@@ -430,23 +478,97 @@ def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, w
     return min(complete, key=distance)
 
 
+def _check_side(trial: GaitTrial, side):
+    """The foot to import: None keeps every plate (C3D and tables); OpenSim force sets default to r."""
+    known = [x for x in trial.plate_sides if x is not None]
+    if side is None:
+        return "r" if known else None
+    if side not in ("r", "l"):
+        raise GaitDataError(f"--side {side!r}: allowed r, l")
+    if not known:
+        raise GaitDataError(f"{trial.source}: the recording does not say which plate is which foot; "
+                            "choose the plate with --plate (and that foot's markers with --markers)")
+    return side
+
+
+def _gap_free_window(trial: GaitTrial, chosen: Stance, series: dict, roles: dict, max_gap_frames: int):
+    """The frames within the padding around the stance where every marker is seen (after filling).
+
+    A gap left within the stance itself is refused, naming the marker, its time and length.
+    """
+    t = trial.marker_time_s
+    padded = (t >= chosen.start_s - FILTER_PADDING_S) & (t <= chosen.end_s + FILTER_PADDING_S)
+    seen = np.ones(len(t), dtype=bool)
+    for role, values in series.items():
+        ok = np.all(np.isfinite(values), axis=1)
+        for start, length in _runs(~ok & padded):
+            if t[start] <= chosen.end_s and t[start + length - 1] >= chosen.start_s:
+                raise GaitDataError(
+                    f"{trial.source}: marker {roles[role]} ({role}) is missing for {length} frame(s) "
+                    f"({length / trial.marker_rate_hz:.3f} s) from t = {t[start]:.3f} s, within stance "
+                    f"{chosen.index}; gaps of up to {max_gap_frames} frames are filled "
+                    "(--max-gap-frames): fill it in the lab's software or choose another stance")
+        seen &= ok
+    inside = np.flatnonzero(padded & (t >= chosen.start_s) & (t <= chosen.end_s))
+    lo, hi = inside[0], inside[-1]
+    while lo > 0 and padded[lo - 1] and seen[lo - 1]:
+        lo -= 1
+    while hi + 1 < len(t) and padded[hi + 1] and seen[hi + 1]:
+        hi += 1
+    window = np.zeros(len(t), dtype=bool)
+    window[lo:hi + 1] = True
+    return window
+
+
+def _ik_shank_angle(ik, side: str, times: np.ndarray, rate_hz: float, cutoff_hz: float, chosen: Stance):
+    """The shank angle of an IK result at the output times, low-passed like the markers."""
+    if isinstance(ik, (str, Path)):
+        from .opensim import shank_angle_from_ik
+        t_ik, angle, how = shank_angle_from_ik(ik, side)
+    else:
+        t_ik, angle, how = ik
+    t_ik, angle = np.asarray(t_ik, dtype=float), np.asarray(angle, dtype=float)
+    if t_ik[0] > times[0] + 1e-9 or t_ik[-1] < times[-1] - 1e-9:
+        raise GaitDataError(f"the inverse kinematics ({how}) cover t = {t_ik[0]:.3f}..{t_ik[-1]:.3f} s; "
+                            f"stance {chosen.index} is {chosen.start_s:.3f}..{chosen.end_s:.3f} s")
+    if not np.all(np.isfinite(angle)):
+        raise GaitDataError(f"the inverse kinematics ({how}) hold values that are not numbers")
+    ik_rate = (len(t_ik) - 1) / (t_ik[-1] - t_ik[0])
+    if len(t_ik) > 2 * MIN_SAMPLES and cutoff_hz < 0.5 * ik_rate:
+        angle = lowpass(angle, ik_rate, cutoff_hz)
+    return np.interp(times, t_ik, angle), f"inverse kinematics: {how}"
+
+
 def import_stance(source, stance: int = 1, markers: dict | str | None = None, plate: int | None = None,
                   body_weight_N: float | None = None, threshold_N: float = LOAD_THRESHOLD_N,
                   marker_cutoff_hz: float = MARKER_CUTOFF_HZ,
-                  force_cutoff_hz: float = FORCE_CUTOFF_HZ) -> ImportedStance:
+                  force_cutoff_hz: float = FORCE_CUTOFF_HZ, *, side: str | None = None, ik=None,
+                  max_gap_frames: int = MAX_GAP_FRAMES) -> ImportedStance:
     """One stance of a recording (a path or a :class:`GaitTrial`) as footenv stance data.
 
     ``stance`` is 1-based over the stances :func:`find_stances` lists (of ``plate``
-    only when given). ``markers`` maps the roles knee, ankle, heel and toe to marker
-    labels (default: the first complete set of :data:`MARKER_SETS`; with both feet,
-    the foot on the plate). ``body_weight_N`` defaults to the body mass in the file.
-    Raises :class:`GaitDataError` naming what is missing or wrong.
+    only when given; of the ``side`` when the recording says which foot each force
+    set belongs to, as OpenSim files do). ``markers`` maps the roles knee, ankle, heel
+    and toe to marker labels (default: the first complete set of :data:`MARKER_SETS`;
+    with both feet, the foot on the plate). ``ik`` (an OpenSim IK ``.mot`` path, or
+    ``(time_s, angle_rad, description)``) gives the shank angle instead of the knee and
+    ankle markers, so that only heel and toe are needed. Marker gaps of up to
+    ``max_gap_frames`` are filled (:func:`fill_gaps`) before filtering; a longer gap
+    within the stance is refused. ``body_weight_N`` defaults to the body mass in the
+    file. Raises :class:`GaitDataError` naming what is missing or wrong.
     """
     trial = source if isinstance(source, GaitTrial) else read_trial(source)
+    roles_needed = FOOT_ROLES if ik is not None else ROLES
     if isinstance(markers, str):
-        markers = parse_markers(markers)
-    stances = find_stances(trial, threshold_N, force_cutoff_hz, plate)
-    where = f"{trial.source}" + (f", plate {plate}" if plate is not None else "")
+        markers = parse_markers(markers, roles_needed)
+    elif markers is not None and ik is not None:
+        markers = {r: markers[r] for r in FOOT_ROLES if r in markers}
+    if isinstance(max_gap_frames, bool) or not isinstance(max_gap_frames, (int, np.integer)) or max_gap_frames < 0:
+        raise GaitDataError(f"max_gap_frames = {max_gap_frames!r}: expected a whole number of frames >= 0")
+    side = _check_side(trial, side)
+    stances = find_stances(trial, threshold_N, force_cutoff_hz, plate, side=side)
+    where = f"{trial.source}" + (f", plate {plate}" if plate is not None else "") + \
+        (f", side {side}" if side is not None else "")
     if not stances:
         raise GaitDataError(f"{where}: no complete stance found (normal force above {threshold_N:g} N for "
                             f"at least {MIN_STANCE_S:g} s, not cut by the start or end of the recording)")
@@ -467,22 +589,23 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
     ta = ta[wa]
     in_stance = (ta >= chosen.start_s) & (ta <= chosen.end_s)
 
-    # Markers: a padded window without gaps, filtered.
-    tm = trial.marker_time_s
-    wm = (tm >= chosen.start_s - FILTER_PADDING_S) & (tm <= chosen.end_s + FILTER_PADDING_S)
-    roles = _choose_markers(trial, markers, cop[in_stance], (tm >= chosen.start_s) & (tm <= chosen.end_s))
+    # Markers: gaps filled, a padded window around the stance without gaps, filtered.
+    tm_all = trial.marker_time_s
+    in_stance_m = (tm_all >= chosen.start_s) & (tm_all <= chosen.end_s)
+    roles = _choose_markers(trial, markers, cop[in_stance], in_stance_m, roles_needed)
+    series_all, filled = {}, {}
+    for role in roles_needed:
+        series_all[role], filled[roles[role]] = fill_gaps(trial.markers[roles[role]], max_gap_frames)
+    window = _gap_free_window(trial, chosen, series_all, roles, max_gap_frames)
     filtered = {}
-    for role in ROLES:
-        series = trial.markers[roles[role]][wm]
-        gap = np.flatnonzero(~np.all(np.isfinite(series), axis=1))
-        if gap.size:
-            raise GaitDataError(f"{trial.source}: marker {roles[role]} ({role}) is missing at "
-                                f"t = {tm[wm][gap[0]]:.3f} s, within {FILTER_PADDING_S:g} s of stance "
-                                f"{chosen.index}; fill the gap or choose another stance")
+    for role in roles_needed:
+        series = series_all[role][window]
         if series.shape[0] < 2 * MIN_SAMPLES:
             raise GaitDataError(f"{trial.source}: too few marker frames around stance {chosen.index}")
         filtered[role] = lowpass(series, trial.marker_rate_hz, marker_cutoff_hz)
-    tm = tm[wm]
+    tm = tm_all[window]
+    filled = {label: int(np.sum(~np.all(np.isfinite(trial.markers[label][window]), axis=1)))
+              for label in filled}
 
     # Output samples: from the first loaded sample at the marker rate.
     times = np.arange(chosen.start_s, chosen.end_s + 1e-9, 1.0 / trial.marker_rate_hz)
@@ -493,11 +616,14 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
     def at(t_src, values):
         return np.column_stack([np.interp(times, t_src, values[:, j]) for j in range(values.shape[1])])
 
-    mk = {role: at(tm, filtered[role]) for role in ROLES}
+    mk = {role: at(tm, filtered[role]) for role in roles_needed}
     grf_lab = at(ta, force)
     cop_lab = at(ta[in_stance], cop[in_stance])
 
-    up = p.normal if np.mean((mk["knee"] - mk["ankle"]) @ p.normal) > 0 else -p.normal
+    if ik is None:
+        up = p.normal if np.mean((mk["knee"] - mk["ankle"]) @ p.normal) > 0 else -p.normal
+    else:       # no shank markers: up is the side of the plate the force pushes the foot to
+        up = p.normal if np.mean(force[in_stance] @ p.normal) > 0 else -p.normal
     foot = mk["toe"] - mk["heel"]
     horizontal = np.mean(foot - np.outer(foot @ up, up), axis=0)
     if np.linalg.norm(horizontal) < 1e-6:
@@ -507,14 +633,21 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
     def sagittal(v):
         return np.column_stack([v @ forward, v @ up])
 
-    knee, ankle, heel, toe = (sagittal(mk[r]) for r in ROLES)
-    shank = np.linalg.norm(knee - ankle, axis=1)
+    heel, toe = sagittal(mk["heel"]), sagittal(mk["toe"])
     foot_length = np.linalg.norm(toe - heel, axis=1)
-    _check_range(trial.source, "knee-ankle distance", float(np.median(shank)), SHANK_LENGTH_RANGE_M,
-                 "are the marker units right, and the knee and ankle markers the right ones?")
+    if ik is None:
+        knee, ankle = sagittal(mk["knee"]), sagittal(mk["ankle"])
+        shank = np.linalg.norm(knee - ankle, axis=1)
+        _check_range(trial.source, "knee-ankle distance", float(np.median(shank)), SHANK_LENGTH_RANGE_M,
+                     "are the marker units right, and the knee and ankle markers the right ones?")
     _check_range(trial.source, "heel-toe distance", float(np.median(foot_length)), FOOT_LENGTH_RANGE_M,
                  "are the marker units right, and the heel and toe markers the right ones?")
-    pylon_angle = np.arctan2(ankle[:, 0] - knee[:, 0], knee[:, 1] - ankle[:, 1])
+    if ik is None:
+        pylon_angle = np.arctan2(ankle[:, 0] - knee[:, 0], knee[:, 1] - ankle[:, 1])
+        angle_source = f"knee and ankle markers ({roles['knee']}, {roles['ankle']})"
+    else:
+        pylon_angle, angle_source = _ik_shank_angle(ik, side or "r", times, trial.marker_rate_hz,
+                                                    marker_cutoff_hz, chosen)
 
     sign = 1.0 if np.mean(grf_lab @ up) > 0 else -1.0       # the plate may report action or reaction
     grf = sign * sagittal(grf_lab)
@@ -539,7 +672,9 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
                 markers=roles, body_weight_N=bw, body_weight_source=bw_source,
                 threshold_N=threshold_N, marker_cutoff_hz=marker_cutoff_hz, force_cutoff_hz=force_cutoff_hz,
                 marker_rate_hz=trial.marker_rate_hz, analog_rate_hz=trial.analog_rate_hz,
-                foot_length_m=float(np.median(foot_length)), shank_length_m=float(np.median(shank)),
+                foot_length_m=float(np.median(foot_length)),
+                shank_length_m=float(np.median(shank)) if ik is None else None,
+                side=side, angle_source=angle_source, filled_frames=filled, max_gap_frames=max_gap_frames,
                 cop_samples_clamped=clamped, forward_axis=forward.tolist(), up_axis=up.tolist(),
                 foot_speed_m_per_s=float(np.mean(np.gradient(0.5 * (heel[:, 0] + toe[:, 0]), times))))
     return ImportedStance(data, _provenance(info), info)
@@ -565,19 +700,22 @@ def _body_weight(trial: GaitTrial, body_weight_N) -> tuple[float, str]:
 
 
 def _provenance(info: dict) -> list[str]:
-    roles = ", ".join(f"{r}={info['markers'][r]}" for r in ROLES)
+    roles = ", ".join(f"{r}={label}" for r, label in info["markers"].items())
+    filled = info.get("filled_frames") or {}
+    gaps = (", ".join(f"{label} {n}" for label, n in filled.items()) if any(filled.values()) else "none")
     return [
         f"Imported from {info['source']} ({info['file_format']}) by footenv.stance.gait.import_stance.",
         f"Stance {info['stance']} of {info['stances']}: plate {info['plate']}, t = {info['start_s']:.4f}"
         f"..{info['end_s']:.4f} s in the recording (normal force above {info['threshold_N']:g} N).",
         f"Markers: {roles}; marker rate {info['marker_rate_hz']:g} Hz, force rate {info['analog_rate_hz']:g} Hz.",
+        f"Marker frames filled (cubic spline over gaps of up to {info['max_gap_frames']} frames): {gaps}.",
         f"Filters: zero-lag Butterworth (2nd order, forward and backward): markers {info['marker_cutoff_hz']:g} Hz, "
         f"forces and moments {info['force_cutoff_hz']:g} Hz.",
         f"Body weight {info['body_weight_N']:.2f} N ({info['body_weight_source']}).",
         f"Foot frame: heel marker to toe marker, length {info['foot_length_m'] * 1e3:.1f} mm; "
         f"COP samples clamped to 0..100 %: {info['cop_samples_clamped']}; mean foot marker velocity "
         f"{info['foot_speed_m_per_s']:+.3f} m/s forward (about -belt speed on a treadmill).",
-        "pylon_angle_rad: shank tilt from vertical from the knee and ankle markers, positive = foot ahead;",
+        f"pylon_angle_rad: shank tilt from vertical from the {info['angle_source']}, positive = foot ahead;",
         "GRF on the foot in body weights (AP positive forward); COP in % of heel-toe length, 0 = heel.",
     ]
 
