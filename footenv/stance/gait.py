@@ -685,14 +685,52 @@ def _check_range(source, what, value, bounds, hint):
         raise GaitDataError(f"{source}: {what} is {value:.4g} m; expected {bounds[0]:g}..{bounds[1]:g} m: {hint}")
 
 
+def stride_body_weight(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
+                       force_cutoff_hz: float = FORCE_CUTOFF_HZ) -> tuple[float, str]:
+    """Body weight [N] as the mean vertical force of both feet over the trial's whole strides.
+
+    Over a stride (one load onset of a foot to its next) of steady gait the body's
+    vertical momentum comes back to its value, so the mean of the summed plate forces
+    is the weight. Needs a recording that says which plate or force set is which foot
+    (:attr:`GaitTrial.plate_sides`) and holds both feet over at least one whole stride;
+    else :class:`GaitDataError` says why. Returns the weight and its basis, for the header.
+    """
+    sides = trial.plate_sides
+    if not ("r" in sides and "l" in sides):
+        raise GaitDataError("the recording does not say which plate is which foot, so no stride of both "
+                            "feet can be told")
+    t = trial.analog_time_s
+    normal = {k: np.abs(lowpass(p.force_N, trial.analog_rate_hz, force_cutoff_hz) @ p.normal)
+              for k, p in enumerate(trial.plates)}
+    total = sum(normal.values())
+    means, spans = [], []
+    for side in ("r", "l"):
+        foot = sum(normal[k] for k, s in enumerate(sides) if s == side)
+        onsets = [a for a, _ in _runs(foot > threshold_N) if a > 0]
+        for a, b in zip(onsets, onsets[1:]):
+            means.append(float(np.mean(total[a:b])))
+            spans.append((float(t[a]), float(t[b])))
+    if not means:
+        raise GaitDataError("the recording holds no whole stride (two load onsets of the same foot) of both "
+                            "feet")
+    weight = float(np.mean(means))
+    strides = "; ".join(f"{a:.3f}..{b:.3f} s" for a, b in spans)
+    return weight, (f"estimated: mean vertical force of both feet over {len(means)} whole stride(s) "
+                    f"({strides}): {weight:.1f} N = {weight / GRAVITY_M_S2:.1f} kg, stride means "
+                    f"{min(means):.1f}..{max(means):.1f} N")
+
+
 def _body_weight(trial: GaitTrial, body_weight_N) -> tuple[float, str]:
     if body_weight_N is not None:
         bw, source = float(body_weight_N), "given"
     elif trial.body_weight_N is not None:
         bw, source = trial.body_weight_N, trial.body_weight_source
     else:
-        raise GaitDataError(f"{trial.source}: no body mass in the file; give the body weight "
-                            "(--body-weight N, or body_weight_N=)")
+        try:
+            bw, source = stride_body_weight(trial)
+        except GaitDataError as exc:
+            raise GaitDataError(f"{trial.source}: no body mass in the file, and it cannot be estimated "
+                                f"({exc}); give the body weight (--body-weight N, or body_weight_N=)") from None
     if not (math.isfinite(bw) and BODY_WEIGHT_RANGE_N[0] <= bw <= BODY_WEIGHT_RANGE_N[1]):
         raise GaitDataError(f"body weight {bw!r} N ({source}) is outside {BODY_WEIGHT_RANGE_N[0]:g}.."
                             f"{BODY_WEIGHT_RANGE_N[1]:g} N (newtons, not kilograms)")
