@@ -153,11 +153,22 @@ class ImportedStance:
 # --------------------------------------------------------------------------- readers
 
 
-def read_trial(path) -> GaitTrial:
-    """Read a C3D file (``.c3d``) or a gait table (anything else, CSV)."""
+def read_trial(path, grf=None, external_loads=None) -> GaitTrial:
+    """Read a C3D file (``.c3d``), OpenSim markers (``.trc``, with ``grf``, its ``_grf.mot``, and
+    optionally the ExternalLoads ``.xml``) or a gait table (anything else, CSV)."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise GaitDataError(f"{path}: no such file")
+    if not path.is_file():
+        raise GaitDataError(f"{path}: not a regular file (a folder?); give a recording file")
+    if path.suffix.lower() == ".trc":
+        if grf is None:
+            raise GaitDataError(f"{path}: an OpenSim marker file holds no forces; give its force file "
+                                "(--grf FORCES_grf.mot)")
+        from .opensim import read_opensim_trial
+        return read_opensim_trial(path, grf, external_loads)
+    if grf is not None or external_loads is not None:
+        raise GaitDataError(f"{path}: --grf and --external-loads go with an OpenSim .trc marker file")
     if path.suffix.lower() == ".c3d":
         return read_c3d(path)
     return read_table(path)
@@ -478,6 +489,18 @@ def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, w
     return min(complete, key=distance)
 
 
+def _with_sides(trial: GaitTrial, markers, side) -> GaitTrial:
+    """OpenSim force sets whose foot the file does not name get it from the data (the chosen markers)."""
+    if not trial.plate_names or all(trial.plate_sides) or not markers or not {"heel", "toe"} <= set(markers):
+        return trial
+    if any(label not in trial.markers for label in (markers["heel"], markers["toe"])):
+        return trial            # _choose_markers names the missing marker
+    from dataclasses import replace
+    from .opensim import sides_from_markers
+    sides, how = sides_from_markers(trial, markers["heel"], markers["toe"], side or "r")
+    return replace(trial, plate_sides=sides, plate_side_sources=how)
+
+
 def _check_side(trial: GaitTrial, side):
     """The foot to import: None keeps every plate (C3D and tables); OpenSim force sets default to r."""
     known = [x for x in trial.plate_sides if x is not None]
@@ -565,6 +588,7 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
         markers = {r: markers[r] for r in FOOT_ROLES if r in markers}
     if isinstance(max_gap_frames, bool) or not isinstance(max_gap_frames, (int, np.integer)) or max_gap_frames < 0:
         raise GaitDataError(f"max_gap_frames = {max_gap_frames!r}: expected a whole number of frames >= 0")
+    trial = _with_sides(trial, markers, side)
     side = _check_side(trial, side)
     stances = find_stances(trial, threshold_N, force_cutoff_hz, plate, side=side)
     where = f"{trial.source}" + (f", plate {plate}" if plate is not None else "") + \
@@ -761,3 +785,48 @@ def _provenance(info: dict) -> list[str]:
 def write_imported(imported: ImportedStance, path) -> Path:
     """Write an imported stance as a stance CSV with its provenance header."""
     return save_stance(imported.stance, path, imported.comments)
+
+
+def import_all(source, out_dir, *, stem: str | None = None, **options) -> list[tuple[Path, ImportedStance]]:
+    """Every complete stance of the chosen side (or of every plate) written as ``STEM_sK.csv`` in ``out_dir``.
+
+    ``options`` are those of :func:`import_stance` except ``stance``. A stance that
+    cannot be imported (a long marker gap, say) is skipped with its reason in the
+    returned list's place: the list holds ``(path, imported)`` for the written ones;
+    the refusals are raised together if none could be written. Returns the written.
+    """
+    if "stance" in options:
+        raise TypeError("import_all imports every stance; 'stance' is not an option")
+    trial = source if isinstance(source, GaitTrial) else read_trial(
+        source, options.pop("grf", None), options.pop("external_loads", None))
+    markers = options.get("markers")
+    if isinstance(markers, str):
+        markers = options["markers"] = parse_markers(markers, FOOT_ROLES if options.get("ik") is not None
+                                                     else ROLES)
+    trial = _with_sides(trial, markers, options.get("side"))
+    side = _check_side(trial, options.get("side"))
+    stances = find_stances(trial, options.get("threshold_N", LOAD_THRESHOLD_N),
+                           options.get("force_cutoff_hz", FORCE_CUTOFF_HZ), options.get("plate"), side=side)
+    if not stances:
+        raise GaitDataError(f"{trial.source}: no complete stance found")
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise GaitDataError(f"--out {out_dir}: not a folder")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stem = stem or Path(trial.source.split(" + ")[0]).stem
+    written, refused = [], []
+    for st in stances:
+        try:
+            imported = import_stance(trial, stance=st.index, **options)
+        except GaitDataError as exc:
+            refused.append(f"stance {st.index}: {exc}")
+            continue
+        path = out_dir / f"{stem}{'_' + side if side else ''}_s{st.index}.csv"
+        write_imported(imported, path)
+        written.append((path, imported))
+    if not written:
+        raise GaitDataError("no stance could be imported: " + "; ".join(refused))
+    for line in refused:
+        import warnings
+        warnings.warn(f"{trial.source}: {line}", stacklevel=2)
+    return written

@@ -322,3 +322,50 @@ def _check_uniform(where: str, time: np.ndarray, rate: float) -> None:
     if steps.size and np.max(np.abs(steps - 1.0 / rate)) > TIME_STEP_TOLERANCE / rate:
         raise GaitDataError(f"{where}: time steps vary from {steps.min():.6g} to {steps.max():.6g} s; "
                             f"one sampling rate ({rate:g} Hz) is needed")
+
+
+FOOT_MATCH_M = 0.10      # a force set is under a foot when its point of application lies this close to it
+
+
+def sides_from_markers(trial: GaitTrial, heel: str, toe: str, side: str) -> tuple[list, list]:
+    """Which force set is which foot, from the data: the one under the ``side`` foot's heel and toe.
+
+    For each force set, the median distance (horizontal, over its loaded samples) from
+    its point of application to the segment between the side's heel and toe markers.
+    The set nearest that foot, within :data:`FOOT_MATCH_M`, is ``side``; the others are
+    the other foot. Returns (sides, how) per force set.
+    """
+    other = "l" if side == "r" else "r"
+    distances = [_distance_to_foot(trial, k, heel, toe) for k in range(len(trial.plates))]
+    nearest = int(np.nanargmin(distances)) if np.any(np.isfinite(distances)) else None
+    if nearest is None or not distances[nearest] <= FOOT_MATCH_M:
+        raise GaitDataError(f"{trial.source}: no force set lies under the {side} foot's markers {heel}, {toe} "
+                            f"(median distances {[round(d, 3) for d in distances]} m; within "
+                            f"{FOOT_MATCH_M:g} m expected): are they that foot's markers?")
+    sides = [side if k == nearest else other for k in range(len(trial.plates))]
+    how = [f"data: point of application {d * 1e3:.0f} mm from the {side} foot's heel-toe line" for d in distances]
+    return sides, how
+
+
+def _distance_to_foot(trial: GaitTrial, k: int, heel: str, toe: str) -> float:
+    plate = trial.plates[k]
+    fn = plate.force_N @ plate.normal
+    loaded = np.abs(fn) > 50.0
+    if not loaded.any():
+        return math.nan
+    t = trial.analog_time_s[loaded]
+    tm = trial.marker_time_s
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cop = plate.centre_m + np.cross(plate.normal, plate.moment_centre_Nm[loaded]) / fn[loaded, None]
+
+    def marker(label):
+        values = trial.markers[label]
+        return np.column_stack([np.interp(t, tm, values[:, j]) for j in range(3)])
+    a, b = marker(heel), marker(toe)
+    n = plate.normal
+    flat = lambda v: v - np.outer(v @ n, n)        # noqa: E731  (horizontal part)
+    a, b, p = flat(a), flat(b), flat(cop)
+    ab = b - a
+    u = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    d = np.linalg.norm(p - (a + u[:, None] * ab), axis=1)
+    return float(np.nanmedian(d))
