@@ -109,7 +109,7 @@ def make_recording(stances=((1.0, 0.8),), belt_m_per_s=0.0, duration_s=3.0, mark
         force_p = force_p + rng.normal(0, 1.0, force_p.shape)
         moment_p = moment_p + rng.normal(0, 0.3, moment_p.shape)
     return dict(tm=tm, ta=ta, markers=markers, force_p=force_p, moment_p=moment_p, centre=centre,
-                marker_hz=marker_hz, analog_hz=analog_hz)
+                marker_hz=marker_hz, analog_hz=analog_hz, grf_lab=grf_lab, cop_lab=cop_lab)
 
 
 def write_c3d(rec, path, body_mass=BODY_MASS_KG, moment_unit="Nmm", force_unit="N", plate_type=2,
@@ -264,7 +264,7 @@ def test_written_csv_loads_as_measured_stance_with_provenance(tmp_path):
 @pytest.mark.parametrize("case, pattern", [
     ("missing marker", r"no marker\(s\) knee=NOPE; the file has"),
     ("no default markers", r"none of the default marker sets"),
-    ("body mass", r"no body mass in the file; give the body weight"),
+    ("body mass", r"no body mass in the file, and it cannot be estimated .*; give the body weight"),
     ("force unit", r"channel 1 \(force\) has unit 'V'; allowed: N"),
     ("moment unit", r"unit 'kNm' is not supported"),
     ("marker unit", r"knee-ankle distance is 0.0004 m; expected 0.15..0.8 m: are the marker units right"),
