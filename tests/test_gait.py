@@ -185,7 +185,7 @@ def assert_recovers(imported, tolerance_deg=0.3, tolerance_bw=0.01, tolerance_co
     loaded = vgrf_bw(s) > 0.15
     cop_error = np.abs(stance.cop_fraction - cop_fraction(s))[loaded]
     assert cop_error.max() < tolerance_cop, cop_error.max()
-    assert info["foot_length_m"] == pytest.approx(FOOT_M, abs=1e-3)
+    assert info.get("sole_length_m", info["foot_length_m"]) == pytest.approx(FOOT_M, abs=1e-3)
     return dict(angle_deg=float(angle_error.max()), cop_percent=float(100 * cop_error.max()))
 
 

@@ -308,3 +308,23 @@ def test_shared_trial_imports_and_replays_from_the_command_line(tmp_path):
     listed = subprocess.run([sys.executable, "-m", "footenv", "stance", "list", str(trc), "--grf", str(grf),
                              "--external-loads", str(xml)], capture_output=True, text=True, timeout=300)
     assert listed.returncode == 0 and "side" in listed.stdout
+
+
+def test_a_toe_marker_short_of_the_toe_tip_warns_and_the_foot_length_fixes_the_cop(tmp_path):
+    """The 'toe' marker on the 5th metatarsal head (70 mm short of the tip): the COP passes it
+    in late stance; the warning names the cause, and the sole length from the heel gives
+    the curves back."""
+    from test_gait import FOOT_M
+    from footenv.stance.gait import GaitDataWarning
+    rec = recording()
+    rec["markers"]["toe"] = rec["markers"]["toe"] - 0.07 * FORWARD
+    trc = write_trc(rec, tmp_path / "walk.trc")
+    mot = write_grf_mot(rec, tmp_path / "walk_grf.mot")
+    with pytest.warns(GaitDataWarning, match=r"pass the toe end: the toe marker \(R\.Toe\.Tip\) is not at the "
+                                             r"toe tip"):
+        import_stance(read_trial(trc, mot), markers=ROLE_TEXT, body_weight_N=BW_N)
+    imported = import_stance(read_trial(trc, mot), markers=ROLE_TEXT, body_weight_N=BW_N, foot_length_m=FOOT_M)
+    assert imported.info["cop_samples_clamped"] == 0
+    assert_recovers(imported)
+    with pytest.raises(GaitDataError, match=r"foot length 260 m: .* \(is it in mm\?\)"):
+        import_stance(read_trial(trc, mot), markers=ROLE_TEXT, body_weight_N=BW_N, foot_length_m=260)

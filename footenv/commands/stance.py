@@ -43,6 +43,9 @@ def add_arguments(p) -> None:
     imp.add_argument("--ik", metavar="IK.mot",
                      help="the shank angle from OpenSim inverse kinematics (pelvis_tilt + hip_flexion + "
                           "knee_angle of the side) instead of knee and ankle markers")
+    imp.add_argument("--foot-length", type=float, metavar="MM",
+                     help="the sole's length from the heel marker [mm], the COP's 100 %% (default: the "
+                          "heel-toe marker distance; give it when the toe marker is not at the toe tip)")
     imp.add_argument("--body-weight", type=float, metavar="N",
                      help="body weight [N] (default: the body mass in the file, else the mean force over "
                           "whole strides of both feet where the recording holds them)")
@@ -80,7 +83,8 @@ def run(args) -> int:
     options = dict(markers=args.markers, plate=args.plate, body_weight_N=args.body_weight,
                    threshold_N=args.threshold, marker_cutoff_hz=args.marker_cutoff,
                    force_cutoff_hz=args.force_cutoff, side=args.side, ik=args.ik,
-                   max_gap_frames=args.max_gap_frames)
+                   max_gap_frames=args.max_gap_frames,
+                   foot_length_m=None if args.foot_length is None else args.foot_length * 1e-3)
     if args.all:
         written = import_all(trial, args.out, **options)
         for path, imported in written:

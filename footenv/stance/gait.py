@@ -80,6 +80,7 @@ MARKER_SETS = (                   # tried in order when --markers is not given
 SHANK_LENGTH_RANGE_M = (0.15, 0.8)
 FOOT_LENGTH_RANGE_M = (0.08, 0.45)
 BODY_WEIGHT_RANGE_N = (100.0, 3000.0)
+CLAMPED_WARN_SHARE = 0.10         # warn when more COP samples than this share lie outside the foot
 LENGTH_UNITS = {"mm": 1e-3, "m": 1.0}
 MOMENT_UNITS = {"Nmm": 1e-3, "N.mm": 1e-3, "N*mm": 1e-3, "Nm": 1.0, "N.m": 1.0, "N*m": 1.0}
 TABLE_FORMAT = "footenv-gait-table/1"
@@ -87,6 +88,22 @@ TABLE_FORMAT = "footenv-gait-table/1"
 
 class GaitDataError(ValueError):
     """A gait recording that cannot give a stance: missing markers or channels, units, no stance."""
+
+
+class GaitDataWarning(UserWarning):
+    """A stance imported with a doubt: e.g. many COP samples outside the foot."""
+
+
+def v_foot_length(value) -> float:
+    """A sole length [m] within :data:`FOOT_LENGTH_RANGE_M`, or :class:`GaitDataError`."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise GaitDataError(f"foot length {value!r}: expected a number of metres") from None
+    if not (math.isfinite(x) and FOOT_LENGTH_RANGE_M[0] <= x <= FOOT_LENGTH_RANGE_M[1]):
+        raise GaitDataError(f"foot length {value!r} m: expected {FOOT_LENGTH_RANGE_M[0]:g}.."
+                            f"{FOOT_LENGTH_RANGE_M[1]:g} m (is it in mm?)")
+    return x
 
 
 @dataclass
@@ -566,7 +583,7 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
                   body_weight_N: float | None = None, threshold_N: float = LOAD_THRESHOLD_N,
                   marker_cutoff_hz: float = MARKER_CUTOFF_HZ,
                   force_cutoff_hz: float = FORCE_CUTOFF_HZ, *, side: str | None = None, ik=None,
-                  max_gap_frames: int = MAX_GAP_FRAMES) -> ImportedStance:
+                  max_gap_frames: int = MAX_GAP_FRAMES, foot_length_m: float | None = None) -> ImportedStance:
     """One stance of a recording (a path or a :class:`GaitTrial`) as footenv stance data.
 
     ``stance`` is 1-based over the stances :func:`find_stances` lists (of ``plate``
@@ -577,8 +594,10 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
     ``(time_s, angle_rad, description)``) gives the shank angle instead of the knee and
     ankle markers, so that only heel and toe are needed. Marker gaps of up to
     ``max_gap_frames`` are filled (:func:`fill_gaps`) before filtering; a longer gap
-    within the stance is refused. ``body_weight_N`` defaults to the body mass in the
-    file. Raises :class:`GaitDataError` naming what is missing or wrong.
+    within the stance is refused. ``foot_length_m`` is the sole's length from the heel
+    marker, the 100 % of the COP (default: the heel-toe marker distance; give it when the
+    toe marker is not at the toe tip, e.g. on the 5th metatarsal head). ``body_weight_N``
+    defaults to the body mass in the file. Raises :class:`GaitDataError` naming what is missing or wrong.
     """
     trial = source if isinstance(source, GaitTrial) else read_trial(source)
     roles_needed = FOOT_ROLES if ik is not None else ROLES
@@ -683,8 +702,21 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
                             "force units")
     cop2 = sagittal(cop_lab)
     axis = (toe - heel) / foot_length[:, None]
-    cop_fraction = np.einsum("ij,ij->i", cop2 - heel, axis) / foot_length
+    if foot_length_m is None:
+        sole_length, sole_source = foot_length, "the heel-toe marker distance"
+    else:
+        sole_length = v_foot_length(foot_length_m)
+        sole_source = f"given: {sole_length * 1e3:.1f} mm from the heel marker"
+    cop_fraction = np.einsum("ij,ij->i", cop2 - heel, axis) / sole_length
     clamped = int(np.sum((cop_fraction < 0) | (cop_fraction > 1)))
+    if clamped > CLAMPED_WARN_SHARE * cop_fraction.size:
+        past_toe = int(np.sum(cop_fraction > 1))
+        cause = (f"{past_toe} pass the toe end: the toe marker ({roles['toe']}) is not at the toe tip; give "
+                 "the sole's length from the heel marker (--foot-length MM, foot_length_m=)" if past_toe
+                 else "they lie behind the heel marker: is it at the heel end of the sole?")
+        import warnings
+        warnings.warn(f"{trial.source}: stance {chosen.index}: {clamped} of {cop_fraction.size} COP samples "
+                      f"lie outside the foot and are clamped to 0..100 %; {cause}", GaitDataWarning, stacklevel=2)
     cop_fraction = np.clip(cop_fraction, 0.0, 1.0)
     grf_vertical = np.maximum(grf_bw[:, 1], 0.0)
 
@@ -697,6 +729,7 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
                 threshold_N=threshold_N, marker_cutoff_hz=marker_cutoff_hz, force_cutoff_hz=force_cutoff_hz,
                 marker_rate_hz=trial.marker_rate_hz, analog_rate_hz=trial.analog_rate_hz,
                 foot_length_m=float(np.median(foot_length)),
+                sole_length_m=float(np.median(sole_length)), sole_length_source=sole_source,
                 shank_length_m=float(np.median(shank)) if ik is None else None,
                 side=side, angle_source=angle_source, filled_frames=filled, max_gap_frames=max_gap_frames,
                 cop_samples_clamped=clamped, forward_axis=forward.tolist(), up_axis=up.tolist(),
@@ -774,7 +807,8 @@ def _provenance(info: dict) -> list[str]:
         f"Filters: zero-lag Butterworth (2nd order, forward and backward): markers {info['marker_cutoff_hz']:g} Hz, "
         f"forces and moments {info['force_cutoff_hz']:g} Hz.",
         f"Body weight {info['body_weight_N']:.2f} N ({info['body_weight_source']}).",
-        f"Foot frame: heel marker to toe marker, length {info['foot_length_m'] * 1e3:.1f} mm; "
+        f"Foot frame: heel marker to toe marker, length {info['foot_length_m'] * 1e3:.1f} mm; COP 100 % at "
+        f"{info['sole_length_m'] * 1e3:.1f} mm from the heel marker ({info['sole_length_source']}); "
         f"COP samples clamped to 0..100 %: {info['cop_samples_clamped']}; mean foot marker velocity "
         f"{info['foot_speed_m_per_s']:+.3f} m/s forward (about -belt speed on a treadmill).",
         f"pylon_angle_rad: shank tilt from vertical from the {info['angle_source']}, positive = foot ahead;",
