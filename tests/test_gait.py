@@ -328,3 +328,25 @@ def test_stance_import_command_writes_a_replayable_csv(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "footenv", "stance", "import", str(path), "--out",
                           str(out), "--stance", "3"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--stance 3" in bad.stderr
+
+
+@pytest.mark.parametrize("form", ["c3d", "table"])
+def test_marker_gaps_of_the_default_length_are_filled_in_c3d_files_and_tables(tmp_path, form):
+    """As in a measured treadmill C3D: the knee marker misses 3 frames, the ankle marker 5
+    single frames, the toe 5 frames in a row, all within the stance."""
+    rec = make_recording()
+    frames = np.flatnonzero((rec["tm"] > 1.05) & (rec["tm"] < 1.75))
+    rec["markers"]["knee"][frames[10:13]] = np.nan
+    rec["markers"]["ankle"][frames[[5, 15, 25, 35, 45]]] = np.nan
+    rec["markers"]["toe"][frames[50:55]] = np.nan
+    if form == "c3d":
+        path, frames_per_gap = write_c3d(rec, tmp_path / "gaps.c3d"), 10
+    else:       # the table is at the force rate (10 times the marker rate): its frames are 1 ms
+        path, frames_per_gap = write_table(rec, tmp_path / "gaps.csv"), 100
+    imported = import_stance(path, max_gap_frames=frames_per_gap)
+    filled = imported.info["filled_frames"]
+    if form == "c3d":
+        assert (filled["KNEE"], filled["ANKLE"], filled["TOE"]) == (3, 5, 5)
+    assert_recovers(imported)
+    with pytest.raises(GaitDataError, match=r"marker (KNEE|ANKLE|TOE) .* is missing for"):
+        import_stance(path, max_gap_frames=0)
