@@ -343,3 +343,22 @@ def test_file_without_header(tmp_path):
     path.write_text("# nothing here\n\n", encoding="utf-8")
     with pytest.raises(ValueError, match="empty.csv: no header row"):
         load_stance(path)
+
+
+def test_the_body_weight_travels_in_the_header(tmp_path):
+    """A stance written with its subject's body weight reads back with it and its source;
+    a file without one reads as None; a bad value is refused naming the header line."""
+    from footenv.stance import StanceData
+    ref = synthetic_reference_stance()
+    fields = {f: getattr(ref, f) for f in ("time_s", "pylon_angle_rad", "grf_vertical_bw", "grf_ap_bw",
+                                           "cop_fraction")}
+    measured = StanceData(**fields, source="lab", body_weight_N=735.75, body_weight_source="given")
+    path = save_stance(measured, tmp_path / "s.csv")
+    assert "# body_weight_N: 735.75 (given)" in path.read_text(encoding="utf-8")
+    back = load_stance(path)
+    assert back.body_weight_N == 735.75 and back.body_weight_source == "given"
+    assert load_stance().body_weight_N is None
+    text = path.read_text(encoding="utf-8").replace("735.75 (given)", "78 (kg?)")
+    (tmp_path / "bad.csv").write_text(text, encoding="utf-8")
+    with pytest.raises(ValueError, match=r"bad\.csv: header 'body_weight_N: 78'"):
+        load_stance(tmp_path / "bad.csv")

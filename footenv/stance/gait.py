@@ -60,7 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .stances import MIN_SAMPLES, StanceData, save_stance
+from .stances import HEADER_BODY_WEIGHT_RANGE_N, MIN_SAMPLES, StanceData, save_stance
 
 MARKER_CUTOFF_HZ = 6.0
 FORCE_CUTOFF_HZ = 20.0
@@ -79,7 +79,7 @@ MARKER_SETS = (                   # tried in order when --markers is not given
 )
 SHANK_LENGTH_RANGE_M = (0.15, 0.8)
 FOOT_LENGTH_RANGE_M = (0.08, 0.45)
-BODY_WEIGHT_RANGE_N = (100.0, 3000.0)
+BODY_WEIGHT_RANGE_N = HEADER_BODY_WEIGHT_RANGE_N
 CLAMPED_WARN_SHARE = 0.10         # warn when more COP samples than this share lie outside the foot
 LENGTH_UNITS = {"mm": 1e-3, "m": 1.0}
 MOMENT_UNITS = {"Nmm": 1e-3, "N.mm": 1e-3, "N*mm": 1e-3, "Nm": 1.0, "N.m": 1.0, "N*m": 1.0}
@@ -722,7 +722,8 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
 
     data = StanceData(time_s=times - times[0], pylon_angle_rad=pylon_angle, grf_vertical_bw=grf_vertical,
                       grf_ap_bw=grf_bw[:, 0], cop_fraction=cop_fraction, synthetic=False,
-                      source=f"{trial.source} stance {chosen.index}")
+                      source=f"{trial.source} stance {chosen.index}", body_weight_N=bw,
+                      body_weight_source=bw_source)
     info = dict(source=trial.source, file_format=trial.file_format, stance=chosen.index,
                 stances=len(stances), plate=chosen.plate, start_s=chosen.start_s, end_s=chosen.end_s,
                 markers=roles, body_weight_N=bw, body_weight_source=bw_source,

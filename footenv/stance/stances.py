@@ -38,6 +38,9 @@ MIN_SAMPLES = 10
 REFERENCE_RESOURCE = "data/stance_reference.csv"
 _REFERENCE_LABEL = "footenv/data/stance_reference.csv"
 _SYNTHETIC_WORD = re.compile(r"\bsynthetic\b", re.IGNORECASE)
+BODY_WEIGHT_KEY = "body_weight_N"
+HEADER_BODY_WEIGHT_RANGE_N = (100.0, 3000.0)   # a subject's weight; below it is likely a mass in kg
+_BODY_WEIGHT_LINE = re.compile(r"^body_weight_N:\s*(?P<value>\S+)\s*(?:\((?P<source>.*)\))?\s*$")
 
 
 @dataclass(frozen=True)
@@ -110,6 +113,8 @@ class StanceData:
     cop_fraction: np.ndarray
     synthetic: bool = False
     source: str = ""
+    body_weight_N: float | None = None     # the subject's, where the data carry it (header line)
+    body_weight_source: str = ""
 
     def __post_init__(self):
         for field in _CHANNEL_FIELDS:
@@ -134,6 +139,9 @@ class StanceData:
             )
         object.__setattr__(self, "synthetic", bool(self.synthetic))
         object.__setattr__(self, "source", str(self.source))
+        if self.body_weight_N is not None:
+            object.__setattr__(self, "body_weight_N", validate_body_weight(self.body_weight_N))
+        object.__setattr__(self, "body_weight_source", str(self.body_weight_source))
 
     def _checked_channel(self, field: str) -> np.ndarray:
         """Read-only 1-D finite float copy of one channel, inside its allowed range."""
@@ -193,6 +201,9 @@ class StanceData:
         data = {field: getattr(self, field).tolist() for field in _CHANNEL_FIELDS}
         data["synthetic"] = self.synthetic
         data["source"] = self.source
+        if self.body_weight_N is not None:
+            data["body_weight_N"] = self.body_weight_N
+            data["body_weight_source"] = self.body_weight_source
         return data
 
 
@@ -324,6 +335,9 @@ def stance_to_csv_text(stance: StanceData, comments=()) -> str:
     comments = [str(line) for line in comments]
     if stance.synthetic and not any(_SYNTHETIC_WORD.search(line) for line in comments):
         comments.append("synthetic data")
+    if stance.body_weight_N is not None and not any(_BODY_WEIGHT_LINE.match(line) for line in comments):
+        comments.append(f"{BODY_WEIGHT_KEY}: {stance.body_weight_N!r}"
+                        + (f" ({stance.body_weight_source})" if stance.body_weight_source else ""))
     lines = [f"# {line}" for line in comments]
     lines.append(",".join(COLUMN_NAMES))
     channels = [getattr(stance, c.field) * c.csv_per_field for c in COLUMNS]
@@ -444,11 +458,30 @@ def _stance_from_text(text: str, where: str, source: str) -> StanceData:
     _check_columns(columns, where)
     fields = {c.field: columns[c.name] / c.csv_per_field for c in COLUMNS}
     fields["time_s"] = columns["time_s"] - columns["time_s"][0]
+    weight, weight_source = _body_weight_comment(comments, where)
     return StanceData(
         **fields,
         synthetic=any(_SYNTHETIC_WORD.search(line) for line in comments),
-        source=source,
+        source=source, body_weight_N=weight, body_weight_source=weight_source,
     )
+
+
+def _body_weight_comment(comments: list[str], where: str) -> tuple[float | None, str]:
+    """The ``# body_weight_N: W (source)`` header line, if the file has one."""
+    found = [m for m in (_BODY_WEIGHT_LINE.match(line) for line in comments) if m]
+    if not found:
+        return None, ""
+    if len(found) > 1:
+        raise ValueError(f"{where}: {len(found)} '{BODY_WEIGHT_KEY}:' header lines; one is allowed")
+    try:
+        weight = validate_body_weight(float(found[0]["value"]))
+    except ValueError as exc:
+        raise ValueError(f"{where}: header '{BODY_WEIGHT_KEY}: {found[0]['value']}': {exc}") from None
+    low, high = HEADER_BODY_WEIGHT_RANGE_N
+    if not low <= weight <= high:
+        raise ValueError(f"{where}: header '{BODY_WEIGHT_KEY}: {found[0]['value']}': expected {low:g}..{high:g} "
+                         "N (newtons, not kilograms)")
+    return weight, (found[0]["source"] or "").strip() or f"the header of {where}"
 
 
 def load_stance(path=None) -> StanceData:
