@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from footenv.design import load_design
-from footenv.chain.fidelity import FIDELITY_NAMES, PRESETS, preset_geometry, resolve
+from footenv.chain.fidelity import FIDELITY_NAMES, PRESETS, Fidelity, preset_geometry, resolve
 from footenv.chain.geometry import build_geometry
 from footenv.chain.inertia import rotary_inertia_factors, with_scaled_moments
 from footenv.chain.kinematics import ChainKinematics
@@ -136,6 +136,21 @@ def test_condensed_stiffness_scales_with_young_modulus():
         assert jb.stiffness_Nm_per_rad == pytest.approx(ja.stiffness_Nm_per_rad * 75 / 55, rel=1e-12)
 
 
+@pytest.mark.parametrize("name", FIDELITY_NAMES)
+def test_chain_rescaled_to_another_modulus_is_the_chain_built_there(name):
+    # preset_geometry multiplies the cached chain's stiffnesses by E/E_design, relying on
+    # every law being linear in E: the result is the chain built, or reduced, at that E
+    design = load_design("variflex")
+    scaled, info = preset_geometry(design, PRESETS[name], young_modulus_Pa=75e9)
+    if info["reduced_joints"] is None:
+        built = build_geometry(design, young_modulus_Pa=75e9)
+    else:
+        built = reduced_geometry(design, info["reduced_joints"], young_modulus_Pa=75e9)
+    assert [j.name for j in scaled.joints] == [j.name for j in built.joints]
+    np.testing.assert_allclose([j.stiffness_Nm_per_rad for j in scaled.joints],
+                               [j.stiffness_Nm_per_rad for j in built.joints], rtol=1e-12, atol=0.0)
+
+
 def test_reduced_joint_counts_are_checked(full):
     with pytest.raises(ValueError, match="reduced_joints\\['keel'\\] = 20: lamina 'keel' has only 13"):
         kept_joints(full, {"keel": 20})
@@ -146,6 +161,16 @@ def test_reduced_joint_counts_are_checked(full):
 
 
 # ------------------------------------------------------------ presets on every face
+def test_every_preset_has_the_one_line_summary_the_help_shows():
+    from footenv.chain.fidelity import DEFAULT_FIDELITY, PRESET_SUMMARIES
+    from footenv.commands._options import SHARED
+    assert list(PRESET_SUMMARIES) == list(PRESETS) and DEFAULT_FIDELITY in PRESETS
+    help_text = SHARED["fidelity"].kwargs["help"]
+    for name, summary in PRESET_SUMMARIES.items():
+        assert f"{name} ({summary}" in help_text
+    assert f"{DEFAULT_FIDELITY} ({PRESET_SUMMARIES[DEFAULT_FIDELITY]}, the default)" in help_text
+
+
 def test_unknown_preset_is_refused_with_the_allowed_names():
     with pytest.raises(ValueError, match="fidelity = 'quick': unknown; allowed: thesis, standard, fast"):
         resolve("quick")
@@ -173,6 +198,32 @@ def test_every_face_takes_the_preset_name():
         assert args.fidelity == "fast"
     assert parser.parse_args(["bench", "--fidelity", "thesis", "fast"]).fidelity == ["thesis", "fast"]
     assert set(FIDELITY_NAMES) == {"thesis", "standard", "fast"}
+
+
+# A preset of one's own under a shipped name: nothing but keeping the object itself can tell it
+# from the shipped "standard" (3 solver iterations instead of 10, 0.3 of the stability limit
+# instead of 0.5, every 2nd substep's contact impulses instead of every 10th, half the joints).
+CUSTOM_PRESET = Fidelity("standard", 0.5, 0.02, 0.3, 3, 2)
+
+
+@pytest.mark.parametrize("face", ["gymnasium.make", "FootStanceEnv"])
+def test_a_custom_preset_reaches_the_environments_model_intact(face):
+    import gymnasium as gym
+    from footenv.envs.foot_stance import FootStanceEnv
+    assert CUSTOM_PRESET != PRESETS["standard"]
+    env = (gym.make("footenv/FootStance-v0", fidelity=CUSTOM_PRESET) if face == "gymnasium.make"
+           else FootStanceEnv(fidelity=CUSTOM_PRESET))
+    direct = FootModel("variflex", fidelity=CUSTOM_PRESET, pylon="servo")
+    for seed in (0, 1):                       # every episode's model, not only the first
+        env.reset(seed=seed)
+        model = env.unwrapped.model
+        assert model.fidelity == CUSTOM_PRESET
+        assert model.iterations == model.space.iterations == 3
+        assert model.contact_samples == 2
+        assert model.physics_step_s == direct.physics_step_s     # 0.3 × 2/ω_max of the reduced chain
+        assert len(model.geometry.joints) == len(direct.geometry.joints) < len(FootModel("variflex").geometry.joints)
+        env.step(env.action_space.sample())
+    env.close()
 
 
 def test_constant_forces_act_inside_chipmunk_like_applied_forces():
