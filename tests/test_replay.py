@@ -134,3 +134,30 @@ def test_prescribed_grf_loads_do_not_pump_the_foot(monkeypatch):
     front = np.abs(result.deflection_m["front"])
     assert front.max() > 0.02                       # the toe bends by centimetres in late stance
     assert front[-1] < 0.1 * front.max()            # and has sprung back once unloaded
+
+
+def test_replay_uses_the_stance_files_body_weight_unless_given(tmp_path):
+    """A stance CSV that carries its subject's weight is replayed at it, and says so; a given
+    weight overrides it; a file without one is replayed at the default 80 kg."""
+    import dataclasses
+    import json
+    import subprocess
+    import sys
+    from footenv.stance import load_stance, save_stance
+    from footenv.protocols.replay import DEFAULT_BODY_WEIGHT_N, stance_body_weight
+    short = load_stance()
+    measured = dataclasses.replace(short, synthetic=False, source="lab", body_weight_N=735.75,
+                                   body_weight_source="given")
+    path = save_stance(measured, tmp_path / "s.csv")
+    assert stance_body_weight(load_stance(path)) == (735.75, "the stance's own (given)")
+    assert stance_body_weight(load_stance(path), 700.0) == (700.0, "given")
+    assert stance_body_weight(short)[0] == DEFAULT_BODY_WEIGHT_N
+    out = tmp_path / "r.json"
+    run = subprocess.run([sys.executable, "-m", "footenv", "replay", "--data", str(path), "--fidelity", "fast",
+                          "--json", str(out)], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    data = json.loads(out.read_text())
+    assert data["body_weight_N"] == 735.75 and "stance's own" in data["body_weight_source"]
+    assert "body weight 735.8 N (the stance's own" in run.stdout
+    peak_applied = max(abs(f) for f in data["applied_vertical_N"])
+    assert peak_applied == pytest.approx(735.75 * max(measured.grf_vertical_bw), rel=0.02)

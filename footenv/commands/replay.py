@@ -21,8 +21,8 @@ def add_arguments(p) -> None:
     p.add_argument("--structural-damping", type=float, default=0.0, metavar="ZETA",
                    help="laminate damping ratio at the foot's first mode, as stiffness-proportional "
                         "joint damping (e.g. 0.02; default 0)")
-    add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
-               help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
+    add_shared(p, "body_weight", default=None,
+               help=f"body weight [N] (default: the stance file's own, else {DEFAULT_BODY_WEIGHT_N:.1f})")
     p.add_argument("--no-ap", action="store_true", help="apply the vertical load only")
     add_shared(p, "json")
     add_shared(p, "plot")
@@ -61,6 +61,7 @@ def run(args) -> int:
         layer = result.sole_layer
         print(f"  sole layer {layer['name']}: {layer['thickness_m'] * 1e3:g} mm, E = {layer['modulus_Pa'] / 1e6:g} MPa, "
               f"loss factor {layer['loss_factor']:g} at {layer['loss_frequency_Hz']:g} Hz")
+    print(f"  body weight {result.body_weight_N:.1f} N ({result.body_weight_source})")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")
     if "grf_vertical_mean_ratio" in m:

@@ -15,8 +15,8 @@ def add_arguments(p) -> None:
     add_shared(p, "design")
     add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
-    add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
-               help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
+    add_shared(p, "body_weight", default=None,
+               help=f"body weight [N] (default: the stance file's own, else {DEFAULT_BODY_WEIGHT_N:.1f})")
     add_shared(p, "json")
     add_shared(p, "plot", help="write the ROS points and fitted circles (.png, .pdf or .svg)")
     add_progress(p)

@@ -72,6 +72,7 @@ class ReplayResult:
     fidelity: str = "standard"
     structural_damping_ratio: float = 0.0
     sole_layer: dict | None = None      # the sole layer's parameters (footenv.chain.sole), None without one
+    body_weight_source: str = "default"  # "given", the stance file's header, or "default" (80 kg)
     time_s: list = field(default_factory=list)
     pylon_angle_rad: list = field(default_factory=list)
     applied_vertical_N: list = field(default_factory=list)
@@ -155,9 +156,23 @@ def sole_schedule(model: FootModel, stance: StanceData, times_s: np.ndarray) -> 
     return weights
 
 
+def stance_body_weight(data: StanceData, body_weight_N: float | None = None) -> tuple[float, str]:
+    """The body weight [N] a stance is replayed at, and where it came from.
+
+    Given: that value; else the stance's own (``StanceData.body_weight_N``, from its
+    file's header); else :data:`DEFAULT_BODY_WEIGHT_N`.
+    """
+    if body_weight_N is not None:
+        return check_body_weight(validate_body_weight(body_weight_N)), "given"
+    if data.body_weight_N is not None:
+        return check_body_weight(data.body_weight_N), (
+            f"the stance's own ({data.body_weight_source})" if data.body_weight_source else "the stance's own")
+    return DEFAULT_BODY_WEIGHT_N, f"default ({DEFAULT_BODY_WEIGHT_N:.2f} N, 80 kg)"
+
+
 def replay(mode: str = "contact", stance: StanceData | str | None = None, *, design="variflex",
            fidelity: str | Fidelity | None = None, young_modulus_Pa: float | None = None, damping_Nms_per_rad: float | None = None,
-           body_weight_N: float = DEFAULT_BODY_WEIGHT_N, include_ap: bool = True,
+           body_weight_N: float | None = None, include_ap: bool = True,
            control_step_s: float = 0.01, physics_step_s: float | None = None,
            inertia_scale: float = 1.0, record_poses: bool = False,
            solver: dict | None = None, stiffness_scale: dict[str, float] | None = None,
@@ -173,6 +188,11 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     :data:`footenv.chain.sole.SOLE_LAYERS`, e.g. ``"shoe"``, or a :class:`footenv.chain.sole.SoleLayer`);
     default none, the bare foot.
 
+    ``body_weight_N``: the subject's weight the stance's GRF (in body weights) is scaled by;
+    default the stance file's own (its ``# body_weight_N:`` header line, as ``footenv stance
+    import`` writes it), else :data:`DEFAULT_BODY_WEIGHT_N` (80 kg). The result says which
+    (``body_weight_source``).
+
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
     ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
     """
@@ -186,7 +206,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                          "mode 'prescribed-grf' has none of (it applies the GRF to the laminas); use mode "
                          "'contact' or sole_layer 'none'")
     data = stance_data(stance)
-    bw = check_body_weight(validate_body_weight(body_weight_N))
+    bw, bw_source = stance_body_weight(data, body_weight_N)
     task = StanceTask(data, bw, include_ap_load=include_ap, control_step_s=control_step_s)
     start = time.perf_counter()
     model = FootModel(design, fidelity=fidelity, young_modulus_Pa=young_modulus_Pa,
@@ -201,7 +221,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
                           data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
                           model.fidelity.name, model.structural_damping_ratio,
-                          model.sole_layer.to_dict() if model.sole_layer is not None else None)
+                          model.sole_layer.to_dict() if model.sole_layer is not None else None, bw_source)
     step = float(times[1] - times[0])      # the control step as run (the stance in whole steps)
     pieces = max(1, int(math.ceil(step / LOAD_STEP_S - 1e-9))) if mode == "prescribed-grf" else 1
     fine = np.linspace(0.0, data.duration_s, n_steps * pieces + 1)
