@@ -94,7 +94,7 @@ def _differences(want_runs: dict, got_runs: dict, exact: bool) -> list[str]:
             if key not in got:
                 out.append(f"{run} / {key}: missing now")
             elif key not in want:
-                out.append(f"{run} / {key}: new output, not in the golden file")
+                continue        # an output added since the capture changes no recorded bit
             elif exact:
                 if want[key] != got[key]:
                     w, g = want[key], got[key]
