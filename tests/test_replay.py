@@ -161,3 +161,33 @@ def test_replay_uses_the_stance_files_body_weight_unless_given(tmp_path):
     assert "body weight 735.8 N (the stance's own" in run.stdout
     peak_applied = max(abs(f) for f in data["applied_vertical_N"])
     assert peak_applied == pytest.approx(735.75 * max(measured.grf_vertical_bw), rel=0.02)
+
+
+def test_replay_of_a_folder_and_several_files_gives_one_result_per_stance(tmp_path):
+    """``--data`` names a folder (its CSVs in name order) and may be given again; the JSON holds
+    every stance's result and a summary; a folder without CSVs is refused naming it."""
+    import dataclasses
+    import json
+    import subprocess
+    import sys
+    from footenv.stance import load_stance, save_stance
+    folder = tmp_path / "stances"
+    folder.mkdir()
+    ref = load_stance()
+    save_stance(dataclasses.replace(ref, synthetic=False, source="a", body_weight_N=700.0), folder / "a.csv")
+    save_stance(dataclasses.replace(ref, synthetic=False, source="b", body_weight_N=900.0), folder / "b.csv")
+    out = tmp_path / "r.json"
+    run = subprocess.run([sys.executable, "-m", "footenv", "replay", "--data", str(folder), "--data",
+                          str(folder / "a.csv"), "--fidelity", "fast", "--json", str(out)],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    data = json.loads(out.read_text())
+    assert [s["body_weight_N"] for s in data["stances"]] == [700.0, 900.0]       # a.csv once
+    assert data["files"] == [str(folder / "a.csv"), str(folder / "b.csv")]
+    assert data["summary"]["ros_radius_m"]["min"] <= data["summary"]["ros_radius_m"]["median"]
+    assert run.stdout.count("a.csv:") == 1 and "summary of 2 stances" in run.stdout
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    bad = subprocess.run([sys.executable, "-m", "footenv", "replay", "--data", str(empty)],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and "a folder with no stance CSV" in bad.stderr

@@ -12,7 +12,9 @@ def add_arguments(p) -> None:
     p.add_argument("--mode", choices=MODES, default="contact",
                    help="contact (default: load on the pylon, GRF from contact) or prescribed-grf "
                         "(the thesis' method: GRF applied to the sole segments)")
-    add_shared(p, "data")
+    add_shared(p, "data", action="append", metavar="CSV|DIR",
+               help="stance file, or a folder of them; give it several times to replay several stances "
+                    "(default: the embedded SYNTHETIC reference)")
     add_shared(p, "design")
     add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
@@ -32,6 +34,11 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    from ..stance.stances import stance_files
+    files = stance_files(args.data) if args.data else [None]
+    if len(files) > 1:
+        return _run_many(args, files)
+    args.data = files[0]
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
                    "--gif": (args.gif, (".gif",))},
                   inputs={"--data": args.data, "--design": args.design})   # before the simulation
@@ -81,4 +88,51 @@ def run(args) -> int:
               f"{ros['arc_length_m'] * 1e3:.0f} mm, RMS residual {ros['rms_residual_m'] * 1e3:.2f} mm; "
               f"window {w['start_time_s']:.2f}-{w['end_time_s']:.2f} s ({w['points']} points)")
     print(f"  rocker effect shown: {m['rocker_effect']['shown']}")
+    return 0
+
+
+def _run_many(args, files) -> int:
+    """Several stances: one replay each, one line per stance, a summary; --json holds them all."""
+    import math
+    import statistics
+    if args.plot or args.gif:
+        raise ValueError("--plot and --gif draw one stance; give one --data file, or drop them")
+    out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files})
+    e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
+    rows, results = [], []
+    print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity})")
+    for path in files:
+        result = replay(args.mode, path, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
+                        lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
+                        sole_layer=None if args.sole_layer == "none" else args.sole_layer,
+                        damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
+                        include_ap=not args.no_ap, progress=show_progress(args))
+        data = result.to_dict()
+        data.pop("poses_m", None)
+        data["file"] = str(path)
+        results.append(data)
+        m, ros = result.metrics, result.ros or {}
+        row = dict(file=str(path), duration_s=result.time_s[-1], body_weight_N=result.body_weight_N,
+                   peak_grf_vertical_bw=max(result.grf_vertical_N) / result.body_weight_N,
+                   grf_highpass_rms_percent_bw=m.get("grf_highpass_rms_percent_bw", math.nan),
+                   ros_radius_m=ros.get("radius_m", math.nan), wall_time_s=result.wall_time_s)
+        rows.append(row)
+        print(f"  {path}: {row['duration_s']:.3f} s, BW {row['body_weight_N']:.1f} N "
+              f"({result.body_weight_source}), peak vGRF {row['peak_grf_vertical_bw']:.3f} BW, "
+              f"GRF above 30 Hz {row['grf_highpass_rms_percent_bw']:.3f} % BW RMS, "
+              f"roll-over radius {row['ros_radius_m'] * 100:.1f} cm, {row['wall_time_s']:.2f} s wall")
+
+    def spread(key):
+        values = [r[key] for r in rows if math.isfinite(r[key])]
+        return (statistics.median(values), min(values), max(values)) if values else (math.nan,) * 3
+    summary = {key: dict(zip(("median", "min", "max"), spread(key)))
+               for key in ("duration_s", "peak_grf_vertical_bw", "grf_highpass_rms_percent_bw", "ros_radius_m",
+                           "wall_time_s")}
+    hp, radius = summary["grf_highpass_rms_percent_bw"], summary["ros_radius_m"]
+    print(f"summary of {len(rows)} stances: GRF above 30 Hz median {hp['median']:.3f} % BW RMS "
+          f"({hp['min']:.3f}..{hp['max']:.3f}); roll-over radius median {radius['median'] * 100:.1f} cm "
+          f"({radius['min'] * 100:.1f}..{radius['max'] * 100:.1f})")
+    out.write_json("--json", {"stances": results, "summary": summary, "files": [str(f) for f in files]})
+    if args.json:
+        print(f"wrote {args.json}")
     return 0

@@ -484,6 +484,33 @@ def _body_weight_comment(comments: list[str], where: str) -> tuple[float | None,
     return weight, (found[0]["source"] or "").strip() or f"the header of {where}"
 
 
+def stance_files(paths) -> list[Path]:
+    """The stance CSVs named by ``paths`` (files, or folders whose ``*.csv`` are taken in name
+    order), each once, in the order given. A folder without a CSV, or a path that does not
+    exist, is refused naming it."""
+    if isinstance(paths, (str, Path)):
+        paths = [paths]
+    out: list[Path] = []
+    for raw in paths:
+        path = Path(raw)
+        if path.is_dir():
+            found = sorted(p for p in path.glob("*.csv") if p.is_file())
+            if not found:
+                raise ValueError(f"{path}: a folder with no stance CSV (*.csv) in it")
+            out += found
+        elif path.is_file():
+            out.append(path)
+        elif path.exists():
+            raise ValueError(f"{path}: not a stance file or a folder of them")
+        else:
+            raise FileNotFoundError(f"{path}: no such file or folder")
+    unique = []
+    for p in out:
+        if p.resolve() not in {q.resolve() for q in unique}:
+            unique.append(p)
+    return unique
+
+
 def load_stance(path=None) -> StanceData:
     """Load a stance CSV (module docstring gives the format); None = shipped reference.
 
