@@ -328,3 +328,29 @@ def test_a_toe_marker_short_of_the_toe_tip_warns_and_the_foot_length_fixes_the_c
     assert_recovers(imported)
     with pytest.raises(GaitDataError, match=r"foot length 260 m: .* \(is it in mm\?\)"):
         import_stance(read_trial(trc, mot), markers=ROLE_TEXT, body_weight_N=BW_N, foot_length_m=260)
+
+
+def test_replay_writes_an_opensim_force_set_that_reads_back(tmp_path):
+    """``footenv replay --mot``: the simulated GRF and COP in OpenSim's layout, with its
+    ExternalLoads; footenv's own reader (and OpenSim's, where the peer extra is installed)
+    reads back the replay's numbers."""
+    import json
+    out, mot = tmp_path / "r.json", tmp_path / "sim_grf.mot"
+    run = subprocess.run([sys.executable, "-m", "footenv", "replay", "--fidelity", "fast", "--json", str(out),
+                          "--mot", str(mot), "--mot-body", "calcn_l"], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert f"wrote {mot}" in run.stdout
+    result = json.loads(out.read_text())
+    table = read_mot(mot)
+    (s,) = force_sets(table)
+    np.testing.assert_allclose(table.column("time"), result["time_s"], rtol=0, atol=0)
+    np.testing.assert_allclose(table.column(s.force[1]), result["grf_vertical_N"], rtol=1e-15)
+    cop = [c if c is not None else 0.0 for c in result["cop_m"]]
+    np.testing.assert_allclose(table.column(s.point[0]), cop, rtol=1e-15)
+    from footenv.stance.opensim import read_external_loads
+    assert read_external_loads(mot.with_suffix(".xml")) == {"": "l"}
+    opensim = pytest.importorskip("opensim")
+    t = opensim.TimeSeriesTable(str(mot))
+    assert t.getNumRows() == len(result["time_s"])
+    vy = t.getDependentColumn("ground_force_vy").to_numpy()
+    np.testing.assert_allclose(vy, result["grf_vertical_N"], rtol=1e-12)

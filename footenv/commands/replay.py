@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from ..protocols.replay import MODES, replay
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
@@ -30,6 +32,11 @@ def add_arguments(p) -> None:
     add_shared(p, "json")
     add_shared(p, "plot")
     p.add_argument("--gif", metavar="GIF", help="write an animation of the foot rolling over")
+    p.add_argument("--mot", metavar="GRF.mot",
+                   help="write the simulated GRF and COP in OpenSim's _grf.mot layout, with an ExternalLoads "
+                        ".xml of the same name beside it (footenv's ground frame: x forward, y up)")
+    p.add_argument("--mot-body", default="calcn_r", metavar="BODY",
+                   help="the OpenSim body the ExternalLoads file applies the force to (default calcn_r)")
     add_progress(p)
 
 
@@ -40,7 +47,8 @@ def run(args) -> int:
         return _run_many(args, files)
     args.data = files[0]
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
-                   "--gif": (args.gif, (".gif",))},
+                   "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
+                   "--mot .xml": (None if args.mot is None else str(Path(args.mot).with_suffix(".xml")), (".xml",))},
                   inputs={"--data": args.data, "--design": args.design})   # before the simulation
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
@@ -56,6 +64,8 @@ def run(args) -> int:
         from ..analysis.plots import plot_replay
         with out.target("--plot") as tmp:
             plot_replay(result, tmp)
+    if "--mot" in out:
+        _write_mot(result, out, args.mot_body)
     if "--gif" in out:
         from ..analysis.plots import animate_replay
         with out.target("--gif") as tmp:
@@ -136,3 +146,22 @@ def _run_many(args, files) -> int:
     if args.json:
         print(f"wrote {args.json}")
     return 0
+
+
+def _write_mot(result, out, body: str) -> None:
+    """The replay's GRF and COP as an OpenSim force set (zero force and point off the ground)."""
+    import numpy as np
+    from ..stance.opensim import write_external_loads, write_grf_mot
+    n = len(result.time_s)
+    on = np.array([c is not None for c in result.cop_m])
+    force = np.zeros((n, 3))
+    force[:, 0], force[:, 1] = result.grf_horizontal_N, result.grf_vertical_N
+    force[~on] = 0.0
+    point = np.zeros((n, 3))
+    point[on, 0] = [c for c in result.cop_m if c is not None]
+    mot, xml = out.path("--mot"), out.path("--mot .xml")
+    with out.target("--mot") as tmp:
+        write_grf_mot(tmp, result.time_s, force, point, title=mot.name)
+    with out.target("--mot .xml") as tmp:
+        write_external_loads(tmp, mot.name, body=body)
+    print(f"wrote {mot} and {xml} (OpenSim force set on {body})")

@@ -369,3 +369,55 @@ def _distance_to_foot(trial: GaitTrial, k: int, heel: str, toe: str) -> float:
     u = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
     d = np.linalg.norm(p - (a + u[:, None] * ab), axis=1)
     return float(np.nanmedian(d))
+
+
+def write_grf_mot(path, time_s, force_N, point_m, torque_Nm=None, *, prefix: str = "",
+                  title: str | None = None) -> Path:
+    """A ``_grf.mot`` in OpenSim's layout holding one force set; returns the path.
+
+    ``force_N`` (n, 3) is the force on the foot, ``point_m`` (n, 3) its point of application
+    and ``torque_Nm`` (n, 3) the free torque (default none), all in the ground frame (x
+    forward, y up, z right); the columns are ``<prefix>ground_force_v*``, ``..._p*`` and
+    ``<prefix>ground_torque_*``. ``title`` is the file's first line (default its name).
+    """
+    path = Path(path)
+    time_s = np.asarray(time_s, dtype=float)
+    force, point = np.asarray(force_N, dtype=float), np.asarray(point_m, dtype=float)
+    torque = np.zeros_like(force) if torque_Nm is None else np.asarray(torque_Nm, dtype=float)
+    for name, a in (("force_N", force), ("point_m", point), ("torque_Nm", torque)):
+        if a.shape != (len(time_s), 3):
+            raise ValueError(f"{name}: shape {a.shape}, expected ({len(time_s)}, 3)")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{name}: values must be finite (write 0 where the foot is off the ground)")
+    columns = (["time"] + [f"{prefix}ground_force_v{a}" for a in "xyz"] + [f"{prefix}ground_force_p{a}" for a in "xyz"]
+               + [f"{prefix}ground_torque_{a}" for a in "xyz"])
+    rows = np.column_stack([time_s, force, point, torque])
+    lines = [title or path.name, "version=1", f"nRows={len(rows)}", f"nColumns={len(columns)}", "inDegrees=yes",
+             "endheader", "\t".join(columns)]
+    lines += ["\t".join(repr(float(v) + 0.0) for v in row) for row in rows]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def write_external_loads(path, datafile: str, *, body: str = "calcn_r", prefix: str = "") -> Path:
+    """An ExternalLoads ``.xml`` that applies the force set ``prefix`` of ``datafile`` to ``body``."""
+    path = Path(path)
+    path.write_text(f"""<?xml version="1.0" encoding="UTF-8" ?>
+<OpenSimDocument Version="40000">
+\t<ExternalLoads name="footenv">
+\t\t<objects>
+\t\t\t<ExternalForce name="prosthetic_foot">
+\t\t\t\t<applied_to_body>{body}</applied_to_body>
+\t\t\t\t<force_expressed_in_body>ground</force_expressed_in_body>
+\t\t\t\t<point_expressed_in_body>ground</point_expressed_in_body>
+\t\t\t\t<force_identifier>{prefix}ground_force_v</force_identifier>
+\t\t\t\t<point_identifier>{prefix}ground_force_p</point_identifier>
+\t\t\t\t<torque_identifier>{prefix}ground_torque_</torque_identifier>
+\t\t\t</ExternalForce>
+\t\t</objects>
+\t\t<groups />
+\t\t<datafile>{datafile}</datafile>
+\t</ExternalLoads>
+</OpenSimDocument>
+""", encoding="utf-8")
+    return path
