@@ -471,3 +471,30 @@ def test_render_without_mode_warns_and_returns_none():
     env.reset(seed=0)
     with pytest.warns(UserWarning, match="render_mode"):
         assert env.render() is None
+
+
+def test_a_folder_of_stances_draws_one_per_reset_seeded_and_carries_its_body_weight(tmp_path):
+    """``stance=FOLDER``: each reset draws one of its stances from the environment's seeded
+    generator (the same seed, the same sequence), and each episode takes that stance's own
+    body weight unless one is given."""
+    import dataclasses
+    import gymnasium as gym
+    from footenv.stance import load_stance, save_stance
+    ref = load_stance()
+    for name, weight in (("a", 650.0), ("b", 750.0), ("c", 850.0)):
+        save_stance(dataclasses.replace(ref, synthetic=False, source=name, body_weight_N=weight),
+                    tmp_path / f"{name}.csv")
+
+    def weights(seed, **kwargs):
+        env = gym.make("footenv/FootStance-v0", fidelity="fast", stance=tmp_path, **kwargs)
+        env.reset(seed=seed)
+        out = [env.unwrapped.body_weight_N]
+        for _ in range(7):
+            env.reset()
+            out.append(env.unwrapped.body_weight_N)
+        env.close()
+        return out
+    first = weights(3)
+    assert first == weights(3)
+    assert set(first) == {650.0, 750.0, 850.0}
+    assert set(weights(3, body_weight_N=700.0)) == {700.0}

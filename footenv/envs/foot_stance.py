@@ -238,8 +238,8 @@ class FootStanceEnv(gymnasium.Env):
     | ``sole_layer``              | str or None | ``None``           | compliant, damped layer under the sole (``footenv.chain.sole``): ``None``/``"none"`` (bare foot) or ``"shoe"`` |
     | ``young_modulus_Pa``        | float, None | None               | E [Pa]; None = the design's (variflex: 55 GPa) |
     | ``damping_Nms_per_rad``     | float, None | None               | joint damping [N·m·s/rad]; None = the design's (0.01) |
-    | ``body_weight_N``           | float       | 784.8 (80 kg)      | body weight [N] scaling the stance's GRF |
-    | ``stance``                  | StanceData, path, None | None    | reference stance; None = shipped (synthetic) reference |
+    | ``body_weight_N``           | float, None | None               | body weight [N] scaling the stance's GRF; None = the stance's own (its file's ``# body_weight_N:`` header), else 784.8 (80 kg) |
+    | ``stance``                  | StanceData, path, folder, list, None | None | reference stance; None = shipped (synthetic) reference; a folder of stance CSVs (or a list) = one drawn per reset from ``self.np_random`` |
     | ``include_ap_load``         | bool        | True               | apply the AP body load too (as ``replay(include_ap=...)``) |
     | ``control_step_s``          | float       | 0.01               | control step [s] (100 Hz), >= 1e-4 s |
     | ``physics_step_s``          | float, None | None               | physics substep [s] for every episode; None = ``physics_step_safety`` × the stability limit 2/ω_max of each episode's model (follows a randomised E) |
@@ -307,8 +307,8 @@ class FootStanceEnv(gymnasium.Env):
     def __init__(self, *, design: Design | str = "variflex", fidelity: str | Fidelity = DEFAULT_FIDELITY,
                  young_modulus_Pa: float | None = None,
                  damping_Nms_per_rad: float | None = None,
-                 body_weight_N: float = DEFAULT_BODY_WEIGHT_N,
-                 stance: StanceData | str | Path | None = None, include_ap_load: bool = True,
+                 body_weight_N: float | None = None,
+                 stance: StanceData | str | Path | list | None = None, include_ap_load: bool = True,
                  control_step_s: float = 0.01, physics_step_s: float | None = None,
                  physics_step_safety: float | None = DEFAULT_PHYSICS_STEP_SAFETY,
                  inertia_scale: float = DEFAULT_INERTIA_SCALE, sole_layer: str | None = None,
@@ -337,8 +337,10 @@ class FootStanceEnv(gymnasium.Env):
         self._young_modulus_Pa = None if young_modulus_Pa is None else v.positive("young_modulus_Pa", young_modulus_Pa)
         self._damping = (None if damping_Nms_per_rad is None
                          else v.non_negative("damping_Nms_per_rad", damping_Nms_per_rad))
-        self._body_weight_N = check_body_weight(validate_body_weight(body_weight_N))
-        self._stance = stance_data(stance)
+        self._body_weight_N = (None if body_weight_N is None
+                               else check_body_weight(validate_body_weight(body_weight_N)))
+        self._stances = _stances(stance)
+        self._stance = self._stances[0]
         self._domain_randomization = _flag("domain_randomization", domain_randomization)
         self._ranges = {
             "young_modulus_range_Pa": _range("young_modulus_range_Pa", young_modulus_range_Pa, positive=True),
@@ -369,7 +371,8 @@ class FootStanceEnv(gymnasium.Env):
         # -- the task: load, reference, reward weights and episode end (the stance and body
         #    weight are the first episode's; each reset gives the task its episode's)
         self.task = StanceTask(
-            self._stance, self._body_weight_N, include_ap_load=_flag("include_ap_load", include_ap_load),
+            self._stance, _episode_body_weight(None, self._body_weight_N, self._stance),
+            include_ap_load=_flag("include_ap_load", include_ap_load),
             control_step_s=self.control_step_s,
             healthy_reward=healthy_reward, cop_tracking_weight=cop_tracking_weight,
             grf_tracking_weight=grf_tracking_weight, ctrl_cost_weight=ctrl_cost_weight,
@@ -438,9 +441,15 @@ class FootStanceEnv(gymnasium.Env):
             young = v.positive("young_modulus_Pa", young)
         if damping is not None:
             damping = v.non_negative("damping_Nms_per_rad", damping)
-        stance = stance_data(options["stance"]) if "stance" in options else self._stance
+        if "stance" in options:
+            stance = stance_data(options["stance"])
+        elif randomize and len(self._stances) > 1:      # a folder of stances: one drawn per episode
+            stance = self._stances[int(self.np_random.integers(len(self._stances)))]
+        else:
+            stance = self._stance
+        body_weight = _episode_body_weight(options.get("body_weight_N"), body_weight, stance)
         return {"design": options.get("design", self._design), "young_modulus_Pa": young,
-                "damping_Nms_per_rad": damping, "body_weight_N": validate_body_weight(body_weight),
+                "damping_Nms_per_rad": damping, "body_weight_N": body_weight,
                 "stance": stance, "domain_randomization": dr}
 
     def _start_episode(self) -> None:
@@ -697,3 +706,28 @@ def _check_design(design: Design) -> None:
     if missing:
         raise ValueError(f"design = {design.name!r}: FootStanceEnv needs the markers {missing} "
                          "for the deflections")
+
+
+def _stances(value) -> list[StanceData]:
+    """The stances of the ``stance`` argument: one (data, a file, None) or several (a folder of
+    stance CSVs, or a list of stances and files)."""
+    from ..stance.stances import stance_files
+    if isinstance(value, (list, tuple)):
+        if not value:
+            raise ValueError("stance = []: give at least one stance")
+        out = []
+        for item in value:
+            out += _stances(item)
+        return out
+    if isinstance(value, (str, Path)) and Path(value).is_dir():
+        return [stance_data(p) for p in stance_files(value)]
+    return [stance_data(value)]
+
+
+def _episode_body_weight(option, default, stance: StanceData) -> float:
+    """An episode's body weight: the reset option, else the constructor's (or its draw), else the
+    stance's own (its file's header), else 80 kg; every one passes the constructor's checks."""
+    for value in (option, default, stance.body_weight_N):
+        if value is not None:
+            return check_body_weight(validate_body_weight(value))
+    return DEFAULT_BODY_WEIGHT_N
