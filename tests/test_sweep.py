@@ -332,3 +332,18 @@ def test_design_and_stance_files_relative_to_the_spec(tmp_path):
     with pytest.raises(SpecError, match="same case more than once"):
         spec_from_dict({"designs": ["softer.json", "copy.json"], "protocols": BENCH_ONLY},
                        base_dir=str(folder)).cases()
+
+
+def test_a_sweep_over_a_measured_stance_takes_its_body_weight_unless_the_spec_sets_one(tmp_path):
+    """A stance file that carries its subject's body weight sets the cases' body_weight_N; a
+    spec that gives one keeps it."""
+    import dataclasses
+    from footenv.stance import load_stance, save_stance
+    path = save_stance(dataclasses.replace(load_stance(), synthetic=False, source="lab", body_weight_N=700.0),
+                       tmp_path / "s.csv")
+    cases = spec_from_dict({"name": "bw", "protocols": {"replay": {}}, "parameters": {
+        "stance": str(path), "young_modulus_GPa": [55, 65]}}).cases()
+    assert [c.parameters["body_weight_N"] for c in cases] == [700.0, 700.0]
+    cases = spec_from_dict({"name": "bw", "protocols": {"replay": {}}, "parameters": {
+        "stance": str(path), "body_weight_N": 800, "young_modulus_GPa": [55, 65]}}).cases()
+    assert [c.parameters["body_weight_N"] for c in cases] == [800, 800]

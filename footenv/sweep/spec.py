@@ -403,6 +403,7 @@ def expand_cases(spec: SweepSpec) -> list[Case]:
     sampled_names, sampled_rows = _sampled_values(spec)
     fixed = {k: p for k, p in spec.parameters.items() if not isinstance(p, (list, dict))}
     design_cache, stance_cache = {}, {}
+    weight_given = "body_weight_N" in fixed or "body_weight_N" in level_names or "body_weight_N" in sampled_names
     cases = []
     for design in spec.designs:
         if design not in design_cache:
@@ -420,10 +421,13 @@ def expand_cases(spec: SweepSpec) -> list[Case]:
                         params[f"{group}_stiffness_scale"] = None
                 stance = params["stance"]
                 if stance not in stance_cache:
-                    stance_cache[stance] = _digest(stance_to_csv_text(
-                        load_stance(None if stance == REFERENCE_STANCE else stance)))
+                    data = load_stance(None if stance == REFERENCE_STANCE else stance)
+                    stance_cache[stance] = (_digest(stance_to_csv_text(data)), data.body_weight_N)
+                stance_hash, stance_weight = stance_cache[stance]
+                if not weight_given and stance_weight is not None:
+                    params["body_weight_N"] = stance_weight      # the stance file's own
                 case = Case(len(cases), design, params, spec.protocols,
-                            fingerprints={"design": design_hash, "stance": stance_cache[stance]})
+                            fingerprints={"design": design_hash, "stance": stance_hash})
                 case.id = case_hash(case)
                 cases.append(case)
     ids = [c.id for c in cases]
