@@ -314,8 +314,8 @@ def files(tmp_path):
 
 CLI_FAULTS = {
     # name -> (argv with {placeholders}, expected error text)
-    "missing stance file": ("replay --data {dir}/nope.csv", r"No such file or directory: .*nope.csv"),
-    "stance is a folder": ("replay --data {folder}", r"Is a directory"),
+    "missing stance file": ("replay --data {dir}/nope.csv", r"nope\.csv: no such file or folder"),
+    "stance folder without stances": ("replay --data {folder}", r"a folder with no stance CSV"),
     "stance file with garbage": ("replay --data {broken}", r"broken.json"),
     "missing curves file": ("fit --curves {dir}/nope.csv", r"nope.csv"),
     "unknown design": ("replay --design {dir}/nope.json", r"unknown design"),

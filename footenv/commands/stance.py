@@ -63,6 +63,10 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..stance.gait import _check_side, find_stances, import_all, import_stance, read_trial, write_imported
 
+    out = None
+    if args.stance_command == "import" and not args.all:
+        from ..common.outputs import Outputs
+        out = Outputs({"--out": (args.out, None)}, inputs={"FILE": args.file})   # before any reading
     trial = read_trial(args.file, args.grf, args.external_loads)
     if args.stance_command == "list":
         side = _check_side(trial, args.side) if args.side else None
@@ -91,8 +95,6 @@ def run(args) -> int:
             _summary(path, imported)
         print(f"wrote {len(written)} stance(s) into {args.out}")
         return 0
-    from ..common.outputs import Outputs
-    out = Outputs({"--out": (args.out, None)}, inputs={"FILE": args.file})
     imported = import_stance(trial, stance=args.stance, **options)
     with out.target("--out") as tmp:
         write_imported(imported, tmp)
