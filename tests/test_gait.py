@@ -109,7 +109,7 @@ def make_recording(stances=((1.0, 0.8),), belt_m_per_s=0.0, duration_s=3.0, mark
         force_p = force_p + rng.normal(0, 1.0, force_p.shape)
         moment_p = moment_p + rng.normal(0, 0.3, moment_p.shape)
     return dict(tm=tm, ta=ta, markers=markers, force_p=force_p, moment_p=moment_p, centre=centre,
-                marker_hz=marker_hz, analog_hz=analog_hz)
+                marker_hz=marker_hz, analog_hz=analog_hz, grf_lab=grf_lab, cop_lab=cop_lab)
 
 
 def write_c3d(rec, path, body_mass=BODY_MASS_KG, moment_unit="Nmm", force_unit="N", plate_type=2,
@@ -185,7 +185,7 @@ def assert_recovers(imported, tolerance_deg=0.3, tolerance_bw=0.01, tolerance_co
     loaded = vgrf_bw(s) > 0.15
     cop_error = np.abs(stance.cop_fraction - cop_fraction(s))[loaded]
     assert cop_error.max() < tolerance_cop, cop_error.max()
-    assert info["foot_length_m"] == pytest.approx(FOOT_M, abs=1e-3)
+    assert info.get("sole_length_m", info["foot_length_m"]) == pytest.approx(FOOT_M, abs=1e-3)
     return dict(angle_deg=float(angle_error.max()), cop_percent=float(100 * cop_error.max()))
 
 
@@ -264,7 +264,7 @@ def test_written_csv_loads_as_measured_stance_with_provenance(tmp_path):
 @pytest.mark.parametrize("case, pattern", [
     ("missing marker", r"no marker\(s\) knee=NOPE; the file has"),
     ("no default markers", r"none of the default marker sets"),
-    ("body mass", r"no body mass in the file; give the body weight"),
+    ("body mass", r"no body mass in the file, and it cannot be estimated .*; give the body weight"),
     ("force unit", r"channel 1 \(force\) has unit 'V'; allowed: N"),
     ("moment unit", r"unit 'kNm' is not supported"),
     ("marker unit", r"knee-ankle distance is 0.0004 m; expected 0.15..0.8 m: are the marker units right"),
@@ -328,3 +328,25 @@ def test_stance_import_command_writes_a_replayable_csv(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "footenv", "stance", "import", str(path), "--out",
                           str(out), "--stance", "3"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--stance 3" in bad.stderr
+
+
+@pytest.mark.parametrize("form", ["c3d", "table"])
+def test_marker_gaps_of_the_default_length_are_filled_in_c3d_files_and_tables(tmp_path, form):
+    """As in a measured treadmill C3D: the knee marker misses 3 frames, the ankle marker 5
+    single frames, the toe 5 frames in a row, all within the stance."""
+    rec = make_recording()
+    frames = np.flatnonzero((rec["tm"] > 1.05) & (rec["tm"] < 1.75))
+    rec["markers"]["knee"][frames[10:13]] = np.nan
+    rec["markers"]["ankle"][frames[[5, 15, 25, 35, 45]]] = np.nan
+    rec["markers"]["toe"][frames[50:55]] = np.nan
+    if form == "c3d":
+        path, frames_per_gap = write_c3d(rec, tmp_path / "gaps.c3d"), 10
+    else:       # the table is at the force rate (10 times the marker rate): its frames are 1 ms
+        path, frames_per_gap = write_table(rec, tmp_path / "gaps.csv"), 100
+    imported = import_stance(path, max_gap_frames=frames_per_gap)
+    filled = imported.info["filled_frames"]
+    if form == "c3d":
+        assert (filled["KNEE"], filled["ANKLE"], filled["TOE"]) == (3, 5, 5)
+    assert_recovers(imported)
+    with pytest.raises(GaitDataError, match=r"marker (KNEE|ANKLE|TOE) .* is missing for"):
+        import_stance(path, max_gap_frames=0)

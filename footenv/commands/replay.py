@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from ..protocols.replay import MODES, replay
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
@@ -12,7 +14,9 @@ def add_arguments(p) -> None:
     p.add_argument("--mode", choices=MODES, default="contact",
                    help="contact (default: load on the pylon, GRF from contact) or prescribed-grf "
                         "(the thesis' method: GRF applied to the sole segments)")
-    add_shared(p, "data")
+    add_shared(p, "data", action="append", metavar="CSV|DIR",
+               help="stance file, or a folder of them; give it several times to replay several stances "
+                    "(default: the embedded SYNTHETIC reference)")
     add_shared(p, "design")
     add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
@@ -22,18 +26,29 @@ def add_arguments(p) -> None:
     p.add_argument("--structural-damping", type=float, default=0.0, metavar="ZETA",
                    help="laminate damping ratio at the foot's first mode, as stiffness-proportional "
                         "joint damping (e.g. 0.02; default 0)")
-    add_shared(p, "body_weight", default=DEFAULT_BODY_WEIGHT_N,
-               help=f"body weight [N] (default {DEFAULT_BODY_WEIGHT_N:.1f})")
+    add_shared(p, "body_weight", default=None,
+               help=f"body weight [N] (default: the stance file's own, else {DEFAULT_BODY_WEIGHT_N:.1f})")
     p.add_argument("--no-ap", action="store_true", help="apply the vertical load only")
     add_shared(p, "json")
     add_shared(p, "plot")
     p.add_argument("--gif", metavar="GIF", help="write an animation of the foot rolling over")
+    p.add_argument("--mot", metavar="GRF.mot",
+                   help="write the simulated GRF and COP in OpenSim's _grf.mot layout, with an ExternalLoads "
+                        ".xml of the same name beside it (footenv's ground frame: x forward, y up)")
+    p.add_argument("--mot-body", default="calcn_r", metavar="BODY",
+                   help="the OpenSim body the ExternalLoads file applies the force to (default calcn_r)")
     add_progress(p)
 
 
 def run(args) -> int:
+    from ..stance.stances import stance_files
+    files = stance_files(args.data) if args.data else [None]
+    if len(files) > 1:
+        return _run_many(args, files)
+    args.data = files[0]
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
-                   "--gif": (args.gif, (".gif",))},
+                   "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
+                   "--mot .xml": (None if args.mot is None else str(Path(args.mot).with_suffix(".xml")), (".xml",))},
                   inputs={"--data": args.data, "--design": args.design})   # before the simulation
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
@@ -49,6 +64,8 @@ def run(args) -> int:
         from ..analysis.plots import plot_replay
         with out.target("--plot") as tmp:
             plot_replay(result, tmp)
+    if "--mot" in out:
+        _write_mot(result, out, args.mot_body)
     if "--gif" in out:
         from ..analysis.plots import animate_replay
         with out.target("--gif") as tmp:
@@ -62,6 +79,7 @@ def run(args) -> int:
         layer = result.sole_layer
         print(f"  sole layer {layer['name']}: {layer['thickness_m'] * 1e3:g} mm, E = {layer['modulus_Pa'] / 1e6:g} MPa, "
               f"loss factor {layer['loss_factor']:g} at {layer['loss_frequency_Hz']:g} Hz")
+    print(f"  body weight {result.body_weight_N:.1f} N ({result.body_weight_source})")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")
     if "grf_vertical_mean_ratio" in m:
@@ -81,3 +99,69 @@ def run(args) -> int:
               f"window {w['start_time_s']:.2f}-{w['end_time_s']:.2f} s ({w['points']} points)")
     print(f"  rocker effect shown: {m['rocker_effect']['shown']}")
     return 0
+
+
+def _run_many(args, files) -> int:
+    """Several stances: one replay each, one line per stance, a summary; --json holds them all."""
+    import math
+    import statistics
+    if args.plot or args.gif:
+        raise ValueError("--plot and --gif draw one stance; give one --data file, or drop them")
+    out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files})
+    e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
+    rows, results = [], []
+    print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity})")
+    for path in files:
+        result = replay(args.mode, path, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
+                        lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
+                        sole_layer=None if args.sole_layer == "none" else args.sole_layer,
+                        damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
+                        include_ap=not args.no_ap, progress=show_progress(args))
+        data = result.to_dict()
+        data.pop("poses_m", None)
+        data["file"] = str(path)
+        results.append(data)
+        m, ros = result.metrics, result.ros or {}
+        row = dict(file=str(path), duration_s=result.time_s[-1], body_weight_N=result.body_weight_N,
+                   peak_grf_vertical_bw=max(result.grf_vertical_N) / result.body_weight_N,
+                   grf_highpass_rms_percent_bw=m.get("grf_highpass_rms_percent_bw", math.nan),
+                   ros_radius_m=ros.get("radius_m", math.nan), wall_time_s=result.wall_time_s)
+        rows.append(row)
+        print(f"  {path}: {row['duration_s']:.3f} s, BW {row['body_weight_N']:.1f} N "
+              f"({result.body_weight_source}), peak vGRF {row['peak_grf_vertical_bw']:.3f} BW, "
+              f"GRF above 30 Hz {row['grf_highpass_rms_percent_bw']:.3f} % BW RMS, "
+              f"roll-over radius {row['ros_radius_m'] * 100:.1f} cm, {row['wall_time_s']:.2f} s wall")
+
+    def spread(key):
+        values = [r[key] for r in rows if math.isfinite(r[key])]
+        return (statistics.median(values), min(values), max(values)) if values else (math.nan,) * 3
+    summary = {key: dict(zip(("median", "min", "max"), spread(key)))
+               for key in ("duration_s", "peak_grf_vertical_bw", "grf_highpass_rms_percent_bw", "ros_radius_m",
+                           "wall_time_s")}
+    hp, radius = summary["grf_highpass_rms_percent_bw"], summary["ros_radius_m"]
+    print(f"summary of {len(rows)} stances: GRF above 30 Hz median {hp['median']:.3f} % BW RMS "
+          f"({hp['min']:.3f}..{hp['max']:.3f}); roll-over radius median {radius['median'] * 100:.1f} cm "
+          f"({radius['min'] * 100:.1f}..{radius['max'] * 100:.1f})")
+    out.write_json("--json", {"stances": results, "summary": summary, "files": [str(f) for f in files]})
+    if args.json:
+        print(f"wrote {args.json}")
+    return 0
+
+
+def _write_mot(result, out, body: str) -> None:
+    """The replay's GRF and COP as an OpenSim force set (zero force and point off the ground)."""
+    import numpy as np
+    from ..stance.opensim import write_external_loads, write_grf_mot
+    n = len(result.time_s)
+    on = np.array([c is not None for c in result.cop_m])
+    force = np.zeros((n, 3))
+    force[:, 0], force[:, 1] = result.grf_horizontal_N, result.grf_vertical_N
+    force[~on] = 0.0
+    point = np.zeros((n, 3))
+    point[on, 0] = [c for c in result.cop_m if c is not None]
+    mot, xml = out.path("--mot"), out.path("--mot .xml")
+    with out.target("--mot") as tmp:
+        write_grf_mot(tmp, result.time_s, force, point, title=mot.name)
+    with out.target("--mot .xml") as tmp:
+        write_external_loads(tmp, mot.name, body=body)
+    print(f"wrote {mot} and {xml} (OpenSim force set on {body})")

@@ -60,7 +60,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .stances import MIN_SAMPLES, StanceData, save_stance
+from .stances import HEADER_BODY_WEIGHT_RANGE_N, MIN_SAMPLES, StanceData, save_stance
 
 MARKER_CUTOFF_HZ = 6.0
 FORCE_CUTOFF_HZ = 20.0
@@ -70,6 +70,8 @@ MIN_STANCE_S = 0.1
 FILTER_PADDING_S = 0.5            # filtered window around a stance
 GRAVITY_M_S2 = 9.81
 ROLES = ("knee", "ankle", "heel", "toe")
+FOOT_ROLES = ("heel", "toe")      # the roles needed when the shank angle comes from inverse kinematics
+MAX_GAP_FRAMES = 10               # marker gaps up to this many frames are filled (cubic spline)
 MARKER_SETS = (                   # tried in order when --markers is not given
     {"knee": "KNEE", "ankle": "ANKLE", "heel": "HEEL", "toe": "TOE"},
     {"knee": "RKNE", "ankle": "RANK", "heel": "RHEE", "toe": "RTOE"},   # Plug-in Gait, right
@@ -77,7 +79,8 @@ MARKER_SETS = (                   # tried in order when --markers is not given
 )
 SHANK_LENGTH_RANGE_M = (0.15, 0.8)
 FOOT_LENGTH_RANGE_M = (0.08, 0.45)
-BODY_WEIGHT_RANGE_N = (100.0, 3000.0)
+BODY_WEIGHT_RANGE_N = HEADER_BODY_WEIGHT_RANGE_N
+CLAMPED_WARN_SHARE = 0.10         # warn when more COP samples than this share lie outside the foot
 LENGTH_UNITS = {"mm": 1e-3, "m": 1.0}
 MOMENT_UNITS = {"Nmm": 1e-3, "N.mm": 1e-3, "N*mm": 1e-3, "Nm": 1.0, "N.m": 1.0, "N*m": 1.0}
 TABLE_FORMAT = "footenv-gait-table/1"
@@ -85,6 +88,22 @@ TABLE_FORMAT = "footenv-gait-table/1"
 
 class GaitDataError(ValueError):
     """A gait recording that cannot give a stance: missing markers or channels, units, no stance."""
+
+
+class GaitDataWarning(UserWarning):
+    """A stance imported with a doubt: e.g. many COP samples outside the foot."""
+
+
+def v_foot_length(value) -> float:
+    """A sole length [m] within :data:`FOOT_LENGTH_RANGE_M`, or :class:`GaitDataError`."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise GaitDataError(f"foot length {value!r}: expected a number of metres") from None
+    if not (math.isfinite(x) and FOOT_LENGTH_RANGE_M[0] <= x <= FOOT_LENGTH_RANGE_M[1]):
+        raise GaitDataError(f"foot length {value!r} m: expected {FOOT_LENGTH_RANGE_M[0]:g}.."
+                            f"{FOOT_LENGTH_RANGE_M[1]:g} m (is it in mm?)")
+    return x
 
 
 @dataclass
@@ -109,16 +128,21 @@ class GaitTrial:
     plates: list                   # [Plate]
     body_weight_N: float | None = None
     body_weight_source: str = ""
+    marker_start_s: float = 0.0    # time of the first marker frame
+    analog_start_s: float = 0.0    # time of the first force sample
+    plate_sides: list = field(default_factory=list)          # per plate: "r", "l" or None (unknown)
+    plate_side_sources: list = field(default_factory=list)   # per plate: where the side came from
+    plate_names: list = field(default_factory=list)          # per plate: its name in the file, if any
 
     @property
     def marker_time_s(self) -> np.ndarray:
         n = len(next(iter(self.markers.values()))) if self.markers else 0
-        return np.arange(n) / self.marker_rate_hz
+        return np.arange(n) / self.marker_rate_hz + self.marker_start_s
 
     @property
     def analog_time_s(self) -> np.ndarray:
         n = len(self.plates[0].force_N) if self.plates else 0
-        return np.arange(n) / self.analog_rate_hz
+        return np.arange(n) / self.analog_rate_hz + self.analog_start_s
 
 
 @dataclass(frozen=True)
@@ -146,11 +170,22 @@ class ImportedStance:
 # --------------------------------------------------------------------------- readers
 
 
-def read_trial(path) -> GaitTrial:
-    """Read a C3D file (``.c3d``) or a gait table (anything else, CSV)."""
+def read_trial(path, grf=None, external_loads=None) -> GaitTrial:
+    """Read a C3D file (``.c3d``), OpenSim markers (``.trc``, with ``grf``, its ``_grf.mot``, and
+    optionally the ExternalLoads ``.xml``) or a gait table (anything else, CSV)."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise GaitDataError(f"{path}: no such file")
+    if not path.is_file():
+        raise GaitDataError(f"{path}: not a regular file (a folder?); give a recording file")
+    if path.suffix.lower() == ".trc":
+        if grf is None:
+            raise GaitDataError(f"{path}: an OpenSim marker file holds no forces; give its force file "
+                                "(--grf FORCES_grf.mot)")
+        from .opensim import read_opensim_trial
+        return read_opensim_trial(path, grf, external_loads)
+    if grf is not None or external_loads is not None:
+        raise GaitDataError(f"{path}: --grf and --external-loads go with an OpenSim .trc marker file")
     if path.suffix.lower() == ".c3d":
         return read_c3d(path)
     return read_table(path)
@@ -357,8 +392,13 @@ def _normal_force(plate: Plate, rate_hz: float, cutoff_hz: float) -> np.ndarray:
 
 
 def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
-                 force_cutoff_hz: float = FORCE_CUTOFF_HZ, plate: int | None = None) -> list[Stance]:
-    """Complete loaded intervals of the plates (normal force above ``threshold_N``), in time order."""
+                 force_cutoff_hz: float = FORCE_CUTOFF_HZ, plate: int | None = None,
+                 side: str | None = None) -> list[Stance]:
+    """Complete loaded intervals of the plates (normal force above ``threshold_N``), in time order.
+
+    With ``side`` ("r" or "l"; for recordings that say which plate or force set is which
+    foot, :attr:`GaitTrial.plate_sides`) only that foot's stances, numbered 1.. among them.
+    """
     if not trial.plates:
         raise GaitDataError(f"{trial.source}: no force plate in the recording")
     numbers = range(1, len(trial.plates) + 1) if plate is None else [_check_plate(trial, plate)]
@@ -374,6 +414,8 @@ def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
             if t[e] - t[s] >= MIN_STANCE_S:
                 found.append((t[s], t[e], float(fn[s:e + 1].max()), k))
     found.sort()
+    if side is not None:
+        found = [f for f in found if trial.plate_sides[f[3] - 1] == side]
     return [Stance(i + 1, k, float(a), float(b), peak) for i, (a, b, peak, k) in enumerate(found)]
 
 
@@ -383,8 +425,12 @@ def _check_plate(trial: GaitTrial, plate: int) -> int:
     return int(plate)
 
 
-def parse_markers(text: str | None) -> dict | None:
-    """``knee=RKNE,ankle=RANK,heel=RHEE,toe=RTOE`` -> {role: label}; all four roles required."""
+def parse_markers(text: str | None, roles=ROLES) -> dict | None:
+    """``knee=RKNE,ankle=RANK,heel=RHEE,toe=RTOE`` -> {role: label}; every role of ``roles`` required.
+
+    With the shank angle from inverse kinematics only ``heel`` and ``toe`` are needed
+    (knee and ankle, if given, are ignored).
+    """
     if text is None:
         return None
     out = {}
@@ -392,22 +438,57 @@ def parse_markers(text: str | None) -> dict | None:
         role, sep, label = item.partition("=")
         role, label = role.strip().lower(), label.strip()
         if not sep or not label or role not in ROLES:
-            raise GaitDataError(f"--markers {text!r}: expected {','.join(r + '=LABEL' for r in ROLES)}")
+            raise GaitDataError(f"--markers {text!r}: expected {','.join(r + '=LABEL' for r in roles)}")
         out[role] = label
-    missing = [r for r in ROLES if r not in out]
+    missing = [r for r in roles if r not in out]
     if missing:
-        raise GaitDataError(f"--markers {text!r}: missing {', '.join(missing)}; give all of {', '.join(ROLES)}")
-    return out
+        raise GaitDataError(f"--markers {text!r}: missing {', '.join(missing)}; give all of {', '.join(roles)}")
+    return {r: out[r] for r in roles}
 
 
-def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, window) -> dict:
+def fill_gaps(series: np.ndarray, max_gap_frames: int = MAX_GAP_FRAMES) -> tuple[np.ndarray, int]:
+    """Interior marker gaps of up to ``max_gap_frames`` frames filled by a cubic spline.
+
+    ``series`` is (n, 3) with NaN rows where the marker was not seen. The spline
+    (``scipy.interpolate.CubicSpline``, not-a-knot) runs through every seen frame, so
+    a filled gap follows the marker's path on both sides, as gait tools fill short
+    gaps. Gaps at the start or end of the recording and longer gaps stay NaN (no
+    extrapolation, no long guesses). Returns the filled series and the number of
+    frames filled.
+    """
+    from scipy.interpolate import CubicSpline
+
+    seen = np.all(np.isfinite(series), axis=1)
+    if seen.all() or seen.sum() < 4 or max_gap_frames <= 0:
+        return series, 0
+    fill = np.zeros_like(seen)
+    for start, length in _runs(~seen):
+        if start > 0 and start + length < len(seen) and length <= max_gap_frames:
+            fill[start:start + length] = True
+    if not fill.any():
+        return series, 0
+    frames = np.arange(len(seen))
+    out = series.copy()
+    out[fill] = CubicSpline(frames[seen], series[seen], axis=0)(frames[fill])
+    return out, int(fill.sum())
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, length) of each run of True in a boolean array."""
+    edges = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return [(int(a), int(b - a)) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1))]
+
+
+def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, window,
+                    roles=ROLES) -> dict:
     if markers is not None:
         missing = [f"{role}={label}" for role, label in markers.items() if label not in trial.markers]
         if missing:
             raise GaitDataError(f"{trial.source}: no marker(s) {', '.join(missing)}; the file has "
                                 f"{sorted(trial.markers)}")
         return markers
-    complete = [m for m in MARKER_SETS if all(label in trial.markers for label in m.values())]
+    complete = [{r: m[r] for r in roles} for m in MARKER_SETS
+                if all(m[r] in trial.markers for r in roles)]
     if not complete:
         raise GaitDataError(f"{trial.source}: none of the default marker sets "
                             f"({'; '.join(','.join(m.values()) for m in MARKER_SETS)}) is complete; the file "
@@ -425,23 +506,112 @@ def _choose_markers(trial: GaitTrial, markers: dict | None, cop_m: np.ndarray, w
     return min(complete, key=distance)
 
 
+def _with_sides(trial: GaitTrial, markers, side) -> GaitTrial:
+    """OpenSim force sets whose foot the file does not name get it from the data (the chosen markers)."""
+    if not trial.plate_names or all(trial.plate_sides) or not markers or not {"heel", "toe"} <= set(markers):
+        return trial
+    if any(label not in trial.markers for label in (markers["heel"], markers["toe"])):
+        return trial            # _choose_markers names the missing marker
+    from dataclasses import replace
+    from .opensim import sides_from_markers
+    sides, how = sides_from_markers(trial, markers["heel"], markers["toe"], side or "r")
+    return replace(trial, plate_sides=sides, plate_side_sources=how)
+
+
+def _check_side(trial: GaitTrial, side):
+    """The foot to import: None keeps every plate (C3D and tables); OpenSim force sets default to r."""
+    known = [x for x in trial.plate_sides if x is not None]
+    if side is None:
+        return "r" if known else None
+    if side not in ("r", "l"):
+        raise GaitDataError(f"--side {side!r}: allowed r, l")
+    if not known:
+        raise GaitDataError(f"{trial.source}: the recording does not say which plate is which foot; "
+                            "choose the plate with --plate (and that foot's markers with --markers)")
+    return side
+
+
+def _gap_free_window(trial: GaitTrial, chosen: Stance, series: dict, roles: dict, max_gap_frames: int):
+    """The frames within the padding around the stance where every marker is seen (after filling).
+
+    A gap left within the stance itself is refused, naming the marker, its time and length.
+    """
+    t = trial.marker_time_s
+    padded = (t >= chosen.start_s - FILTER_PADDING_S) & (t <= chosen.end_s + FILTER_PADDING_S)
+    seen = np.ones(len(t), dtype=bool)
+    for role, values in series.items():
+        ok = np.all(np.isfinite(values), axis=1)
+        for start, length in _runs(~ok & padded):
+            if t[start] <= chosen.end_s and t[start + length - 1] >= chosen.start_s:
+                raise GaitDataError(
+                    f"{trial.source}: marker {roles[role]} ({role}) is missing for {length} frame(s) "
+                    f"({length / trial.marker_rate_hz:.3f} s) from t = {t[start]:.3f} s, within stance "
+                    f"{chosen.index}; gaps of up to {max_gap_frames} frames are filled "
+                    "(--max-gap-frames): fill it in the lab's software or choose another stance")
+        seen &= ok
+    inside = np.flatnonzero(padded & (t >= chosen.start_s) & (t <= chosen.end_s))
+    lo, hi = inside[0], inside[-1]
+    while lo > 0 and padded[lo - 1] and seen[lo - 1]:
+        lo -= 1
+    while hi + 1 < len(t) and padded[hi + 1] and seen[hi + 1]:
+        hi += 1
+    window = np.zeros(len(t), dtype=bool)
+    window[lo:hi + 1] = True
+    return window
+
+
+def _ik_shank_angle(ik, side: str, times: np.ndarray, rate_hz: float, cutoff_hz: float, chosen: Stance):
+    """The shank angle of an IK result at the output times, low-passed like the markers."""
+    if isinstance(ik, (str, Path)):
+        from .opensim import shank_angle_from_ik
+        t_ik, angle, how = shank_angle_from_ik(ik, side)
+    else:
+        t_ik, angle, how = ik
+    t_ik, angle = np.asarray(t_ik, dtype=float), np.asarray(angle, dtype=float)
+    if t_ik[0] > times[0] + 1e-9 or t_ik[-1] < times[-1] - 1e-9:
+        raise GaitDataError(f"the inverse kinematics ({how}) cover t = {t_ik[0]:.3f}..{t_ik[-1]:.3f} s; "
+                            f"stance {chosen.index} is {chosen.start_s:.3f}..{chosen.end_s:.3f} s")
+    if not np.all(np.isfinite(angle)):
+        raise GaitDataError(f"the inverse kinematics ({how}) hold values that are not numbers")
+    ik_rate = (len(t_ik) - 1) / (t_ik[-1] - t_ik[0])
+    if len(t_ik) > 2 * MIN_SAMPLES and cutoff_hz < 0.5 * ik_rate:
+        angle = lowpass(angle, ik_rate, cutoff_hz)
+    return np.interp(times, t_ik, angle), f"inverse kinematics: {how}"
+
+
 def import_stance(source, stance: int = 1, markers: dict | str | None = None, plate: int | None = None,
                   body_weight_N: float | None = None, threshold_N: float = LOAD_THRESHOLD_N,
                   marker_cutoff_hz: float = MARKER_CUTOFF_HZ,
-                  force_cutoff_hz: float = FORCE_CUTOFF_HZ) -> ImportedStance:
+                  force_cutoff_hz: float = FORCE_CUTOFF_HZ, *, side: str | None = None, ik=None,
+                  max_gap_frames: int = MAX_GAP_FRAMES, foot_length_m: float | None = None) -> ImportedStance:
     """One stance of a recording (a path or a :class:`GaitTrial`) as footenv stance data.
 
     ``stance`` is 1-based over the stances :func:`find_stances` lists (of ``plate``
-    only when given). ``markers`` maps the roles knee, ankle, heel and toe to marker
-    labels (default: the first complete set of :data:`MARKER_SETS`; with both feet,
-    the foot on the plate). ``body_weight_N`` defaults to the body mass in the file.
-    Raises :class:`GaitDataError` naming what is missing or wrong.
+    only when given; of the ``side`` when the recording says which foot each force
+    set belongs to, as OpenSim files do). ``markers`` maps the roles knee, ankle, heel
+    and toe to marker labels (default: the first complete set of :data:`MARKER_SETS`;
+    with both feet, the foot on the plate). ``ik`` (an OpenSim IK ``.mot`` path, or
+    ``(time_s, angle_rad, description)``) gives the shank angle instead of the knee and
+    ankle markers, so that only heel and toe are needed. Marker gaps of up to
+    ``max_gap_frames`` are filled (:func:`fill_gaps`) before filtering; a longer gap
+    within the stance is refused. ``foot_length_m`` is the sole's length from the heel
+    marker, the 100 % of the COP (default: the heel-toe marker distance; give it when the
+    toe marker is not at the toe tip, e.g. on the 5th metatarsal head). ``body_weight_N``
+    defaults to the body mass in the file. Raises :class:`GaitDataError` naming what is missing or wrong.
     """
     trial = source if isinstance(source, GaitTrial) else read_trial(source)
+    roles_needed = FOOT_ROLES if ik is not None else ROLES
     if isinstance(markers, str):
-        markers = parse_markers(markers)
-    stances = find_stances(trial, threshold_N, force_cutoff_hz, plate)
-    where = f"{trial.source}" + (f", plate {plate}" if plate is not None else "")
+        markers = parse_markers(markers, roles_needed)
+    elif markers is not None and ik is not None:
+        markers = {r: markers[r] for r in FOOT_ROLES if r in markers}
+    if isinstance(max_gap_frames, bool) or not isinstance(max_gap_frames, (int, np.integer)) or max_gap_frames < 0:
+        raise GaitDataError(f"max_gap_frames = {max_gap_frames!r}: expected a whole number of frames >= 0")
+    trial = _with_sides(trial, markers, side)
+    side = _check_side(trial, side)
+    stances = find_stances(trial, threshold_N, force_cutoff_hz, plate, side=side)
+    where = f"{trial.source}" + (f", plate {plate}" if plate is not None else "") + \
+        (f", side {side}" if side is not None else "")
     if not stances:
         raise GaitDataError(f"{where}: no complete stance found (normal force above {threshold_N:g} N for "
                             f"at least {MIN_STANCE_S:g} s, not cut by the start or end of the recording)")
@@ -462,22 +632,23 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
     ta = ta[wa]
     in_stance = (ta >= chosen.start_s) & (ta <= chosen.end_s)
 
-    # Markers: a padded window without gaps, filtered.
-    tm = trial.marker_time_s
-    wm = (tm >= chosen.start_s - FILTER_PADDING_S) & (tm <= chosen.end_s + FILTER_PADDING_S)
-    roles = _choose_markers(trial, markers, cop[in_stance], (tm >= chosen.start_s) & (tm <= chosen.end_s))
+    # Markers: gaps filled, a padded window around the stance without gaps, filtered.
+    tm_all = trial.marker_time_s
+    in_stance_m = (tm_all >= chosen.start_s) & (tm_all <= chosen.end_s)
+    roles = _choose_markers(trial, markers, cop[in_stance], in_stance_m, roles_needed)
+    series_all, filled = {}, {}
+    for role in roles_needed:
+        series_all[role], filled[roles[role]] = fill_gaps(trial.markers[roles[role]], max_gap_frames)
+    window = _gap_free_window(trial, chosen, series_all, roles, max_gap_frames)
     filtered = {}
-    for role in ROLES:
-        series = trial.markers[roles[role]][wm]
-        gap = np.flatnonzero(~np.all(np.isfinite(series), axis=1))
-        if gap.size:
-            raise GaitDataError(f"{trial.source}: marker {roles[role]} ({role}) is missing at "
-                                f"t = {tm[wm][gap[0]]:.3f} s, within {FILTER_PADDING_S:g} s of stance "
-                                f"{chosen.index}; fill the gap or choose another stance")
+    for role in roles_needed:
+        series = series_all[role][window]
         if series.shape[0] < 2 * MIN_SAMPLES:
             raise GaitDataError(f"{trial.source}: too few marker frames around stance {chosen.index}")
         filtered[role] = lowpass(series, trial.marker_rate_hz, marker_cutoff_hz)
-    tm = tm[wm]
+    tm = tm_all[window]
+    filled = {label: int(np.sum(~np.all(np.isfinite(trial.markers[label][window]), axis=1)))
+              for label in filled}
 
     # Output samples: from the first loaded sample at the marker rate.
     times = np.arange(chosen.start_s, chosen.end_s + 1e-9, 1.0 / trial.marker_rate_hz)
@@ -488,11 +659,14 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
     def at(t_src, values):
         return np.column_stack([np.interp(times, t_src, values[:, j]) for j in range(values.shape[1])])
 
-    mk = {role: at(tm, filtered[role]) for role in ROLES}
+    mk = {role: at(tm, filtered[role]) for role in roles_needed}
     grf_lab = at(ta, force)
     cop_lab = at(ta[in_stance], cop[in_stance])
 
-    up = p.normal if np.mean((mk["knee"] - mk["ankle"]) @ p.normal) > 0 else -p.normal
+    if ik is None:
+        up = p.normal if np.mean((mk["knee"] - mk["ankle"]) @ p.normal) > 0 else -p.normal
+    else:       # no shank markers: up is the side of the plate the force pushes the foot to
+        up = p.normal if np.mean(force[in_stance] @ p.normal) > 0 else -p.normal
     foot = mk["toe"] - mk["heel"]
     horizontal = np.mean(foot - np.outer(foot @ up, up), axis=0)
     if np.linalg.norm(horizontal) < 1e-6:
@@ -502,14 +676,21 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
     def sagittal(v):
         return np.column_stack([v @ forward, v @ up])
 
-    knee, ankle, heel, toe = (sagittal(mk[r]) for r in ROLES)
-    shank = np.linalg.norm(knee - ankle, axis=1)
+    heel, toe = sagittal(mk["heel"]), sagittal(mk["toe"])
     foot_length = np.linalg.norm(toe - heel, axis=1)
-    _check_range(trial.source, "knee-ankle distance", float(np.median(shank)), SHANK_LENGTH_RANGE_M,
-                 "are the marker units right, and the knee and ankle markers the right ones?")
+    if ik is None:
+        knee, ankle = sagittal(mk["knee"]), sagittal(mk["ankle"])
+        shank = np.linalg.norm(knee - ankle, axis=1)
+        _check_range(trial.source, "knee-ankle distance", float(np.median(shank)), SHANK_LENGTH_RANGE_M,
+                     "are the marker units right, and the knee and ankle markers the right ones?")
     _check_range(trial.source, "heel-toe distance", float(np.median(foot_length)), FOOT_LENGTH_RANGE_M,
                  "are the marker units right, and the heel and toe markers the right ones?")
-    pylon_angle = np.arctan2(ankle[:, 0] - knee[:, 0], knee[:, 1] - ankle[:, 1])
+    if ik is None:
+        pylon_angle = np.arctan2(ankle[:, 0] - knee[:, 0], knee[:, 1] - ankle[:, 1])
+        angle_source = f"knee and ankle markers ({roles['knee']}, {roles['ankle']})"
+    else:
+        pylon_angle, angle_source = _ik_shank_angle(ik, side or "r", times, trial.marker_rate_hz,
+                                                    marker_cutoff_hz, chosen)
 
     sign = 1.0 if np.mean(grf_lab @ up) > 0 else -1.0       # the plate may report action or reaction
     grf = sign * sagittal(grf_lab)
@@ -521,20 +702,37 @@ def import_stance(source, stance: int = 1, markers: dict | str | None = None, pl
                             "force units")
     cop2 = sagittal(cop_lab)
     axis = (toe - heel) / foot_length[:, None]
-    cop_fraction = np.einsum("ij,ij->i", cop2 - heel, axis) / foot_length
+    if foot_length_m is None:
+        sole_length, sole_source = foot_length, "the heel-toe marker distance"
+    else:
+        sole_length = v_foot_length(foot_length_m)
+        sole_source = f"given: {sole_length * 1e3:.1f} mm from the heel marker"
+    cop_fraction = np.einsum("ij,ij->i", cop2 - heel, axis) / sole_length
     clamped = int(np.sum((cop_fraction < 0) | (cop_fraction > 1)))
+    if clamped > CLAMPED_WARN_SHARE * cop_fraction.size:
+        past_toe = int(np.sum(cop_fraction > 1))
+        cause = (f"{past_toe} pass the toe end: the toe marker ({roles['toe']}) is not at the toe tip; give "
+                 "the sole's length from the heel marker (--foot-length MM, foot_length_m=)" if past_toe
+                 else "they lie behind the heel marker: is it at the heel end of the sole?")
+        import warnings
+        warnings.warn(f"{trial.source}: stance {chosen.index}: {clamped} of {cop_fraction.size} COP samples "
+                      f"lie outside the foot and are clamped to 0..100 %; {cause}", GaitDataWarning, stacklevel=2)
     cop_fraction = np.clip(cop_fraction, 0.0, 1.0)
     grf_vertical = np.maximum(grf_bw[:, 1], 0.0)
 
     data = StanceData(time_s=times - times[0], pylon_angle_rad=pylon_angle, grf_vertical_bw=grf_vertical,
                       grf_ap_bw=grf_bw[:, 0], cop_fraction=cop_fraction, synthetic=False,
-                      source=f"{trial.source} stance {chosen.index}")
+                      source=f"{trial.source} stance {chosen.index}", body_weight_N=bw,
+                      body_weight_source=bw_source)
     info = dict(source=trial.source, file_format=trial.file_format, stance=chosen.index,
                 stances=len(stances), plate=chosen.plate, start_s=chosen.start_s, end_s=chosen.end_s,
                 markers=roles, body_weight_N=bw, body_weight_source=bw_source,
                 threshold_N=threshold_N, marker_cutoff_hz=marker_cutoff_hz, force_cutoff_hz=force_cutoff_hz,
                 marker_rate_hz=trial.marker_rate_hz, analog_rate_hz=trial.analog_rate_hz,
-                foot_length_m=float(np.median(foot_length)), shank_length_m=float(np.median(shank)),
+                foot_length_m=float(np.median(foot_length)),
+                sole_length_m=float(np.median(sole_length)), sole_length_source=sole_source,
+                shank_length_m=float(np.median(shank)) if ik is None else None,
+                side=side, angle_source=angle_source, filled_frames=filled, max_gap_frames=max_gap_frames,
                 cop_samples_clamped=clamped, forward_axis=forward.tolist(), up_axis=up.tolist(),
                 foot_speed_m_per_s=float(np.mean(np.gradient(0.5 * (heel[:, 0] + toe[:, 0]), times))))
     return ImportedStance(data, _provenance(info), info)
@@ -545,14 +743,52 @@ def _check_range(source, what, value, bounds, hint):
         raise GaitDataError(f"{source}: {what} is {value:.4g} m; expected {bounds[0]:g}..{bounds[1]:g} m: {hint}")
 
 
+def stride_body_weight(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
+                       force_cutoff_hz: float = FORCE_CUTOFF_HZ) -> tuple[float, str]:
+    """Body weight [N] as the mean vertical force of both feet over the trial's whole strides.
+
+    Over a stride (one load onset of a foot to its next) of steady gait the body's
+    vertical momentum comes back to its value, so the mean of the summed plate forces
+    is the weight. Needs a recording that says which plate or force set is which foot
+    (:attr:`GaitTrial.plate_sides`) and holds both feet over at least one whole stride;
+    else :class:`GaitDataError` says why. Returns the weight and its basis, for the header.
+    """
+    sides = trial.plate_sides
+    if not ("r" in sides and "l" in sides):
+        raise GaitDataError("the recording does not say which plate is which foot, so no stride of both "
+                            "feet can be told")
+    t = trial.analog_time_s
+    normal = {k: np.abs(lowpass(p.force_N, trial.analog_rate_hz, force_cutoff_hz) @ p.normal)
+              for k, p in enumerate(trial.plates)}
+    total = sum(normal.values())
+    means, spans = [], []
+    for side in ("r", "l"):
+        foot = sum(normal[k] for k, s in enumerate(sides) if s == side)
+        onsets = [a for a, _ in _runs(foot > threshold_N) if a > 0]
+        for a, b in zip(onsets, onsets[1:]):
+            means.append(float(np.mean(total[a:b])))
+            spans.append((float(t[a]), float(t[b])))
+    if not means:
+        raise GaitDataError("the recording holds no whole stride (two load onsets of the same foot) of both "
+                            "feet")
+    weight = float(np.mean(means))
+    strides = "; ".join(f"{a:.3f}..{b:.3f} s" for a, b in spans)
+    return weight, (f"estimated: mean vertical force of both feet over {len(means)} whole stride(s) "
+                    f"({strides}): {weight:.1f} N = {weight / GRAVITY_M_S2:.1f} kg, stride means "
+                    f"{min(means):.1f}..{max(means):.1f} N")
+
+
 def _body_weight(trial: GaitTrial, body_weight_N) -> tuple[float, str]:
     if body_weight_N is not None:
         bw, source = float(body_weight_N), "given"
     elif trial.body_weight_N is not None:
         bw, source = trial.body_weight_N, trial.body_weight_source
     else:
-        raise GaitDataError(f"{trial.source}: no body mass in the file; give the body weight "
-                            "(--body-weight N, or body_weight_N=)")
+        try:
+            bw, source = stride_body_weight(trial)
+        except GaitDataError as exc:
+            raise GaitDataError(f"{trial.source}: no body mass in the file, and it cannot be estimated "
+                                f"({exc}); give the body weight (--body-weight N, or body_weight_N=)") from None
     if not (math.isfinite(bw) and BODY_WEIGHT_RANGE_N[0] <= bw <= BODY_WEIGHT_RANGE_N[1]):
         raise GaitDataError(f"body weight {bw!r} N ({source}) is outside {BODY_WEIGHT_RANGE_N[0]:g}.."
                             f"{BODY_WEIGHT_RANGE_N[1]:g} N (newtons, not kilograms)")
@@ -560,19 +796,23 @@ def _body_weight(trial: GaitTrial, body_weight_N) -> tuple[float, str]:
 
 
 def _provenance(info: dict) -> list[str]:
-    roles = ", ".join(f"{r}={info['markers'][r]}" for r in ROLES)
+    roles = ", ".join(f"{r}={label}" for r, label in info["markers"].items())
+    filled = info.get("filled_frames") or {}
+    gaps = (", ".join(f"{label} {n}" for label, n in filled.items()) if any(filled.values()) else "none")
     return [
         f"Imported from {info['source']} ({info['file_format']}) by footenv.stance.gait.import_stance.",
         f"Stance {info['stance']} of {info['stances']}: plate {info['plate']}, t = {info['start_s']:.4f}"
         f"..{info['end_s']:.4f} s in the recording (normal force above {info['threshold_N']:g} N).",
         f"Markers: {roles}; marker rate {info['marker_rate_hz']:g} Hz, force rate {info['analog_rate_hz']:g} Hz.",
+        f"Marker frames filled (cubic spline over gaps of up to {info['max_gap_frames']} frames): {gaps}.",
         f"Filters: zero-lag Butterworth (2nd order, forward and backward): markers {info['marker_cutoff_hz']:g} Hz, "
         f"forces and moments {info['force_cutoff_hz']:g} Hz.",
         f"Body weight {info['body_weight_N']:.2f} N ({info['body_weight_source']}).",
-        f"Foot frame: heel marker to toe marker, length {info['foot_length_m'] * 1e3:.1f} mm; "
+        f"Foot frame: heel marker to toe marker, length {info['foot_length_m'] * 1e3:.1f} mm; COP 100 % at "
+        f"{info['sole_length_m'] * 1e3:.1f} mm from the heel marker ({info['sole_length_source']}); "
         f"COP samples clamped to 0..100 %: {info['cop_samples_clamped']}; mean foot marker velocity "
         f"{info['foot_speed_m_per_s']:+.3f} m/s forward (about -belt speed on a treadmill).",
-        "pylon_angle_rad: shank tilt from vertical from the knee and ankle markers, positive = foot ahead;",
+        f"pylon_angle_rad: shank tilt from vertical from the {info['angle_source']}, positive = foot ahead;",
         "GRF on the foot in body weights (AP positive forward); COP in % of heel-toe length, 0 = heel.",
     ]
 
@@ -580,3 +820,48 @@ def _provenance(info: dict) -> list[str]:
 def write_imported(imported: ImportedStance, path) -> Path:
     """Write an imported stance as a stance CSV with its provenance header."""
     return save_stance(imported.stance, path, imported.comments)
+
+
+def import_all(source, out_dir, *, stem: str | None = None, **options) -> list[tuple[Path, ImportedStance]]:
+    """Every complete stance of the chosen side (or of every plate) written as ``STEM_sK.csv`` in ``out_dir``.
+
+    ``options`` are those of :func:`import_stance` except ``stance``. A stance that
+    cannot be imported (a long marker gap, say) is skipped with its reason in the
+    returned list's place: the list holds ``(path, imported)`` for the written ones;
+    the refusals are raised together if none could be written. Returns the written.
+    """
+    if "stance" in options:
+        raise TypeError("import_all imports every stance; 'stance' is not an option")
+    trial = source if isinstance(source, GaitTrial) else read_trial(
+        source, options.pop("grf", None), options.pop("external_loads", None))
+    markers = options.get("markers")
+    if isinstance(markers, str):
+        markers = options["markers"] = parse_markers(markers, FOOT_ROLES if options.get("ik") is not None
+                                                     else ROLES)
+    trial = _with_sides(trial, markers, options.get("side"))
+    side = _check_side(trial, options.get("side"))
+    stances = find_stances(trial, options.get("threshold_N", LOAD_THRESHOLD_N),
+                           options.get("force_cutoff_hz", FORCE_CUTOFF_HZ), options.get("plate"), side=side)
+    if not stances:
+        raise GaitDataError(f"{trial.source}: no complete stance found")
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise GaitDataError(f"--out {out_dir}: not a folder")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stem = stem or Path(trial.source.split(" + ")[0]).stem
+    written, refused = [], []
+    for st in stances:
+        try:
+            imported = import_stance(trial, stance=st.index, **options)
+        except GaitDataError as exc:
+            refused.append(f"stance {st.index}: {exc}")
+            continue
+        path = out_dir / f"{stem}{'_' + side if side else ''}_s{st.index}.csv"
+        write_imported(imported, path)
+        written.append((path, imported))
+    if not written:
+        raise GaitDataError("no stance could be imported: " + "; ".join(refused))
+    for line in refused:
+        import warnings
+        warnings.warn(f"{trial.source}: {line}", stacklevel=2)
+    return written
