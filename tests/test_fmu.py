@@ -6,10 +6,14 @@ tests are in test_fmu_native.py. Every simulation here is a fraction of a second
 import argparse
 import json
 import math
+import os
+import re
 import shutil
+import signal
 import subprocess
 import sys
 import textwrap
+import time
 from pathlib import Path
 
 import numpy as np
@@ -28,6 +32,8 @@ from fmpy.validation import validate_fmu  # noqa: E402
 import footenv  # noqa: E402
 from footenv.commands import fmu as fmu_command  # noqa: E402
 from footenv.design import load_design  # noqa: E402
+from footenv.fmu.interface import (SHIPPED_FOOT_BODIES, WORKER_TIMEOUT_DEFAULT_S,  # noqa: E402
+                                   longest_honest_step_s)
 from footenv.model import FootModel  # noqa: E402
 from footenv.protocols.replay import DEFAULT_BODY_WEIGHT_N, pylon_load_N  # noqa: E402
 from footenv.stance import load_stance  # noqa: E402
@@ -189,6 +195,8 @@ def test_model_description_declares_the_interface(unpacked):
     assert variables["fidelity"].start == "standard"
     expected["sole_layer"] = ("parameter", "fixed", None)
     assert variables["sole_layer"].type == "String" and variables["sole_layer"].start == "none"
+    expected["worker_timeout"] = ("parameter", "fixed", "s")
+    assert float(variables["worker_timeout"].start) == WORKER_TIMEOUT_DEFAULT_S
     assert set(variables) == set(expected)
     for name, (causality, variability, unit) in expected.items():
         var = variables[name]
@@ -429,8 +437,8 @@ def test_state_restored_in_the_same_and_in_a_fresh_instance_repeats_the_run_bit_
 
 def test_missing_dependency_names_the_pip_command(fmu_file, tmp_path):
     """A Python without numpy, scipy and pymunk (a bare venv) as the worker's interpreter:
-    instantiation fails with one message, through the FMI logger and on stderr, naming
-    the interpreter and the exact pip command."""
+    instantiation fails with one message, through the FMI logger (once: not also on stderr),
+    naming the interpreter and the exact pip command."""
     import venv
     bare = tmp_path / "bare venv"
     venv.EnvBuilder(with_pip=False, symlinks=True).create(bare)
@@ -454,8 +462,8 @@ def test_missing_dependency_names_the_pip_command(fmu_file, tmp_path):
     assert "instantiate failed" in run.stdout, run.stdout + run.stderr
     logged = run.stdout.split("logged:", 1)[1]
     command = f'"{bare / "bin" / "python"}" -m pip install "numpy>=1.24" "scipy>=1.10" "pymunk>=7"'
-    for text in (logged, run.stderr):
-        assert "numpy, scipy, pymunk not found" in text and command in text, text
+    assert "numpy, scipy, pymunk not found" in logged and command in logged, logged
+    assert "numpy, scipy, pymunk not found" not in run.stderr, run.stderr
 
 
 # ---------------------------------------------------------- lifecycle
@@ -812,3 +820,224 @@ def test_build_refuses_a_wire_header_that_drifted(tmp_path):
     with pytest.raises(RuntimeError, match="python -m footenv.fmu.wire"):
         wire.check_header(drifted)
     wire.check_header()
+
+
+# ------------------------------------------------------- no hangs, no wrong times
+FMI3_LIBRARY = Path(footenv.__file__).resolve().parent / "fmu" / "native" / "footprosthesis3.c"
+
+
+def test_default_worker_timeout_exceeds_the_longest_step_the_budget_allows():
+    """No honest call reaches the default: a communication step at the work budget's cap takes
+    about MAX_SUBSTEPS · SUBSTEP_COST_PER_BODY · bodies = 132 s for the shipped foot; the default
+    is at least 4 times that."""
+    assert SHIPPED_FOOT_BODIES == len(FootModel("variflex", pylon="servo").assembly.bodies) + \
+        len(FootModel("variflex", pylon="servo").assembly.pad_bodies)
+    assert WORKER_TIMEOUT_DEFAULT_S >= 4 * longest_honest_step_s()
+
+
+class _Fmu3:
+    """An FMPy FMU3Slave of the FMI 3.0 FMU with its log messages collected as (status, text)."""
+
+    def __init__(self, fmu3_file):
+        from fmpy.fmi3 import FMU3Slave
+        self.md = read_model_description(str(fmu3_file))
+        self.folder = extract(str(fmu3_file))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.messages = []
+        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.folder, modelIdentifier="FootProsthesis",
+                             instanceName="foot3")
+        self.fmu.instantiate(logMessage=lambda env, status, category, message: self.messages.append(
+            (status, message.decode())))
+
+    def raw_do_step(self, t, h):
+        """fmi3DoStep called directly (FMPy raises on an error and drops the out arguments):
+        (status, terminateSimulation, lastSuccessfulTime)."""
+        from ctypes import byref, c_bool, c_double
+        event, terminate, early, last = c_bool(), c_bool(), c_bool(), c_double(math.nan)
+        status = self.fmu.dll.fmi3DoStep(self.fmu.component, t, h, False, byref(event), byref(terminate),
+                                         byref(early), byref(last))
+        return status, terminate.value, last.value
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+# short, but long enough for exitInitializationMode (the model's build) on a loaded machine
+STOPPED_TIMEOUT_S = 5.0
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_stopped_worker_makes_do_step_fatal_within_worker_timeout(version, unpacked, fmu3_file):
+    """SIGSTOP the worker: doStep returns Fatal after worker_timeout (5 s here), not never; the
+    message names the timeout and how to raise it; the worker is killed and reaped."""
+    before = _children()
+    if version == 2:
+        foot = Instance(unpacked, worker_timeout=STOPPED_TIMEOUT_S)
+        foot.initialise()
+        fmu, messages = foot.fmu, foot.messages
+    else:
+        foot = _Fmu3(fmu3_file)
+        fmu, messages = foot.fmu, foot.messages
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.setFloat64([foot.vr["worker_timeout"]], [STOPPED_TIMEOUT_S])
+        fmu.exitInitializationMode()
+    try:
+        (worker,) = set(_children()) - set(before)
+        os.kill(worker, signal.SIGSTOP)
+        started = time.monotonic()
+        with pytest.raises(FMICallException) as failure:
+            fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.01)
+        waited = time.monotonic() - started
+        assert failure.value.status == 4        # fmi2Fatal / fmi3Fatal
+        assert STOPPED_TIMEOUT_S <= waited < STOPPED_TIMEOUT_S + 2.0, waited
+        fatal = [text for status, text in messages if status == 4][0]
+        assert f"no reply to fmi{version}DoStep within worker_timeout = {STOPPED_TIMEOUT_S:g} s" in fatal
+        assert "FOOTENV_FMU_TIMEOUT_S" in fatal
+        assert worker not in _children()        # killed and reaped
+    finally:
+        fmu.freeInstance()           # all a Fatal instance allows
+        if version == 3:
+            shutil.rmtree(foot.folder, ignore_errors=True)
+
+
+def test_worker_timeout_must_be_positive(unpacked):
+    foot = Instance(unpacked)
+    try:
+        foot.fmu.setupExperiment(startTime=0.0)
+        foot.fmu.enterInitializationMode()
+        for bad, words in ((0.0, "> 0"), (-1.0, "> 0"), (math.inf, "finite number")):
+            with pytest.raises(FMICallException) as failure:
+                foot.set_parameters(worker_timeout=bad)
+            assert failure.value.status == fmi2Error
+            assert f"worker_timeout = {bad!r}" in foot.errors()[-1] and words in foot.errors()[-1]
+        assert foot.fmu.getReal([foot.vr["worker_timeout"]]) == [WORKER_TIMEOUT_DEFAULT_S]
+    finally:
+        foot.close()
+
+
+# physics_step 3e-4 s is ~20 times the stability limit: two steps of 10 µs (one substep each, below
+# the limit) succeed, the third, of 10 ms in 34 substeps, diverges
+DIVERGING_STEPS_S = (1e-5, 1e-5, 0.01)
+
+
+def test_last_successful_time_after_a_diverged_step_is_the_previous_steps_end(unpacked, fmu3_file):
+    """A step that diverges does not reach its end: fmi2GetRealStatus(fmi2LastSuccessfulTime)
+    and fmi3DoStep's lastSuccessfulTime give the end of the last step that succeeded (20 µs),
+    the time the outputs hold, not the failed step's end (10.02 ms)."""
+    good_end = DIVERGING_STEPS_S[0] + DIVERGING_STEPS_S[1]
+    foot = Instance(unpacked, physics_step=3e-4)
+    try:
+        foot.initialise()
+        foot.set(vertical_load=800.0)
+        foot.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=DIVERGING_STEPS_S[0])
+        foot.fmu.doStep(currentCommunicationPoint=DIVERGING_STEPS_S[0], communicationStepSize=DIVERGING_STEPS_S[1])
+        held = foot.outputs()
+        with pytest.raises(FMICallException) as failure:
+            foot.fmu.doStep(currentCommunicationPoint=good_end, communicationStepSize=DIVERGING_STEPS_S[2])
+        assert failure.value.status == fmi2Error and "diverged" in foot.errors()[-1]
+        assert foot.fmu.getRealStatus(fmpy.fmi2.fmi2LastSuccessfulTime) == good_end
+        assert foot.outputs() == held and f"outputs keep the values of t = {good_end!r} s" in foot.errors()[-1]
+    finally:
+        foot.close()
+
+    foot = _Fmu3(fmu3_file)
+    try:
+        foot.fmu.enterInitializationMode(startTime=0.0)
+        foot.fmu.setFloat64([foot.vr["physics_step"]], [3e-4])
+        foot.fmu.exitInitializationMode()
+        foot.fmu.setFloat64([foot.vr["vertical_load"]], [800.0])
+        t, results = 0.0, []
+        for h in DIVERGING_STEPS_S:
+            results.append(foot.raw_do_step(t, h))
+            t = results[-1][2]
+        assert [status for status, _, _ in results] == [0, 0, 3]
+        assert results[1][2] == good_end and results[2][1]          # terminateSimulation
+        assert results[2][2] == good_end                             # lastSuccessfulTime
+        assert foot.fmu.getFloat64([0]) == [good_end]                # time, as the outputs
+    finally:
+        foot.close()
+
+
+def _fmi3_functions() -> set:
+    """The FMI 3.0 functions: those the FMI 3.0 library exports (it implements the whole API)."""
+    text = FMI3_LIBRARY.read_text()
+    names = set(re.findall(r"FMI3_EXPORT[^(;]*?\b(fmi3\w+)\s*\(", text))
+    for kind in re.findall(r"^NO_VARIABLES\((\w+),", text, flags=re.M):
+        names |= {f"fmi3Get{kind}", f"fmi3Set{kind}"}
+    return names
+
+
+def _fmi3_faults(vr):
+    """FMI 3.0 calls that fail, as (call on the FMPy slave, FMI function the message must name)."""
+    nan, t = math.nan, vr["time"]
+    return [
+        (lambda f: f.setFloat64([vr["vertical_load"]], [nan]), "fmi3SetFloat64"),
+        (lambda f: f.setFloat64([t], [1.0]), "fmi3SetFloat64"),
+        (lambda f: f.getFloat64([999]), "fmi3GetFloat64"),
+        (lambda f: f.setFloat64([vr["young_modulus"]], [1e9]), "fmi3SetFloat64"),
+        (lambda f: f.setBoolean([vr["in_contact"]], [True]), "fmi3SetBoolean"),
+        (lambda f: f.doStep(currentCommunicationPoint=0.5, communicationStepSize=0.01), "fmi3DoStep"),
+        (lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=-0.01), "fmi3DoStep"),
+        (lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e300), "fmi3DoStep"),
+        (lambda f: f.exitInitializationMode(), "fmi3ExitInitializationMode"),
+        (lambda f: f.setFMUState(f.deserializeFMUState(b"FOOTFMU4" + b"\0" * 8)), "fmi3SetFMUState"),
+        (lambda f: f.setInt32([1], [1]), "fmi3SetInt32"),
+    ]
+
+
+def test_fmi3_messages_name_fmi3_functions(fmu3_file):
+    """Each failing FMI 3.0 call's message starts with the function called, every function a
+    message names is one fmi3.h declares, and none is an FMI 2.0 name."""
+    known = _fmi3_functions()
+    assert {"fmi3DoStep", "fmi3SetFloat64", "fmi3SetFMUState", "fmi3SetInt32"} <= known
+    assert not {"fmi3SetReal", "fmi3SetupExperiment", "fmi3SetFMUstate"} & known
+    foot = _Fmu3(fmu3_file)
+    try:
+        foot.fmu.enterInitializationMode(startTime=0.0)
+        foot.fmu.exitInitializationMode()
+        for call, function in _fmi3_faults(foot.vr):
+            foot.messages.clear()
+            with pytest.raises(FMICallException):
+                call(foot.fmu)
+            errors = [text for status, text in foot.messages if status >= 3]
+            assert errors and errors[0].startswith(function + ":"), (function, errors)
+            for text in errors:
+                assert "fmi2" not in text, text
+                assert set(re.findall(r"\bfmi3\w+", text)) <= known, text
+    finally:
+        foot.close()
+
+
+def test_slave_messages_of_fmi3_name_no_fmi2_function():
+    """The same without the library: FootSlave(fmi_version=3) in every phase."""
+    from footenv.fmu.slave import FmiError, FootSlave
+    from footenv.fmu.interface import BY_NAME
+    known = _fmi3_functions()
+    slave = FootSlave(fmi_version=3)
+    messages = []
+    calls = [lambda: slave.do_step(0.0, 0.01), lambda: slave.exit_initialization_mode(),
+             lambda: slave.setup_experiment(False, 0.0, math.nan, False, 0.0),
+             lambda: slave.get("Real", [999]), lambda: slave.set("Real", [BY_NAME["worker_timeout"].vr], [0.0]),
+             lambda: slave.set_state(b"nonsense")]
+    for call in calls:
+        with pytest.raises(FmiError) as failure:
+            call()
+        messages.append(str(failure.value))
+    slave.setup_experiment(False, 0.0, 0.0, False, 0.0)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
+    for call in (lambda: slave.setup_experiment(False, 0.0, 0.0, False, 0.0),
+                 lambda: slave.set("Real", [BY_NAME["damping"].vr], [1.0]),
+                 lambda: slave.do_step(0.0, math.nan)):
+        with pytest.raises(FmiError) as failure:
+            call()
+        messages.append(str(failure.value))
+    slave.terminate()
+    with pytest.raises(FmiError) as failure:
+        slave.set("Real", [BY_NAME["vertical_load"].vr], [1.0])
+    messages.append(str(failure.value))
+    for text in messages:
+        assert "fmi2" not in text and re.findall(r"\bfmi3\w+", text), text
+        assert set(re.findall(r"\bfmi3\w+", text)) <= known, text

@@ -9,6 +9,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -176,7 +177,7 @@ def test_bad_calls_are_errors_with_messages_and_the_instance_goes_on(master, fmu
         assert reply.split()[1] == str(status), (line, reply)
         assert len(logs) == 1 and logs[0].startswith(f"log {status} logStatusError"), (line, logs)
         assert all(word in logs[0] for word in words), (line, logs)
-        assert logs[0].split(" ", 3)[3] in run.stderr     # logging off: also on stderr
+        assert logs[0].split(" ", 3)[3] not in run.stderr     # printed once, by the master's logger
         assert calls[at + 1] == ("step 0", []), (line, calls[at + 1])    # the instance goes on
     assert replies(run.stdout, "getb")[-1] == ["0", "1"]
 
@@ -249,7 +250,7 @@ def test_resource_uri_forms(master, fmu):
 def test_bad_resource_uri_fails_instantiation_with_a_message(master, fmu, location, words):
     run = run_master(master, fmu, f"inst foot {location} 0\n")
     assert run.returncode == 0 and "inst null" in run.stdout
-    assert words in run.stdout and words in run.stderr
+    assert words in run.stdout and words not in run.stderr     # once, through the master's logger
 
 
 def test_a_worker_that_dies_makes_the_instance_fatal_but_not_the_master(master, fmu):
@@ -269,6 +270,52 @@ def test_a_worker_that_dies_makes_the_instance_fatal_but_not_the_master(master, 
     assert "killed by signal 9" in out
 
 
+def test_a_stopped_worker_makes_do_step_fatal_within_worker_timeout(master, fmu):
+    """SIGSTOP the worker of an instance with worker_timeout = 5 s (long enough for the model's
+    build on a loaded machine): fmi2DoStep returns fmi2Fatal after 5 s (within 1 s more), with a message naming the timeout and how to raise it; the
+    instance can be freed and the master exits with 0."""
+    proc = subprocess.Popen(["env", "-i", str(master), str(fmu["library"]), fmu["guid"]], stdin=subprocess.PIPE,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdin.write(f"inst foot {uri(fmu['folder'])} 1\nsetup 0\nenter\nsetr 1 {VR['worker_timeout']} 5\nexit\n")
+    proc.stdin.flush()
+    pid = int(re.search(r"Python worker (\d+) started", proc.stdout.readline()).group(1))
+    assert [proc.stdout.readline().strip() for _ in range(5)] == ["inst ok", "setup 0", "enter 0", "setr 0", "exit 0"]
+    os.kill(pid, signal.SIGSTOP)
+    started = time.monotonic()
+    proc.stdin.write(f"step 0 {STEP_S}\n")
+    proc.stdin.flush()
+    fatal = proc.stdout.readline()
+    assert proc.stdout.readline().strip() == "step 4"
+    waited = time.monotonic() - started
+    out, err = proc.communicate("term\nfree\n", timeout=60)
+    assert proc.returncode == 0 and "term 4" in out, err
+    assert 5.0 <= waited < 6.0, waited
+    assert fatal.startswith("log 4 logStatusFatal") and "no reply to fmi2DoStep within worker_timeout = 5 s" in fatal
+    assert "raise the parameter worker_timeout or its default $FOOTENV_FMU_TIMEOUT_S" in fatal
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)                              # killed and reaped
+
+
+def test_timeout_environment_variable_sets_the_default_and_a_bad_one_is_refused(master, fmu):
+    script = f"inst foot {uri(fmu['folder'])} 0\ngetr 1 {VR['worker_timeout']}\nreset\ngetr 1 {VR['worker_timeout']}\nfree\n"
+    run = run_master(master, fmu, script, env={"FOOTENV_FMU_TIMEOUT_S": "2.5"})
+    assert replies(run.stdout, "getr") == [["0", "2.5"], ["0", "2.5"]], run.stdout + run.stderr
+    for bad in ("0", "-1", "soon"):
+        run = run_master(master, fmu, f"inst foot {uri(fmu['folder'])} 0\n", env={"FOOTENV_FMU_TIMEOUT_S": bad})
+        assert run.returncode == 0 and "inst null" in run.stdout, run.stdout
+        assert f"$FOOTENV_FMU_TIMEOUT_S = '{bad}': expected a finite number of seconds > 0" in run.stdout
+
+
+def test_an_error_with_logging_off_is_printed_once(master, fmu):
+    """Logging off: the error goes to the master's logger, once, and not also to stderr."""
+    script = (f"inst foot {uri(fmu['folder'])} 0\nsetup 0\nenter\nexit\n"
+              f"setr 1 {VR['vertical_load']} nan\nterm\nfree\n")
+    run = run_master(master, fmu, script)
+    assert run.returncode == 0, run.stderr
+    assert (run.stdout + run.stderr).count("vertical_load = nan") == 1, run.stdout + run.stderr
+    assert "log 3 logStatusError fmi2SetReal: input vertical_load = nan" in run.stdout
+
+
 def test_unknown_guid_and_missing_interpreter_fail_with_messages(master, fmu):
     wrong = dict(fmu, guid="{00000000-0000-0000-0000-000000000000}")
     run = run_master(master, wrong, f"inst foot {uri(fmu['folder'])} 0\n")
@@ -276,7 +323,8 @@ def test_unknown_guid_and_missing_interpreter_fail_with_messages(master, fmu):
     run = run_master(master, fmu, f"inst foot {uri(fmu['folder'])} 0\n",
                      env={"FOOTENV_FMU_PYTHON": "/no/such/python"})
     assert "inst null" in run.stdout and run.returncode == 0
-    assert "cannot start the Python interpreter /no/such/python" in run.stderr
+    assert "cannot start the Python interpreter /no/such/python" in run.stdout
+    assert "/no/such/python" not in run.stderr
 
 
 def test_lower_limb_cosimulation_with_fmpy_and_the_c_master(tmp_path):

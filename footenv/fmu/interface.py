@@ -9,10 +9,17 @@ data in :data:`STANDARDS`. FMI 3.0 adds the independent variable ``time``
 step, so no output depends directly on an input (``dependencies=""``: no
 algebraic loop through the foot); at initialisation they depend on the
 pylon angle and on the parameters.
+
+The parameter ``worker_timeout`` is not the model's: it bounds how long the
+native library waits for the worker's reply to any one call (see
+:data:`WORKER_TIMEOUT_DEFAULT_S` for its default and why, and
+:func:`worker_timeout_default` for the environment variable that changes it).
 """
 
 from __future__ import annotations
 
+import math
+import os
 import uuid
 from dataclasses import dataclass
 from xml.etree.ElementTree import Element, SubElement, indent, tostring
@@ -21,6 +28,7 @@ import footenv
 from footenv.design.designs import load_design
 from footenv.chain.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
 from footenv.chain.sole import SOLE_LAYER_NAMES
+from footenv.physics.budget import MAX_SUBSTEPS_PER_STEP, SUBSTEP_COST_PER_BODY_S
 
 MODEL_NAME = "FootProsthesis"
 REFERENCE_DESIGN = "variflex"
@@ -30,6 +38,46 @@ LOG_CATEGORIES = {
     "logStatusFatal": "the worker process is gone",
     "logAll": "every message, including information",
 }
+
+# How long the native library waits for the worker's reply to one FMI call before it kills the
+# worker and returns Fatal. The longest honest call is a doStep at the work budget's cap
+# (footenv.physics.budget): MAX_SUBSTEPS_PER_STEP substeps at SUBSTEP_COST_PER_BODY_S per body,
+# about 130 s for the shipped foot's 22 bodies on a shared two-core machine. 600 s leaves a
+# factor of 4.5 over that (a design of up to about 100 bodies at the cap), and a hung worker
+# still ends in minutes, not never.
+WORKER_TIMEOUT_DEFAULT_S = 600.0
+WORKER_TIMEOUT_ENV = "FOOTENV_FMU_TIMEOUT_S"
+# The wait for a new worker to announce itself (Python start-up and imports of numpy, scipy and
+# pymunk: seconds, more on a loaded machine); fixed, since no parameter is set yet.
+WORKER_START_TIMEOUT_S = 600.0
+SHIPPED_FOOT_BODIES = 22    # for the estimate above; tests/test_fmu.py checks it against the model
+
+
+def longest_honest_step_s(n_bodies: int = SHIPPED_FOOT_BODIES) -> float:
+    """Estimated wall time [s] of a communication step at the work budget's cap."""
+    return MAX_SUBSTEPS_PER_STEP * SUBSTEP_COST_PER_BODY_S * n_bodies
+
+
+def check_worker_timeout(value: float, what: str = "parameter worker_timeout") -> float:
+    """``value`` as a float if it is a finite number > 0 [s]; ValueError naming ``what`` otherwise."""
+    try:
+        seconds = float(value)
+    except (TypeError, ValueError):
+        seconds = math.nan
+    if not (math.isfinite(seconds) and seconds > 0.0):
+        raise ValueError(f"{what} = {value!r}: expected a finite number of seconds > 0 (there is no "
+                         f"'no timeout'; the default is {WORKER_TIMEOUT_DEFAULT_S:g} s)")
+    return seconds
+
+
+def worker_timeout_default() -> float:
+    """The start value of ``worker_timeout`` in a worker: ``$FOOTENV_FMU_TIMEOUT_S`` [s] when set
+    and not empty, else :data:`WORKER_TIMEOUT_DEFAULT_S`; ValueError for a bad value."""
+    text = os.environ.get(WORKER_TIMEOUT_ENV, "").strip()
+    if not text:
+        return WORKER_TIMEOUT_DEFAULT_S
+    return check_worker_timeout(text, f"${WORKER_TIMEOUT_ENV}")
+
 
 # FMI unit name -> exponents of the SI base units
 UNITS = {
@@ -108,6 +156,12 @@ def _table() -> tuple[Variable, ...]:
     rows.append(("sole_layer", "String", "parameter", None,
                  "Compliant, damped layer under the sole (footenv.chain.sole): " + ", ".join(SOLE_LAYER_NAMES)
                  + " (default none, the bare foot)."))
+    rows.append(("worker_timeout", "Real", "parameter", "s",
+                 "Longest wait [s] for the Python worker's reply to any one FMI call; past it the library "
+                 "kills the worker and the call returns Fatal (a hung or stopped worker never blocks the "
+                 f"master). Default {WORKER_TIMEOUT_DEFAULT_S:g} s, several times the longest step the work "
+                 f"budget allows; ${WORKER_TIMEOUT_ENV} sets the default when the master does not set "
+                 "it. Must be > 0."))
     return tuple(Variable(name, vr, kind, causality, unit, text)
                  for vr, (name, kind, causality, unit, text) in enumerate(rows, start=1))
 
@@ -118,13 +172,15 @@ BY_NAME = {var.name: var for var in VARIABLES}
 
 
 def start_values() -> dict[str, float | str | bool]:
-    """Start values of the inputs and parameters (the state after instantiation or reset)."""
+    """Start values of the inputs and parameters as modelDescription.xml declares them (a worker
+    takes ``worker_timeout`` from :func:`worker_timeout_default`)."""
     material = load_design(REFERENCE_DESIGN).material
     values = {"pylon_angle": 0.0, "vertical_load": 0.0, "horizontal_load": 0.0,
               "young_modulus": float(material.young_modulus_Pa),
               "damping": float(material.damping_Nms_per_rad),
               "physics_step": 0.0, "design": REFERENCE_DESIGN,
-              "fidelity": DEFAULT_FIDELITY, "sole_layer": "none"}
+              "fidelity": DEFAULT_FIDELITY, "sole_layer": "none",
+              "worker_timeout": WORKER_TIMEOUT_DEFAULT_S}
     return values
 
 

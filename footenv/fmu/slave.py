@@ -5,7 +5,8 @@ native FMI libraries (``native/footprosthesis.c``, FMI 2.0, and
 ``native/footprosthesis3.c``, FMI 3.0) forward each FMI call to it through
 :mod:`footenv.fmu.worker`, and tests may call it directly. The methods carry the
 FMI 2.0 names; FMI 3.0 differs only where ``fmi_version=3`` says (value reference
-0 is the independent variable time). Each method returns normally (OK, or
+0 is the independent variable time), and its messages name the FMI 3.0 functions
+(:meth:`FootSlave.function`: ``fmi3SetFloat64``, not ``fmi2SetReal``). Each method returns normally (OK, or
 Warning when it logged a warning) or raises
 :class:`FmiError`, whose ``status`` is the FMI status and whose message is
 logged; an error leaves the instance as it was before the call, so the master
@@ -45,13 +46,17 @@ from enum import IntEnum
 
 from footenv.physics.model import FootModel, SimulationDiverged
 
-from .interface import BY_VR, MODEL_NAME, TIME, start_values
+from .interface import BY_VR, MODEL_NAME, TIME, check_worker_timeout, start_values, worker_timeout_default
 
-STATE_MAGIC = b"FOOTFMU3"   # bumped when the saved state changes (3: the overridden parameters)
+STATE_MAGIC = b"FOOTFMU4"   # bumped when the saved state changes (4: worker_timeout, the last successful time)
 TIME_VR = TIME.vr      # FMI 3.0: the independent variable
 # parameters that, when the master leaves them unset, take the design's own value: name -> FootModel argument
 _DESIGN_VALUES = {"young_modulus": "young_modulus_Pa", "damping": "damping_Nms_per_rad"}
 _DEFLECTION_KEYS = ("back", "mid", "front")
+# FMI 2.0 function name (without "fmi2") -> its FMI 3.0 counterpart, where the name differs
+_FMI3_FUNCTIONS = {"SetupExperiment": "EnterInitializationMode", "GetReal": "GetFloat64",
+                   "SetReal": "SetFloat64", "GetInteger": "GetInt32", "SetInteger": "SetInt32",
+                   "GetFMUstate": "GetFMUState", "SetFMUstate": "SetFMUState"}
 _OUTPUTS = ("grf_vertical", "grf_horizontal", "cop_x", "deflection_back", "deflection_mid",
             "deflection_front", "pylon_moment", "ankle_x", "ankle_y", "in_contact")
 
@@ -89,9 +94,17 @@ class FootSlave:
         self._log = log or (lambda status, category, message: None)
         self._reset()
 
+    def function(self, name: str) -> str:
+        """The FMI function ``name`` (its FMI 2.0 name without "fmi2", e.g. "SetReal") as this
+        instance's standard spells it: fmi2SetReal, or fmi3SetFloat64."""
+        if self.fmi_version == 3:
+            return "fmi3" + _FMI3_FUNCTIONS.get(name, name)
+        return "fmi2" + name
+
     # ------------------------------------------------------------ life cycle
     def _reset(self) -> None:
         self.values: dict[str, float | bool | str] = dict(start_values())
+        self.values["worker_timeout"] = worker_timeout_default()
         self.values.update({name: 0.0 for name in _OUTPUTS})
         self.values["in_contact"] = False
         self.overridden: set[str] = set()    # the _DESIGN_VALUES parameters the master set
@@ -99,6 +112,7 @@ class FootSlave:
         self.start_time_s = 0.0
         self.model: FootModel | None = None
         self.diverged: str | None = None
+        self.successful_time_s = 0.0   # the time of the outputs: a diverged step does not reach its end
 
     def reset(self) -> None:
         """fmi2Reset: back to the start values, as after instantiation."""
@@ -107,37 +121,40 @@ class FootSlave:
     def _require(self, call: str, *phases: Phase) -> None:
         if self.phase not in phases:
             allowed = " or ".join(p.name.lower() for p in phases)
-            raise FmiError(f"{call}: not allowed in the {self.phase.name.lower()} state (only {allowed})")
+            raise FmiError(f"{self.function(call)}: not allowed in the {self.phase.name.lower()} state "
+                           f"(only {allowed})")
 
     def setup_experiment(self, tolerance_defined, tolerance, start_time, stop_time_defined, stop_time) -> None:
         """fmi2SetupExperiment: the start time (the tolerance is not used)."""
-        self._require("fmi2SetupExperiment", Phase.INSTANTIATED)
+        self._require("SetupExperiment", Phase.INSTANTIATED)
+        call = self.function("SetupExperiment")
         if not math.isfinite(start_time):
-            raise FmiError(f"fmi2SetupExperiment: startTime = {start_time!r}: expected a finite number")
+            raise FmiError(f"{call}: startTime = {start_time!r}: expected a finite number")
         if stop_time_defined and not (math.isfinite(stop_time) and stop_time >= start_time):
-            raise FmiError(f"fmi2SetupExperiment: stopTime = {stop_time!r}: expected a finite number "
+            raise FmiError(f"{call}: stopTime = {stop_time!r}: expected a finite number "
                            f">= startTime = {start_time!r}")
-        self.start_time_s = float(start_time)
+        self.start_time_s = self.successful_time_s = float(start_time)
 
     def enter_initialization_mode(self) -> None:
         """fmi2EnterInitializationMode."""
-        self._require("fmi2EnterInitializationMode", Phase.INSTANTIATED)
+        self._require("EnterInitializationMode", Phase.INSTANTIATED)
         self.phase = Phase.INITIALIZATION
 
     def exit_initialization_mode(self) -> None:
         """fmi2ExitInitializationMode: build the model from the parameters and place the foot
         at the pylon angle; on error the instance stays in initialisation mode."""
-        self._require("fmi2ExitInitializationMode", Phase.INITIALIZATION)
+        self._require("ExitInitializationMode", Phase.INITIALIZATION)
         model = self._build_model()
         model.place(self.values["pylon_angle"])
         sensors = model.sensors()
         missing = [k for k in _DEFLECTION_KEYS if k not in sensors.deflection_m]
         if missing:
-            raise FmiError(f"fmi2ExitInitializationMode: design {model.design.name!r} lacks the markers "
+            raise FmiError(f"{self.function('ExitInitializationMode')}: design {model.design.name!r} lacks the markers "
                            "TibiaUpFront, FootBack, FootMid and FootFront that the deflection outputs need")
         self.model, self.diverged = model, None
         self.values["young_modulus"], self.values["damping"] = model.young_modulus_Pa, model.damping
         self._publish(sensors)
+        self.successful_time_s = self.time_s
         self.phase = Phase.STEP
 
     def model_arguments(self) -> dict:
@@ -160,7 +177,7 @@ class FootSlave:
                 f"{name} = the design's own" if name in _DESIGN_VALUES and name not in self.overridden
                 else f"{name} = {values[name]!r}"
                 for name in ("design", "young_modulus", "damping", "physics_step", "fidelity", "sole_layer"))
-            raise FmiError(f"fmi2ExitInitializationMode: cannot build the foot model from the parameters "
+            raise FmiError(f"{self.function('ExitInitializationMode')}: cannot build the foot model from the parameters "
                            f"{described}: {exc}") from None
         limit = model.stability.stable_step_limit_s
         if model.physics_step_s > limit:
@@ -171,15 +188,16 @@ class FootSlave:
 
     def do_step(self, current_time: float, step_size: float) -> None:
         """fmi2DoStep: the inputs to the model, one ``FootModel.step`` of ``step_size``."""
-        self._require("fmi2DoStep", Phase.STEP)
+        self._require("DoStep", Phase.STEP)
+        call = self.function("DoStep")
         if self.diverged is not None:
-            raise FmiError(f"fmi2DoStep: the simulation diverged earlier ({self.diverged}); restore an "
+            raise FmiError(f"{call}: the simulation diverged earlier ({self.diverged}); restore an "
                            "earlier FMU state or reset the FMU")
         if not (math.isfinite(step_size) and step_size > 0.0):
-            raise FmiError(f"fmi2DoStep: communicationStepSize = {step_size!r}: must be a finite number > 0")
+            raise FmiError(f"{call}: communicationStepSize = {step_size!r}: must be a finite number > 0")
         now = self.time_s
         if not (math.isfinite(current_time) and abs(current_time - now) <= 1e-9 * max(1.0, abs(now))):
-            raise FmiError(f"fmi2DoStep: currentCommunicationPoint = {current_time!r} s, but the FMU is at "
+            raise FmiError(f"{call}: currentCommunicationPoint = {current_time!r} s, but the FMU is at "
                            f"{now!r} s: it steps only forward from where it is (to go back, restore a "
                            "saved FMU state)")
         inputs = (self.values["pylon_angle"], self.values["vertical_load"], self.values["horizontal_load"])
@@ -187,11 +205,12 @@ class FootSlave:
             sensors = self.advance(self.model, *inputs, step_size)
         except SimulationDiverged as exc:
             self.diverged = str(exc)
-            raise FmiError(f"fmi2DoStep: the simulation diverged ({exc}); outputs keep the values of "
+            raise FmiError(f"{call}: the simulation diverged ({exc}); outputs keep the values of "
                            f"t = {now!r} s. Restore an earlier FMU state or reset the FMU.") from None
         except ValueError as exc:    # refused before stepping (e.g. too many substeps): nothing changed
-            raise FmiError(f"fmi{self.fmi_version}DoStep: {exc}") from None
+            raise FmiError(f"{call}: {exc}") from None
         self._publish(sensors)
+        self.successful_time_s = self.time_s
 
     @staticmethod
     def advance(model: FootModel, angle, vertical_load, horizontal_load, step_size):
@@ -226,21 +245,22 @@ class FootSlave:
             var = BY_VR.get(vr)
             if var is None or var.type != kind:
                 names = ", ".join(f"{v.vr} ({v.name})" for v in BY_VR.values() if v.type == kind) or "none"
-                raise FmiError(f"{call}: unknown value reference {vr} for a {kind} variable "
-                               f"(the {kind} variables are {names})")
+                spelled = "Float64" if kind == "Real" and self.fmi_version == 3 else kind
+                raise FmiError(f"{call}: unknown value reference {vr} for a {spelled} variable "
+                               f"(the {spelled} variables are {names})")
             found.append(var)
         return found
 
     def get(self, kind: str, refs) -> list:
         """fmi2Get<kind> for the value references ``refs``."""
-        call = f"fmi{self.fmi_version}Get{kind}"
+        call = self.function(f"Get{kind}")
         if self.fmi_version == 3 and kind == "Real" and TIME_VR in refs:   # the independent variable
-            return [self.time_s if vr == TIME_VR else self.get(kind, [vr])[0] for vr in refs]
+            return [self.successful_time_s if vr == TIME_VR else self.get(kind, [vr])[0] for vr in refs]
         return [self.values[var.name] for var in self._variables(call, kind, refs)]
 
     def set(self, kind: str, refs, values) -> None:
         """Set all or nothing: every value is checked before any is taken."""
-        call = f"fmi{self.fmi_version}Set{kind}"
+        call = self.function(f"Set{kind}")
         if self.fmi_version == 3 and kind == "Real" and TIME_VR in refs:
             raise FmiError(f"{call}: time (value reference {TIME_VR}) is the independent variable; it cannot be set")
         variables = self._variables(call, kind, refs)
@@ -250,9 +270,9 @@ class FootSlave:
                 raise FmiError(f"{call}: {var.name} is an output; it cannot be set")
             if var.causality == "parameter" and self.phase not in (Phase.INSTANTIATED, Phase.INITIALIZATION):
                 raise FmiError(f"{call}: parameter {var.name} is fixed: set it before "
-                               "fmi2ExitInitializationMode (or reset the FMU first)")
+                               f"{self.function('ExitInitializationMode')} (or reset the FMU first)")
             if var.causality == "input" and self.phase == Phase.TERMINATED:
-                raise FmiError(f"{call}: input {var.name} cannot be set after fmi2Terminate")
+                raise FmiError(f"{call}: input {var.name} cannot be set after {self.function('Terminate')}")
             if kind == "Real":
                 value = float(value)
                 if not math.isfinite(value):
@@ -262,6 +282,11 @@ class FootSlave:
                     raise FmiError(f"{call}: parameter young_modulus = {value!r} Pa: must be > 0")
                 if var.name in ("damping", "physics_step") and value < 0.0:
                     raise FmiError(f"{call}: parameter {var.name} = {value!r} {var.unit}: must be >= 0")
+                if var.name == "worker_timeout":
+                    try:
+                        check_worker_timeout(value)
+                    except ValueError as exc:
+                        raise FmiError(f"{call}: {exc}") from None
             elif kind == "String" and not value:
                 raise FmiError(f"{call}: parameter {var.name} = {value!r}: expected a non-empty string")
             checked.append((var.name, value))
@@ -272,7 +297,8 @@ class FootSlave:
     def get_state(self) -> bytes:
         """The FMU state as bytes (see module doc): magic, a JSON header, the pickled model."""
         header = {"model": MODEL_NAME, "phase": int(self.phase), "start_time_s": self.start_time_s,
-                  "values": self.values, "overridden": sorted(self.overridden), "diverged": self.diverged}
+                  "values": self.values, "overridden": sorted(self.overridden), "diverged": self.diverged,
+                  "successful_time_s": self.successful_time_s}
         text = json.dumps(header, allow_nan=False).encode()
         model = pickle.dumps(self.model, protocol=pickle.HIGHEST_PROTOCOL) if self.model is not None else b""
         return STATE_MAGIC + struct.pack("<I", len(text)) + text + model
@@ -290,6 +316,7 @@ class FootSlave:
             if set(values) != set(self.values):
                 raise ValueError("its variables are not this FMU's (built by another footenv version?)")
             overridden = set(header["overridden"])
+            float(header["successful_time_s"])
             if not overridden <= set(_DESIGN_VALUES):
                 raise ValueError(f"its set parameters {sorted(overridden)} are not this FMU's")
             rest = bytes(state[at + 4 + size:])
@@ -300,15 +327,16 @@ class FootSlave:
                 raise ValueError("its model does not match its phase")
         except (ValueError, KeyError, TypeError, struct.error, pickle.UnpicklingError, EOFError,
                 AttributeError, ImportError) as exc:
-            call = "fmi2SetFMUstate" if self.fmi_version == 2 else "fmi3SetFMUState"
-            raise FmiError(f"{call}: not a FootProsthesis FMU state: {exc}") from None
+            raise FmiError(f"{self.function('SetFMUstate')}: not a FootProsthesis FMU state: {exc}") from None
         self.values, self.phase, self.model, self.overridden = dict(values), phase, model, overridden
         self.start_time_s, self.diverged = float(header["start_time_s"]), header["diverged"]
+        self.successful_time_s = float(header["successful_time_s"])
 
     # ----------------------------------------------------------------- status
     def last_successful_time(self) -> float:
-        """fmi2LastSuccessfulTime: the time the model has reached."""
-        return self.time_s
+        """fmi2LastSuccessfulTime (FMI 3.0: fmi3DoStep's lastSuccessfulTime): the end of the last step
+        that succeeded, the time the outputs hold (after a diverged step, not that step's end)."""
+        return self.successful_time_s
 
     def terminated(self) -> bool:
         """fmi2Terminated: true once the simulation diverged (nothing more can be computed)."""

@@ -22,6 +22,7 @@ import sys
 from enum import IntEnum
 from pathlib import Path
 
+from .interface import BY_NAME, WORKER_START_TIMEOUT_S, WORKER_TIMEOUT_ENV
 from .slave import STATE_MAGIC, Status
 
 HEADER = Path(__file__).resolve().parent / "native" / "wire.h"
@@ -84,8 +85,8 @@ def _comment(text: str) -> str:
 
 
 def c_header() -> str:
-    """The text of ``native/wire.h``: the op codes with their layouts, the reply status codes
-    and the FMU state's magic bytes."""
+    """The text of ``native/wire.h``: the op codes with their layouts, the reply status codes,
+    the FMU state's magic bytes and the reply timeout's value reference and start-up wait."""
     width = max(len(name) for name, _, _ in OPS) + len("OP_ = 00,")
     lines = [
         "/* The wire protocol between the FootProsthesis FMU's native library and its Python worker.",
@@ -116,6 +117,12 @@ def c_header() -> str:
         "",
         "/* first bytes of a serialised FMU state (footenv/fmu/slave.py STATE_MAGIC) */",
         f"#define STATE_MAGIC \"{STATE_MAGIC.decode('ascii')}\"",
+        "",
+        "/* the reply timeout: its parameter's value reference, the environment variable that sets its",
+        " * default (both footenv/fmu/interface.py), and the fixed wait for a new worker's first reply [s] */",
+        f"#define WORKER_TIMEOUT_VR {BY_NAME['worker_timeout'].vr}",
+        f"#define WORKER_TIMEOUT_ENV \"{WORKER_TIMEOUT_ENV}\"",
+        f"#define WORKER_START_TIMEOUT_S {WORKER_START_TIMEOUT_S!r}",
         "",
         "#endif",
     ]

@@ -7,7 +7,9 @@ FMU's ``resources`` folder first on ``sys.path`` (so the footenv packed in the
 FMU is the one imported) and calls :func:`serve`. The worker then answers the
 library's requests on the socket until it is told to quit or the socket
 closes (the master process ended), one :class:`footenv.fmu.slave.FootSlave`
-per worker. The frames, op codes and layouts are those of :mod:`footenv.fmu.wire`
+per worker. The library bounds its wait for each reply (the parameter
+``worker_timeout``, :mod:`footenv.fmu.interface`); a worker that does not
+answer in time is killed. The frames, op codes and layouts are those of :mod:`footenv.fmu.wire`
 (the library's ``native/wire.h`` is generated from it).
 """
 
@@ -145,8 +147,12 @@ def serve(fd: int, instance_name: str, mode: str = "fmi2") -> int:
     ``mode`` "fmi3": the FMI 3.0 library (value reference 0 is the independent variable time)."""
     channel = Channel(socket.socket(fileno=fd))
     logs: list[tuple[int, str]] = []
-    slave = FootSlave(instance_name, log=lambda status, category, message: logs.append((status, message)),
-                      fmi_version=3 if mode == "fmi3" else 2)
+    try:
+        slave = FootSlave(instance_name, log=lambda status, category, message: logs.append((status, message)),
+                          fmi_version=3 if mode == "fmi3" else 2)
+    except ValueError as exc:    # a bad $FOOTENV_FMU_TIMEOUT_S: the instance is refused with its message
+        channel.reply(Status.ERROR, [(Status.ERROR, str(exc))])
+        return 1
     import footenv
 
     channel.reply(Status.OK, [], _text(f"footenv {footenv.__version__} in {footenv.__file__}, "

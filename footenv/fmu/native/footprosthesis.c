@@ -7,7 +7,8 @@
  * and op codes of wire.h, generated from footenv/fmu/wire.py). So no Python runs
  * in the master's process: no libpython to preload, no interpreter to find its
  * home, nothing left to finalise at exit, and a crash of the worker costs this
- * instance only (fmi2Fatal), never the master.
+ * instance only (fmi2Fatal), never the master. A worker that does not answer within
+ * the parameter worker_timeout (hung, stopped) is killed: fmi2Fatal too, never a hang.
  *
  * Built by footenv.fmu.build with the definitions of footprosthesis_config.h
  * (FOOT_GUID, FOOT_PYTHON, FOOT_WORKER_SCRIPT).
@@ -101,7 +102,7 @@ FMI2_EXPORT fmi2Status fmi2Terminate(fmi2Component c) {
 }
 FMI2_EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     INSTANCE("fmi2Reset");
-    return (fmi2Status)simple_call(inst, OP_RESET, call_);
+    return (fmi2Status)reset(inst, call_);
 }
 
 /* ------------------------------------------------------------- variables */

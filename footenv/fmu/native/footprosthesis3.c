@@ -146,7 +146,7 @@ FMI3_EXPORT fmi3Status fmi3Terminate(fmi3Instance c) {
 }
 FMI3_EXPORT fmi3Status fmi3Reset(fmi3Instance c) {
     INSTANCE("fmi3Reset");
-    return (fmi3Status)simple_call(inst, OP_RESET, call_);
+    return (fmi3Status)reset(inst, call_);
 }
 
 /* ------------------------------------------------------------- variables */

@@ -3,12 +3,19 @@
  * starting the worker, the framed requests and replies (wire.h, footenv/fmu/wire.py), the
  * log messages, the resource location, and the FMU state blobs. Everything here is
  * static: each library includes it once.
+ *
+ * No call blocks for ever: every wait for the worker (sending a request, reading its
+ * reply) is bounded by the parameter worker_timeout (its default from the worker:
+ * $FOOTENV_FMU_TIMEOUT_S or 600 s, footenv/fmu/interface.py), the first reply of a new
+ * worker by WORKER_START_TIMEOUT_S. A worker that does not answer in time (hung, or
+ * stopped with SIGSTOP) is killed and the instance is Fatal, as when the worker dies.
  */
 #ifndef FOOTENV_LINK_H
 #define FOOTENV_LINK_H
 #define _GNU_SOURCE
 #include <errno.h>
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
 #include <spawn.h>
 #include <stdarg.h>
@@ -29,6 +36,7 @@
 extern char **environ;
 
 #define WORKER_FD 3
+#define QUIT_TIMEOUT_S 5.0     /* fmi2FreeInstance: the wait for the worker's goodbye */
 #define STATE_TAG 0x46535431u
 
 typedef struct {
@@ -50,6 +58,7 @@ struct Instance {
     unsigned categories;       /* enabled debug categories (bit per CATEGORIES entry) */
     int fd;
     pid_t pid;
+    double timeout_s;          /* worker_timeout: the longest wait for one reply [s] */
     char *gone;                /* why the worker is gone; every call is then S_FATAL */
     Buffer out, in;            /* request being built, last reply */
     size_t in_at;              /* read position in the last reply */
@@ -88,14 +97,14 @@ static int category_enabled(const Instance *inst, const char *category) {
 }
 
 /* Warnings, errors and fatal messages always go to the master's logger (they are
- * not debug logging); information only with logging on and its category enabled.
- * With logging off, errors and fatal messages also go to stderr, so that no
- * failure is silent. */
+ * not debug logging), whether logging is on or off; information only with logging
+ * on and its category enabled. Without a logger, errors and fatal messages go to
+ * stderr, so that no failure is silent; each message is printed once. */
 static void emit(const Instance *inst, int status, const char *message) {
     const char *category = category_of(status);
     int deliver = status != S_OK || (inst->logging_on && category_enabled(inst, category));
     if (deliver && inst->callback) inst->deliver(inst, status, category, message);
-    if (status >= S_ERROR && (!inst->logging_on || !inst->callback))
+    else if (status >= S_ERROR && !inst->callback)
         fprintf(stderr, "FootProsthesis %s: %s\n", inst->name ? inst->name : "", message);
 }
 
@@ -196,40 +205,91 @@ static void worker_gone(Instance *inst, const char *what) {
     emit(inst, S_FATAL, inst->gone ? inst->gone : "the Python worker process is gone");
 }
 
-static int send_all(int fd, const unsigned char *data, size_t size) {
+static double now_s(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* Wait until fd is ready for events or the deadline [now_s()] passes: 1 ready, 0 timed out. */
+static int ready_by(int fd, short events, double deadline) {
+    for (;;) {
+        double left = deadline - now_s();
+        if (left <= 0.0) return 0;
+        struct pollfd p = {fd, events, 0};
+        int ms = left > 1e6 ? 1000000000 : (int)(left * 1000.0) + 1;
+        int r = poll(&p, 1, ms);
+        if (r > 0) return 1;      /* readable, writable, or hung up: the read or write says which */
+        if (r < 0 && errno != EINTR) return 1;
+    }
+}
+
+enum { IO_OK = 1, IO_CLOSED = 0, IO_TIMEOUT = -1 };
+
+static int send_all(int fd, const unsigned char *data, size_t size, double deadline) {
     while (size) {
-        ssize_t n = send(fd, data, size, MSG_NOSIGNAL);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return 0;
+        if (!ready_by(fd, POLLOUT, deadline)) return IO_TIMEOUT;
+        ssize_t n = send(fd, data, size, MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (n < 0 && (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK)) continue;
+        if (n <= 0) return IO_CLOSED;
         data += n;
         size -= (size_t)n;
     }
-    return 1;
+    return IO_OK;
 }
 
-static int recv_all(int fd, unsigned char *data, size_t size) {
+static int recv_all(int fd, unsigned char *data, size_t size, double deadline) {
     while (size) {
-        ssize_t n = recv(fd, data, size, 0);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return 0;
+        if (!ready_by(fd, POLLIN, deadline)) return IO_TIMEOUT;
+        ssize_t n = recv(fd, data, size, MSG_DONTWAIT);
+        if (n < 0 && (errno == EINTR || errno == EAGAIN || errno == EWOULDBLOCK)) continue;
+        if (n <= 0) return IO_CLOSED;
         data += n;
         size -= (size_t)n;
     }
-    return 1;
+    return IO_OK;
 }
 
-/* Read one reply; deliver its log records; return its status (S_FATAL if the worker is gone). */
-static int receive_reply(Instance *inst, const char *call) {
+/* The worker did not answer call within timeout_s: kill it (it may be stopped or hung) and
+ * make the instance Fatal with a message naming the timeout and how to raise it. */
+static void worker_timed_out(Instance *inst, const char *call, double timeout_s, int starting) {
+    if (inst->pid > 0) kill(inst->pid, SIGKILL);
+    char what[512];
+    if (starting)
+        snprintf(what, sizeof what, "it did not announce itself within %g s of its start, so the library "
+                 "killed it", timeout_s);
+    else
+        snprintf(what, sizeof what, "no reply to %s within worker_timeout = %g s, so the library killed it "
+                 "(hung or stopped); if a call legitimately takes longer, raise the parameter worker_timeout "
+                 "or its default $" WORKER_TIMEOUT_ENV, call, timeout_s);
+    worker_gone(inst, what);
+}
+
+/* Read one reply by the deadline (timeout_s after the request began); deliver its log records;
+ * return its status (S_FATAL if the worker is gone or did not answer in time). */
+static int receive_reply(Instance *inst, const char *call, double deadline, double timeout_s, int starting) {
     uint32_t size;
-    if (!recv_all(inst->fd, (unsigned char *)&size, sizeof size)) {
+    int io = recv_all(inst->fd, (unsigned char *)&size, sizeof size, deadline);
+    if (io == IO_CLOSED) {
         char what[128];
         snprintf(what, sizeof what, "no reply to %s", call);
         worker_gone(inst, what);
         return S_FATAL;
     }
     inst->in.len = 0;
-    if (!reserve(&inst->in, size) || !recv_all(inst->fd, inst->in.data, size)) {
-        worker_gone(inst, "its reply broke off");
+    if (io == IO_OK) {
+        if (!reserve(&inst->in, size)) {
+            worker_gone(inst, "out of memory for its reply");
+            return S_FATAL;
+        }
+        io = recv_all(inst->fd, inst->in.data, size, deadline);
+        if (io == IO_CLOSED) {
+            worker_gone(inst, "its reply broke off");
+            return S_FATAL;
+        }
+    }
+    if (io == IO_TIMEOUT) {
+        worker_timed_out(inst, call, timeout_s, starting);
         return S_FATAL;
     }
     inst->in.len = size;
@@ -270,13 +330,32 @@ static int transact(Instance *inst, const char *call) {
     }
     uint32_t size = (uint32_t)(inst->out.len - 4);
     memcpy(inst->out.data, &size, sizeof size);
-    if (!send_all(inst->fd, inst->out.data, inst->out.len)) {
+    double deadline = now_s() + inst->timeout_s;   /* for the request and its reply together */
+    int io = send_all(inst->fd, inst->out.data, inst->out.len, deadline);
+    if (io == IO_TIMEOUT) {
+        worker_timed_out(inst, call, inst->timeout_s, 0);
+        return S_FATAL;
+    }
+    if (io == IO_CLOSED) {
         char what[128];
         snprintf(what, sizeof what, "it stopped accepting requests at %s: %s", call, strerror(errno));
         worker_gone(inst, what);
         return S_FATAL;
     }
-    return receive_reply(inst, call);
+    return receive_reply(inst, call, deadline, inst->timeout_s, 0);
+}
+
+/* Take the worker's worker_timeout (after start, a set, a reset or a restored state); on a
+ * failed read the timeout stays as it was. */
+static int refresh_timeout(Instance *inst, const char *call) {
+    begin(inst, OP_GET_REAL);
+    unsigned int vr = WORKER_TIMEOUT_VR;
+    put_u32(&inst->out, 1);
+    put(&inst->out, &vr, sizeof vr);
+    int status = transact(inst, call);
+    double seconds = 0.0;
+    if (status <= S_WARNING && take(inst, &seconds, sizeof seconds) && seconds > 0.0) inst->timeout_s = seconds;
+    return status;
 }
 
 /* ----------------------------------------------------------- resource URI */
@@ -391,13 +470,14 @@ static int start_worker(Instance *inst, const char *resources, const char *mode)
     }
     inst->fd = sv[0];
     /* the worker announces itself (or says what it lacks) in a first reply */
-    int status = receive_reply(inst, "the worker's start");
+    int status = receive_reply(inst, call, now_s() + WORKER_START_TIMEOUT_S, WORKER_START_TIMEOUT_S, 1);
     if (status == S_OK) {
         uint32_t length = take_u32(inst);
         if (!inst->in_bad && inst->in_at + length <= inst->in.len)
             logf_(inst, S_OK, "%s: Python worker %d started: %.*s", call, (int)inst->pid, (int)length,
                   (const char *)inst->in.data + inst->in_at);
-        return 1;
+        status = refresh_timeout(inst, call);
+        if (status <= S_WARNING) return 1;
     }
     if (status != S_FATAL) {
         if (inst->fd >= 0) { close(inst->fd); inst->fd = -1; }
@@ -417,10 +497,12 @@ static void quit_and_free(Instance *inst) {
         begin(inst, OP_QUIT);
         uint32_t size = (uint32_t)(inst->out.len - 4);
         memcpy(inst->out.data, &size, sizeof size);
-        if (send_all(inst->fd, inst->out.data, inst->out.len)) {
+        double deadline = now_s() + QUIT_TIMEOUT_S;   /* then free_instance kills it */
+        if (send_all(inst->fd, inst->out.data, inst->out.len, deadline) == IO_OK) {
             uint32_t length;
-            if (recv_all(inst->fd, (unsigned char *)&length, sizeof length) && reserve(&inst->in, length))
-                recv_all(inst->fd, inst->in.data, length);
+            if (recv_all(inst->fd, (unsigned char *)&length, sizeof length, deadline) == IO_OK &&
+                reserve(&inst->in, length))
+                recv_all(inst->fd, inst->in.data, length, deadline);
         }
     }
     free_instance(inst);
@@ -466,7 +548,19 @@ static int set_values(Instance *inst, unsigned char op, const char *call, const 
     begin(inst, op);
     put_refs(inst, vr, nvr);
     put(&inst->out, values, nvr * item);
-    return transact(inst, call);
+    int status = transact(inst, call);
+    if (op == OP_SET_REAL && status <= S_WARNING)     /* the worker took and checked them all */
+        for (size_t i = 0; i < nvr; i++)
+            if (vr[i] == WORKER_TIMEOUT_VR) inst->timeout_s = ((const double *)values)[i];
+    return status;
+}
+
+/* fmi2Reset / fmi3Reset: the worker's start values, worker_timeout's included */
+static int reset(Instance *inst, const char *call) {
+    int status = simple_call(inst, OP_RESET, call);
+    if (status > S_WARNING) return status;
+    int refreshed = refresh_timeout(inst, call);
+    return refreshed > status ? refreshed : status;
 }
 
 /* fmi2GetString / fmi3GetString: the strings stay valid until the next such call. */
@@ -602,7 +696,10 @@ static int set_state(Instance *inst, const char *call, void *s) {
     begin(inst, OP_SET_STATE);
     put_u32(&inst->out, (uint32_t)state->len);
     put(&inst->out, state->data, state->len);
-    return transact(inst, call);
+    int status = transact(inst, call);
+    if (status > S_WARNING) return status;
+    int refreshed = refresh_timeout(inst, call);     /* the state holds worker_timeout too */
+    return refreshed > status ? refreshed : status;
 }
 
 static int free_state(Instance *inst, const char *call, void **slot) {
@@ -661,6 +758,7 @@ static Instance *new_instance(const char *name, Deliver deliver, void *callback,
     Instance *inst = calloc(1, sizeof *inst);
     if (!inst) return NULL;
     inst->fd = -1;
+    inst->timeout_s = WORKER_START_TIMEOUT_S;   /* until the worker says its worker_timeout */
     inst->name = strdup(name ? name : "FootProsthesis");
     inst->deliver = deliver;
     inst->callback = callback;
