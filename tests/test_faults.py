@@ -232,14 +232,24 @@ DESIGNS = {
                                 r"cannot be valid"),
     "Young's modulus as a string": (lambda r: r["material"].__setitem__("young_modulus_Pa", "55e9"),
                                     r"not a string"),
+    "laminas 11 times too thick": (lambda r: [lam.__setitem__("thickness_m", [11 * h for h in lam["thickness_m"]])
+                                              for lam in r["laminas"]],
+                                   r"junction: no heel placement keeps the clearance .* too thick for their bends"),
 }
 
 
 @pytest.mark.parametrize("case", DESIGNS)
 def test_plausibility_broken_designs_are_refused(case):
+    """Refused when loaded or, for geometry found only when the chain is built, when built."""
     change, match = DESIGNS[case]
     with pytest.raises(ValueError, match=match):
-        design_from_dict(_design(change), source="test design")
+        FootModel(design_from_dict(_design(change), source="test design"))
+
+
+@pytest.mark.parametrize("scale", [0.1, 4.5, 11.0])
+def test_plausibility_a_thickness_scale_outside_0_25_to_4_is_refused(scale):
+    with pytest.raises(ValueError, match=r"thickness_scale = .*: outside 0.25-4"):
+        load_design("variflex").with_changes(thickness_scale=scale)
 
 
 WARNED = {

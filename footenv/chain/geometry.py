@@ -236,6 +236,10 @@ def _heel_shared_nodes(keel_nodes: tuple, keel_h: tuple, heel_h: tuple, k_first:
         return gap
 
     d = np.full(n_nodes, 2.0 * max(r_k.max(), r_h.max()) + clearance)
+    # a heel node this far under its keel node means no placement exists (laminas far
+    # too thick for their bends: the capsules of the neighbouring segments overlap at
+    # any offset); refuse rather than search without end
+    farthest = 10.0 * d[0]
     width = 2.0 * d[0]
     for _ in range(50):                                        # Gauss-Seidel over the nodes
         before = d.copy()
@@ -244,6 +248,12 @@ def _heel_shared_nodes(keel_nodes: tuple, keel_h: tuple, heel_h: tuple, k_first:
             lo, hi = max(0.0, d[i] - width), d[i] + width
             d[i] = hi
             while worst_gap(i, d) < clearance:
+                if hi > farthest:
+                    raise ValueError(
+                        f"junction: no heel placement keeps the clearance of {clearance * 1e3:g} mm "
+                        f"under keel node {k_first + i} within {farthest * 1e3:.0f} mm (keel up to "
+                        f"{2e3 * r_k.max():.3g} mm, heel up to {2e3 * r_h.max():.3g} mm thick): the "
+                        "laminas are too thick for their bends")
                 d[i] = hi = hi + width
             while hi - lo > 1e-10:
                 d[i] = 0.5 * (lo + hi)

@@ -20,7 +20,12 @@ Refused (``ValueError``), because no run of the model on them can be valid:
 * an ankle or load point farther than ``PYLON_POINT_DISTANCE_M`` (5 cm) from
   the pylon axis segment;
 * a sole segment listed twice;
-* a Young's modulus below 0.1 GPa or above 10 TPa, a body weight above 30 kN.
+* a Young's modulus below 0.1 GPa or above 10 TPa, a body weight above 30 kN;
+* a lamina thickness scale outside ``THICKNESS_SCALE_RANGE`` (0.25-4): the
+  lumped chain is slender-beam theory, and at 4 times the shipped thickness the
+  heel is already about 1/7 of its length thick (2.4 cm on 18 cm) and the keel's
+  thickest section about half its tightest bend radius; below a quarter the
+  laminas are thinner than one carbon ply stack of a commercial foot (< 1 mm).
 
 Warned (:class:`ImplausibleInputWarning`), because the model runs but the
 value is far from any carbon-fibre foot: a Young's modulus outside
@@ -44,6 +49,7 @@ YOUNG_MODULUS_WARN_PA = (1e9, 1e12)
 YOUNG_MODULUS_REFUSE_PA = (1e8, 1e13)
 BODY_WEIGHT_WARN_N = 3000.0
 BODY_WEIGHT_REFUSE_N = 30000.0
+THICKNESS_SCALE_RANGE = (0.25, 4.0)
 
 
 class ImplausibleInputWarning(UserWarning):
@@ -165,3 +171,14 @@ def check_body_weight(body_weight_N: float, where: str = "body_weight_N") -> flo
     if w > BODY_WEIGHT_WARN_N:
         _warn(f"{where} = {w:g} N is above {BODY_WEIGHT_WARN_N:g} N (about 300 kg); check the unit (N)")
     return w
+
+
+def check_thickness_scale(scale: float, where: str = "thickness_scale") -> float:
+    """Refuse a lamina thickness factor outside 0.25-4 (see the module doc); returns it."""
+    x = float(scale)
+    low, high = THICKNESS_SCALE_RANGE
+    if not low <= x <= high:
+        raise ValueError(f"{where} = {scale!r}: outside {low:g}-{high:g}, where the slender-beam chain "
+                         "of a carbon-fibre foot holds (thickness well below the laminas' length and "
+                         "bend radius)")
+    return x

@@ -55,7 +55,7 @@ from typing import Any
 
 from ..common import validation as v
 from .contact import LAMINA_FRICTION_DEFAULT
-from ..common.plausibility import check_design
+from ..common.plausibility import check_design, check_thickness_scale
 from .stiffness import LAWS
 
 FORMAT = "footenv-design/1"
@@ -142,11 +142,12 @@ class Design:
         Changing a lamina's segment count needs uniform width and thickness,
         or per-segment lists are resampled by arc position. ``thickness_scale``
         multiplies the thickness of every lamina segment (mass, bending stiffness
-        ∝ h³ and contact radius follow; the mid-lines stay where they are).
+        ∝ h³ and contact radius follow; the mid-lines stay where they are); it
+        must lie in :data:`~footenv.common.plausibility.THICKNESS_SCALE_RANGE`.
         """
         raw = self.to_dict()
         if thickness_scale is not None:
-            factor = v.positive("thickness_scale", thickness_scale)
+            factor = check_thickness_scale(v.positive("thickness_scale", thickness_scale))
             for lam in raw["laminas"]:
                 lam["thickness_m"] = [h * factor for h in lam["thickness_m"]]
         if young_modulus_Pa is not None:

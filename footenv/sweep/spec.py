@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common import validation as v
+from ..common.plausibility import YOUNG_MODULUS_REFUSE_PA, check_thickness_scale
 from ..design.designs import available_designs, load_design
 from ..chain.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
 from ..chain.geometry import stiffness_group_names
@@ -57,16 +58,25 @@ REFERENCE_STANCE = "reference"
 
 # parameter -> (kind, check); "number" parameters may be ranges, "text" ones only levels
 NUMERIC_PARAMETERS = {
-    "young_modulus_GPa": v.positive,
+    "young_modulus_GPa": lambda name, value: _modulus_GPa(name, v.positive(name, value)),
     "damping_Nms_per_rad": v.non_negative,
     "structural_damping_ratio": lambda name, value: _below_one(name, v.non_negative(name, value)),
     "keel_stiffness_scale": v.positive,
     "heel_stiffness_scale": v.positive,
     "junction_stiffness_scale": v.positive,
-    "thickness_scale": v.positive,
+    "thickness_scale": lambda name, value: check_thickness_scale(v.positive(name, value), name),
     "body_weight_N": lambda name, value: validate_body_weight(v.positive(name, value)),
 }
 TEXT_PARAMETERS = ("stance", "fidelity")
+
+
+def _modulus_GPa(name: str, value: float) -> float:
+    # refused at spec time where no case could be valid (the per-case warning range stays a warning)
+    low, high = YOUNG_MODULUS_REFUSE_PA
+    if not low <= value * 1e9 <= high:
+        raise ValueError(f"{name} = {value!r}: outside {low / 1e9:g}-{high / 1e9:g} GPa, where the lumped "
+                         "model of a carbon-fibre foot cannot be valid (carbon-fibre laminates: 20-150 GPa)")
+    return value
 
 
 def _below_one(name: str, value: float) -> float:
