@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import os
 import signal
+import sys
+import threading
 import time
 from collections import deque
 
@@ -22,10 +24,66 @@ class WorkerLost(RuntimeError):
     """A worker process died (killed, out of memory) while running cases."""
 
 
-def _ignore_sigint() -> None:
+def _worker_init(sweep_pid: int) -> None:
     # Ctrl-C goes to the whole process group: the sweep process handles it and
     # stops the pool; workers must not die mid-case on their own.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # but they must not outlive the sweep, however it ends (SIGKILL included): the
+    # kernel kills them when their parent (the fork server, which exits with the
+    # sweep) dies, and a thread checks for the sweep in case that is not available
+    _die_with_parent()
+    threading.Thread(target=_watch_sweep, args=(sweep_pid, _start_time(sweep_pid), os.getppid()),
+                     daemon=True, name="footenv-sweep-watch").start()
+
+
+def _die_with_parent() -> None:
+    """SIGKILL this process when its parent dies (Linux prctl PR_SET_PDEATHSIG; elsewhere a no-op)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)        # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+def _proc_stat(pid: int) -> list[str] | None:
+    """The fields of /proc/PID/stat after the command name (Linux), or None."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as fh:
+            return fh.read().rsplit(")", 1)[1].split()
+    except (OSError, IndexError):
+        return None
+
+
+def _start_time(pid: int) -> str | None:
+    fields = _proc_stat(pid)
+    return fields[19] if fields else None          # field 22, starttime: tells a reused pid apart
+
+
+def _alive(pid: int, start_time: str | None) -> bool:
+    """Whether the process ``pid`` (started at ``start_time``) still runs. A killed sweep
+    stays a zombie until its parent reads its status, which os.kill(pid, 0) cannot tell
+    from a live one, and a fork server does not exit while workers hold its pipe."""
+    if start_time is not None:
+        fields = _proc_stat(pid)
+        return fields is not None and fields[0] not in ("Z", "X") and fields[19] == start_time
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _watch_sweep(sweep_pid: int, start_time: str | None, parent_pid: int, every_s: float = 0.5) -> None:
+    """End this worker as soon as its parent or the sweep is gone."""
+    while True:
+        if os.getppid() != parent_pid or not _alive(sweep_pid, start_time):
+            os._exit(1)
+        time.sleep(every_s)
 
 
 def default_workers() -> int:
@@ -51,8 +109,10 @@ def run_local(cases: list[dict], workers: int | None = None, window: int | None 
     n = workers or default_workers()
     todo = deque(cases)
     window = window or 2 * n
-    pool = ProcessPoolExecutor(max_workers=n, initializer=_ignore_sigint, mp_context=_context())
+    pool = ProcessPoolExecutor(max_workers=n, initializer=_worker_init, initargs=(os.getpid(),),
+                               mp_context=_context())
     pending = set()
+    finished = False
     try:
         while todo or pending:
             while todo and len(pending) < window:
@@ -64,8 +124,27 @@ def run_local(cases: list[dict], workers: int | None = None, window: int | None 
                 except BrokenProcessPool:
                     raise WorkerLost("a worker process died (killed or out of memory); the cases it and "
                                      "the other workers were running are not recorded") from None
+        finished = True
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+        if finished:
+            pool.shutdown(wait=False, cancel_futures=True)
+        else:
+            _stop_pool(pool)
+
+
+def _stop_pool(pool) -> None:
+    """Stop a pool now: its running cases are not recorded anyway, so rather than wait
+    for them (a second Ctrl-C in that wait used to hang), kill the workers and join."""
+    # ProcessPoolExecutor has no public way to end running work before Python 3.14
+    # (terminate_workers); its process table is read only if it is the dict it was
+    processes = getattr(pool, "_processes", None)
+    pool.shutdown(wait=False, cancel_futures=True)
+    if isinstance(processes, dict):
+        for process in list(processes.values()):
+            if process.is_alive():
+                process.kill()
+        for process in list(processes.values()):
+            process.join(timeout=5.0)
 
 
 def start_ray(address: str | None = None, workers: int | None = None) -> tuple[object, float, bool]:
