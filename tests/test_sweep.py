@@ -1,6 +1,7 @@
 """footenv sweep: specs, cases, the local executor, resuming, failures, plots."""
 
 import json
+import re
 import os
 import signal
 import subprocess
@@ -12,6 +13,8 @@ import numpy as np
 import pytest
 
 from footenv.cli import main
+from footenv.design import load_design
+from footenv.stance import load_stance, stance_to_csv_text
 from footenv.protocols.quasistatic import run_quasistatic
 from footenv.protocols.replay import replay
 from footenv.sweep import SpecError, evaluate_case, load_spec, read_results, run_sweep, spec_from_dict
@@ -310,7 +313,6 @@ def test_fidelity_is_one_more_parameter():
 
 def test_design_and_stance_files_relative_to_the_spec(tmp_path):
     """Files named in a spec are found next to it; a case is identified by their content."""
-    from footenv.design import load_design
     from footenv.stance import save_stance, synthetic_reference_stance
     folder = tmp_path / "study"
     folder.mkdir()
@@ -337,3 +339,177 @@ def test_design_and_stance_files_relative_to_the_spec(tmp_path):
     with pytest.raises(SpecError, match="same case more than once"):
         spec_from_dict({"designs": ["softer.json", "copy.json"], "protocols": BENCH_ONLY},
                        base_dir=str(folder)).cases()
+
+
+# ------------------------------------------------------------------ faults
+GRID_SPEC = {"parameters": {"young_modulus_GPa": [55, 75]}, "protocols": BENCH_ONLY}
+NOT_A_TABLE = "a,b\n1,2\n"
+VARIFLEX = load_design("variflex").to_dict()
+REFERENCE_STANCE = stance_to_csv_text(load_stance())
+SWEEP_FAULTS = {
+    # name -> (files to write in the folder, argv with {dir}, expected error text); refused
+    # before any work with one line and exit 2, every file as it was, no file added
+    "lhs of samples = 1e9": (
+        {"s.json": {"sampling": {"method": "lhs", "samples": 1e9, "seed": 1},
+                    "parameters": {"thickness_scale": {"min": 0.9, "max": 1.1}}, "protocols": BENCH_ONLY}},
+        "sweep run {dir}/s.json --out {dir}/r.csv",
+        r"sampling.samples: 1,000,000,000 samples, above the cap of 100,000 cases"),
+    "Sobol sample of 2^40": (
+        {"s.json": {"sampling": {"method": "sobol", "samples": 2 ** 40, "seed": 1},
+                    "parameters": {"thickness_scale": {"min": 0.9, "max": 1.1}}, "protocols": BENCH_ONLY}},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"1,099,511,627,776 samples, above the cap"),
+    "grid of 10,000,000 levels": (
+        {"s.json": {"parameters": {"thickness_scale": {"min": 0.9, "max": 1.1, "num": 10_000_000}},
+                    "protocols": BENCH_ONLY}},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"thickness_scale.num: 10,000,000 levels, above the cap"),
+    "crossed levels above the cap": (
+        {"s.json": {"parameters": {"young_modulus_GPa": list(range(20, 420)),
+                                   "heel_stiffness_scale": {"min": 0.5, "max": 1.5, "num": 400}},
+                    "protocols": BENCH_ONLY}},
+        "sweep run {dir}/s.json --out {dir}/r.csv",
+        r"the spec gives 160,000 cases, above the cap of 100,000 per sweep \(about 13 CPU-hours at "
+        r"~0.3 s per case\)"),
+    "thickness scale 11": (
+        {"s.json": {"parameters": {"thickness_scale": 11}, "protocols": BENCH_ONLY}},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"thickness_scale = 11.0: outside 0.25-4"),
+    "E = 1e6 GPa": (
+        {"s.json": {"parameters": {"young_modulus_GPa": 1e6}, "protocols": BENCH_ONLY}},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"young_modulus_GPa = 1000000.0: outside 0.1-10000 GPa"),
+    "plot a CSV that is not a sweep table": (
+        {"other.csv": NOT_A_TABLE}, "sweep plot {dir}/other.csv --out {dir}/o.png",
+        r"other.csv: not a sweep results table \(missing column\(s\) case_index, case_id, status"),
+    "run --out a CSV that is not a sweep table": (
+        {"s.json": GRID_SPEC, "other.csv": NOT_A_TABLE}, "sweep run {dir}/s.json --out {dir}/other.csv",
+        r"other.csv: not a sweep results table"),
+    "resume a table with a short middle row": (
+        {"s.json": GRID_SPEC, "r.csv": "case_index,case_id,status\r\n0,0123456789abcdef\r\n"
+                                        "1,0123456789abcdef,ok\r\n"},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"r.csv: line 2: 2 field\(s\), the header has 3"),
+    "resume a table with an unknown status": (
+        {"s.json": GRID_SPEC, "r.csv": "case_index,case_id,status\r\n0,0123456789abcdef,done\r\n"},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"r.csv: line 2: status = 'done'; allowed: ok, error"),
+    "resume a table with a value that does not parse": (
+        {"s.json": GRID_SPEC, "r.csv": "case_index,case_id,status,wall_time_s\r\n"
+                                        "0,0123456789abcdef,ok,1.2e\r\n"},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"line 2: column wall_time_s = '1.2e' is not a number"),
+    "spec named <out>.meta.json": (
+        {"r.csv.meta.json": GRID_SPEC}, "sweep run {dir}/r.csv.meta.json --out {dir}/r.csv",
+        r"--out's metadata .*r.csv.meta.json: is the input SPEC"),
+    "design named <out>.meta.json": (
+        {"s.json": {"designs": ["r.csv.meta.json"], "protocols": BENCH_ONLY}, "r.csv.meta.json": VARIFLEX},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"--out's metadata .*: is the input designs\[0\]"),
+    "stance named as --out": (
+        {"s.json": {"parameters": {"stance": "r.csv"}, "protocols": BENCH_ONLY}, "r.csv": REFERENCE_STANCE},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"--out .*r.csv: is the input parameters.stance\[0\]"),
+    "bench --workers 0": ({"s.json": GRID_SPEC}, "sweep bench {dir}/s.json --workers 0 --json {dir}/b.json",
+                          r"--workers = 0: must be an integer >= 1"),
+    "bench --workers 1 1": ({"s.json": GRID_SPEC}, "sweep bench {dir}/s.json --workers 1 1",
+                            r"--workers 1 1: each count once"),
+    "bench --executors local local": ({"s.json": GRID_SPEC},
+                                      "sweep bench {dir}/s.json --executors local local",
+                                      r"--executors local local: each executor once"),
+}
+
+
+def _write_files(folder, files):
+    for name, content in files.items():
+        (folder / name).write_text(content if isinstance(content, str) else json.dumps(content), newline="")
+    return {p.name: p.read_bytes() for p in folder.iterdir()}
+
+
+@pytest.fixture
+def within_60_s():
+    """Fail (rather than hang) a call that takes more than 60 s."""
+    def expired(signum, frame):
+        raise AssertionError("took more than 60 s")
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(60)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, old)
+
+
+@pytest.mark.parametrize("case", SWEEP_FAULTS)
+def test_a_sweep_fault_is_one_line_and_exit_2(tmp_path, capsys, within_60_s, case):
+    files, argv, match = SWEEP_FAULTS[case]
+    before = _write_files(tmp_path, files)
+    rc = main(argv.format(dir=tmp_path).split())
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("footenv sweep: error: "), err
+    assert re.search(match, err[0]), err[0]
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
+def test_a_table_cut_mid_row_runs_that_case_again_saying_so(tmp_path, capsys):
+    """A resumed CSV whose last row was cut (no final newline) keeps its whole rows and runs
+    the torn one's case again; the table then equals an uncut run's."""
+    spec = write_spec(tmp_path, GRID_SPEC)
+    out = tmp_path / "r.csv"
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    whole = out.read_text()
+    lines = whole.splitlines(keepends=True)
+    out.write_text("".join(lines[:-1]) + lines[-1][:len(lines[-1]) // 2], newline="")   # half the last row
+    capsys.readouterr()
+    assert main(["sweep", "run", str(spec), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert re.search(r"warning: .*r.csv: the file ends mid-row \(line 3 is incomplete\); that row is left "
+                     r"out and its case runs again", captured.err), captured.err
+    assert "2 cases: 1 already in" in captured.out
+    rows, _ = read_results(out)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    strip = lambda text: [line.rsplit(",", 2)[0] for line in text.splitlines()]   # without the timings
+    assert strip(out.read_text()) == strip(whole)
+
+
+def test_bench_speed_up_is_against_the_fewest_workers(tmp_path):
+    from footenv.sweep.bench import run_sweep_bench
+    spec = write_spec(tmp_path, {"parameters": {"young_modulus_GPa": 55}, "protocols": BENCH_ONLY})
+    out = run_sweep_bench(str(spec), workers=[2], executors=["local"])
+    assert out["runs"][0]["speedup"] == 1.0 and out["runs"][0]["speedup_baseline_workers"] == 2
+
+
+STOP_SIGNALS = {
+    # name -> (signals sent to the sweep 0.2 s apart, its exit status)
+    "Ctrl-C": ([signal.SIGINT], 130),
+    "Ctrl-C twice": ([signal.SIGINT, signal.SIGINT], 130),
+    "Ctrl-C three times, quickly": ([signal.SIGINT] * 3, 130),
+    "SIGTERM": ([signal.SIGTERM], 143),
+    "SIGTERM, then Ctrl-C": ([signal.SIGTERM, signal.SIGINT], 143),
+    "SIGKILL": ([signal.SIGKILL], -signal.SIGKILL),
+}
+
+
+def _gone(pids, timeout=10.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not [p for p in pids if Path(f"/proc/{p}").exists()
+                and Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"]:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="reads the process table from /proc")
+@pytest.mark.parametrize("case", STOP_SIGNALS)
+def test_a_signalled_sweep_ends_and_leaves_no_process(tmp_path, case):
+    """However a sweep is stopped, it ends within a minute, its pool's processes end with it
+    (they hold its stdout: reading it to the end returns), and every finished row is kept."""
+    sent, status = STOP_SIGNALS[case]
+    spec = write_spec(tmp_path, {"parameters": {"young_modulus_GPa": [50, 56, 62, 68, 74, 80]},
+                                 "protocols": BENCH_ONLY})
+    out = tmp_path / "r.csv"
+    proc = _start(spec, out)
+    _wait_rows(out, 1, proc)
+    family = _children(proc.pid)
+    family += [w for c in family for w in _children(c)]
+    assert len(family) >= 3            # the fork server, its two workers (and a resource tracker)
+    for s in sent:
+        proc.send_signal(s)
+        time.sleep(0.2)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == status, err
+    assert _gone(family), [p for p in family if Path(f"/proc/{p}").exists()]
+    kept, _ = read_results(out)
+    assert 1 <= len(kept) < 6 and all(r["status"] == "ok" for r in kept)
+    if s != signal.SIGKILL:
+        assert len(err.strip().splitlines()) == 1 and "run the same command again to resume" in err, err

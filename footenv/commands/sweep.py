@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
@@ -59,10 +60,15 @@ def _run(args) -> int:
     print(f"{result.cases} cases: {result.skipped} already in {result.out}, {result.ran} run "
           f"({result.failed} failed) in {result.wall_time_s:.1f} s on {result.executor} "
           f"with {result.workers} worker(s)")
+    if result.signal:
+        # the sweep has stopped and cleaned up; a further Ctrl-C while Python exits must not
+        # turn a clean stop into a traceback or a death by signal
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, signal.SIG_IGN)
     if result.interrupted:
         print(f"footenv sweep: stopped: {result.interrupted}; every finished row is kept in "
               f"{result.out}; run the same command again to resume", file=sys.stderr)
-        return 130 if "Ctrl-C" in result.interrupted else 1
+        return 128 + signal.Signals[result.signal] if result.signal else 1
     return 0
 
 
@@ -79,7 +85,8 @@ def _plot(args) -> int:
 
 
 def _bench(args) -> int:
-    from ..sweep.bench import run_sweep_bench
+    from ..sweep.bench import check_bench_arguments, run_sweep_bench
+    check_bench_arguments(args.workers, args.executors)
     files = Outputs({"--json": (args.json, None)}, inputs={"SPEC": args.spec})
     out = run_sweep_bench(args.spec, workers=args.workers, executors=args.executors)
     files.write_json("--json", out)

@@ -7,7 +7,9 @@ Ray, ``ray.init`` of a local instance plus the first task's extra latency
 (worker processes start and import footenv); for the pool, the first result's
 latency beyond its own case time. Each case also reports its CPU time: on a
 shared machine, a case's wall time grows with the other load while its CPU time
-does not, so ``cases_per_cpu_hour`` is what one free core would do.
+does not, so ``cases_per_cpu_hour`` is what one free core would do. Speed-up
+is against the fewest workers run on the same executor (normally 1; named in
+``speedup_baseline_workers``). Every argument is checked before any case runs.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ import statistics
 import time
 
 from ..benchmarks.speed import machine_info
-from .executors import run_local, run_ray
+from ..common import validation as v
+from .executors import EXECUTORS, run_local, run_ray
 from .spec import SweepSpec, load_spec
 
 
@@ -41,8 +44,31 @@ def _timed(rows_iter, n: int, info: dict | None = None) -> dict:
             "cases_per_hour": 3600.0 * len(case_times) / max(wall - startup, 1e-9)}
 
 
+def check_bench_arguments(workers, executors) -> tuple[list[int], list[str]]:
+    """The worker counts (integers >= 1, each once) and executors (known, each once), checked."""
+    if isinstance(workers, (int, str)) or not workers:
+        raise ValueError(f"--workers {workers!r}: expected one or more worker counts")
+    counts = [v.positive_int("--workers", n) for n in workers]
+    if len(set(counts)) != len(counts):
+        raise ValueError(f"--workers {' '.join(map(str, workers))}: each count once")
+    if isinstance(executors, str) or not executors:
+        raise ValueError(f"--executors {executors!r}: expected one or more of {', '.join(EXECUTORS)}")
+    for name in executors:
+        if name not in EXECUTORS:
+            raise ValueError(f"--executors {name!r}: unknown; allowed: {', '.join(EXECUTORS)}")
+    if len(set(executors)) != len(executors):
+        raise ValueError(f"--executors {' '.join(executors)}: each executor once")
+    if "ray" in executors:
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise ValueError("--executors ray: needs Ray (pip install 'footenv[scale]')") from None
+    return counts, list(executors)
+
+
 def run_sweep_bench(spec: SweepSpec | str, workers=(1, 2), executors=("local", "ray")) -> dict:
     """Run the spec's cases once per (executor, workers) and report cases per hour."""
+    workers, executors = check_bench_arguments(workers, executors)
     spec = load_spec(spec) if not isinstance(spec, SweepSpec) else spec
     cases = [c.to_dict() for c in spec.cases()]
     load_before = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
@@ -56,8 +82,9 @@ def run_sweep_bench(spec: SweepSpec | str, workers=(1, 2), executors=("local", "
                 r = _timed(run_ray(cases, None, n, info=info), len(cases), info)
             runs.append({"executor": executor, "workers": n, **r})
     for r in runs:
-        one = next((x for x in runs if x["executor"] == r["executor"] and x["workers"] == 1), None)
-        r["speedup"] = r["cases_per_hour"] / one["cases_per_hour"] if one else float("nan")
+        base = min((x for x in runs if x["executor"] == r["executor"]), key=lambda x: x["workers"])
+        r["speedup"] = r["cases_per_hour"] / base["cases_per_hour"]
+        r["speedup_baseline_workers"] = base["workers"]
     load_after = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     cpu = statistics.median(x["median_case_cpu_s"] for x in runs)
     return {"machine": machine_info(), "spec": spec.source, "cases": len(cases),

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
@@ -10,7 +13,7 @@ from pathlib import Path
 from .case import spec_columns
 from .executors import EXECUTORS, WorkerLost, default_workers, run_local, run_ray
 from .spec import SweepSpec, load_spec
-from .store import ResultsStore, read_table, software_versions
+from .store import ResultsStore, journal_path, meta_path, software_versions
 
 
 @dataclass
@@ -23,10 +26,39 @@ class SweepRun:
     ran: int = 0
     failed: int = 0
     interrupted: str = ""
+    signal: str = ""              # the signal that stopped it ("SIGINT", "SIGTERM"), if one did
     wall_time_s: float = 0.0
     executor: str = "local"
     workers: int = 0
     info: dict = field(default_factory=dict)
+
+
+class _Stopped(BaseException):
+    """A signal (SIGINT, SIGTERM) asked the sweep to stop."""
+
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def _stop_on_signals():
+    """The first SIGINT or SIGTERM raises :class:`_Stopped` where the sweep is; later ones
+    are ignored, so that stopping the workers and writing the table is not cut short."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    stopping = []
+
+    def handler(signum, frame):
+        if not stopping:
+            stopping.append(signum)
+            raise _Stopped(signal.Signals(signum).name)
+    old = {s: signal.signal(s, handler) for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
 
 
 def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: int | None = None,
@@ -36,8 +68,10 @@ def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: i
 
     Re-running on the same output skips the cases it holds (by input hash); failed
     cases are skipped too unless ``retry_failed``. Rows are journalled as they
-    finish (see :mod:`footenv.sweep.store`); a lost worker or Ctrl-C ends the run
-    with every finished row kept (``SweepRun.interrupted`` says why).
+    finish (see :mod:`footenv.sweep.store`); a lost worker, Ctrl-C (any number of
+    times) or SIGTERM ends the run with every finished row kept and no worker left
+    (``SweepRun.interrupted`` says why). No output (table, journal, sidecar) may be
+    one of the inputs (the spec, its design and stance files).
     """
     spec = load_spec(spec) if not isinstance(spec, SweepSpec) else spec
     if executor not in EXECUTORS:
@@ -46,6 +80,7 @@ def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: i
         raise ValueError("--ray-address: only with --executor ray")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"--workers {workers!r}: expected an integer >= 1")
+    _check_outputs_apart(spec, out)
     cases = spec.cases()
     columns = spec_columns(spec)
     extra = ("ray",) if executor == "ray" else ()
@@ -62,7 +97,7 @@ def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: i
         raise ValueError(f"--out {out}: holds {len(stray)} row(s) of cases that are not in this spec "
                          "(another spec, or changed protocol options); give another --out")
     if existing and Path(out).exists():
-        _, old_meta = read_table(out)
+        old_meta = store.loaded_metadata
         if old_meta.get("columns") and old_meta["columns"] != columns:
             raise ValueError(f"--out {out}: its columns differ from this spec's; give another --out")
     finished = {cid for cid, row in existing.items() if row.get("status") == "ok" or not retry_failed}
@@ -74,28 +109,53 @@ def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: i
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(cases), initial=run.skipped, unit="case", desc="sweep", smoothing=0.1)
-    try:
-        if not todo:               # nothing left: no pool, no Ray to start
-            rows = iter(())
-        elif executor == "local":
-            rows = run_local(todo, n_workers)
-        else:
-            rows = run_ray(todo, ray_address, workers, info=run.info)
-        for row in rows:
-            store.append(row)
-            run.ran += 1
-            run.failed += row["status"] != "ok"
+    rows = None
+    with _stop_on_signals():
+        try:
+            if not todo:               # nothing left: no pool, no Ray to start
+                rows = iter(())
+            elif executor == "local":
+                rows = run_local(todo, n_workers)
+            else:
+                rows = run_ray(todo, ray_address, workers, info=run.info)
+            for row in rows:
+                store.append(row)
+                run.ran += 1
+                run.failed += row["status"] != "ok"
+                if bar is not None:
+                    bar.update(1)
+                    if run.failed:
+                        bar.set_postfix(failed=run.failed)
+        except WorkerLost as exc:
+            run.interrupted = str(exc)
+        except _Stopped as exc:
+            run.signal = str(exc)
+            run.interrupted = "interrupted (Ctrl-C)" if run.signal == "SIGINT" else f"terminated ({run.signal})"
+        except KeyboardInterrupt:
+            run.signal = "SIGINT"
+            run.interrupted = "interrupted (Ctrl-C)"
+        finally:
+            if hasattr(rows, "close"):     # the executor stops its workers (a no-op once done)
+                rows.close()
             if bar is not None:
-                bar.update(1)
-                if run.failed:
-                    bar.set_postfix(failed=run.failed)
-    except WorkerLost as exc:
-        run.interrupted = str(exc)
-    except KeyboardInterrupt:
-        run.interrupted = "interrupted (Ctrl-C)"
-    finally:
-        if bar is not None:
-            bar.close()
-        store.close()
-        run.wall_time_s = time.perf_counter() - start
+                bar.close()
+            store.close()
+            run.wall_time_s = time.perf_counter() - start
     return run
+
+
+def _check_outputs_apart(spec: SweepSpec, out) -> None:
+    """Refuse an output (the table, its journal or its sidecar) that is one of the inputs."""
+    from ..common.outputs import Outputs
+    inputs = {"SPEC": spec.source}
+    stances = spec.parameters.get("stance", [])
+    named = [(f"designs[{i}]", d) for i, d in enumerate(spec.designs)]
+    named += [(f"parameters.stance[{i}]", s) for i, s in enumerate(stances if isinstance(stances, list)
+                                                                     else [stances])]
+    for where, path in named:
+        if Path(path).is_absolute():       # files (resolved); shipped names and the reference are not
+            inputs[where] = path
+    outputs = {"--out": (out, None), "--out's journal": (journal_path(out), None)}
+    if Path(out).suffix.lower() == ".csv":
+        outputs["--out's metadata"] = (meta_path(out), None)
+    Outputs(outputs, inputs=inputs)

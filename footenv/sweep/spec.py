@@ -28,6 +28,11 @@ grid, a range with ``num`` contributes ``num`` evenly spaced levels
 (``scale = "log"`` for geometric spacing). With ``lhs`` or ``sobol``, the ranges
 span a box sampled ``samples`` times (scipy.stats.qmc, scrambled, seeded), and
 that one sample is crossed with the lists, so every level sees the same points.
+
+Size: a spec gives at most ``MAX_CASES`` (100,000) cases, counted before any is
+built; a bigger one is refused with its count and an estimate of its CPU time
+(``CASE_CPU_S``: rough costs per protocol of the default preset), so split a
+bigger study into several specs.
 """
 
 from __future__ import annotations
@@ -92,6 +97,10 @@ PROTOCOLS = {
     "replay": {"mode": ("contact", None)},
     "energy_return": {},
 }
+MAX_CASES = 100_000
+# rough CPU seconds of one case per protocol (default preset, one core of a 2020s laptop),
+# for the size refusal's time estimate only
+CASE_CPU_S = {"bench_test": 0.3, "replay": 1.5}
 _TOP_KEYS = {"format", "name", "description", "designs", "sampling", "parameters", "protocols"}
 
 
@@ -183,8 +192,42 @@ def spec_from_dict(raw, source: str = "spec", base_dir: str = ".") -> SweepSpec:
     parameters = _parameters(raw.get("parameters", {}), sampling["method"], base_dir)
     _check_groups(resolved, parameters)
     protocols = _protocols(raw.get("protocols", {"bench": {}, "replay": {}, "energy_return": {}}))
-    return SweepSpec(resolved, sampling, parameters, protocols, name=str(raw.get("name", "")),
+    spec = SweepSpec(resolved, sampling, parameters, protocols, name=str(raw.get("name", "")),
                      description=str(raw.get("description", "")), source=source, base_dir=base_dir)
+    check_size(spec)
+    return spec
+
+
+def count_cases(spec: SweepSpec) -> int:
+    """How many cases the spec gives, without building them."""
+    n = len(spec.designs)
+    for value in spec.parameters.values():
+        if isinstance(value, list):
+            n *= len(value)
+        elif isinstance(value, dict) and spec.sampling["method"] == "grid":
+            n *= value["num"]
+    if spec.sampling["method"] != "grid":
+        n *= spec.sampling["samples"]
+    return n
+
+
+def case_cpu_estimate_s(protocols: dict) -> float:
+    """A rough CPU time of one case of these protocols [s] (see ``CASE_CPU_S``)."""
+    cost = len(protocols["bench"]["tests"]) * CASE_CPU_S["bench_test"] if "bench" in protocols else 0.0
+    if "replay" in protocols or "energy_return" in protocols:
+        cost += CASE_CPU_S["replay"]
+    return cost
+
+
+def check_size(spec: SweepSpec) -> int:
+    """Refuse a spec of more than ``MAX_CASES`` cases, naming its count and run time; returns the count."""
+    n = count_cases(spec)
+    if n > MAX_CASES:
+        per_case = case_cpu_estimate_s(spec.protocols)
+        raise SpecError(f"the spec gives {n:,} cases, above the cap of {MAX_CASES:,} per sweep (about "
+                        f"{n * per_case / 3600:,.0f} CPU-hours at ~{per_case:.1f} s per case); split the "
+                        "study into several specs, or give fewer levels or samples")
+    return n
 
 
 def _resolve_design(name: str, base_dir: str) -> str:
@@ -218,6 +261,7 @@ def _sampling(raw) -> dict:
     if "samples" not in raw:
         raise SpecError(f"sampling.samples: required for method {method!r} (the number of points)")
     samples = _wrap(v.positive_int, "sampling.samples", raw["samples"])
+    _too_many("sampling.samples", samples, "samples")
     if method == "sobol" and samples & (samples - 1):
         raise SpecError(f"sampling.samples = {samples}: a Sobol sample needs a power of 2 "
                         f"(e.g. {2 ** math.floor(math.log2(samples))} or {2 ** math.ceil(math.log2(samples))})")
@@ -246,17 +290,26 @@ def _parameters(raw, method: str, base_dir: str) -> dict:
             if isinstance(value, dict):
                 out[name] = _range(where, value, check, method)
             elif isinstance(value, list):
+                _too_many(where, len(value), "levels")
                 out[name] = _levels(where, [_wrap(check, f"{where}[{i}]", x) for i, x in enumerate(value)])
             else:
                 out[name] = _wrap(check, where, value)
         elif name in TEXT_PARAMETERS:
             values = value if isinstance(value, list) else [value]
+            _too_many(where, len(values), "levels")
             checked = [_text(where if len(values) == 1 else f"{where}[{i}]", name, x, base_dir)
                        for i, x in enumerate(values)]
             out[name] = _levels(where, checked) if isinstance(value, list) else checked[0]
         else:
             raise SpecError(f"{where}: unknown parameter; allowed: {', '.join(PARAMETERS)}")
     return out
+
+
+def _too_many(where: str, n: int, what: str) -> None:
+    # one axis alone above the cap: refused before its values are checked or built
+    if n > MAX_CASES:
+        raise SpecError(f"{where}: {n:,} {what}, above the cap of {MAX_CASES:,} cases per sweep; split "
+                        "the study into several specs")
 
 
 def _levels(where: str, values: list) -> list:
@@ -288,6 +341,7 @@ def _range(where: str, raw: dict, check, method: str) -> dict:
             raise SpecError(f"{where}.num: required for a range on a grid (how many levels), or use "
                             "sampling.method 'lhs' or 'sobol'")
         out["num"] = _wrap(v.positive_int, f"{where}.num", raw["num"], minimum=2)
+        _too_many(f"{where}.num", out["num"], "levels")
     elif "num" in raw:
         raise SpecError(f"{where}.num: only on a grid; with {method!r} the range is sampled "
                         "(sampling.samples)")
@@ -408,6 +462,7 @@ def _sampled_values(spec: SweepSpec) -> tuple[list[str], list[list[float]]]:
 
 def expand_cases(spec: SweepSpec) -> list[Case]:
     """Every case of the spec, in a stable order, each with its input hash."""
+    check_size(spec)
     level_names = sorted(k for k, p in spec.parameters.items() if isinstance(p, list))
     levels = [spec.parameters[k] for k in level_names]
     sampled_names, sampled_rows = _sampled_values(spec)

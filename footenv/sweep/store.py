@@ -9,6 +9,12 @@ or parquet) is rewritten from all rows atomically (a temporary file, then
 is removed. Reading a sweep's results takes the output and any journal
 together, so a run can resume from either.
 
+Reading checks that a file is a sweep's table (its key columns are there) and
+that every CSV row is whole: as many fields as the header, numbers that parse,
+a known status. A file that does not end with a newline was cut mid-row (a copy
+or disk that stopped): its last row is dropped with a :class:`TornRowWarning`,
+so a resumed run runs that case again; any other bad row is refused.
+
 Metadata (the spec, the software versions, the time): in the parquet file's
 key-value metadata under ``footenv_sweep``; for CSV in a sidecar JSON file
 ``F.csv.meta.json`` (the CSV itself stays plain, one header line).
@@ -17,11 +23,14 @@ key-value metadata under ``footenv_sweep``; for CSV in a sidecar JSON file
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
 import platform
+import re
 import time
+import warnings
 from datetime import datetime, timezone
 from pathlib import Path
 
@@ -29,6 +38,13 @@ from ..common.outputs import atomic_target
 
 FORMATS = (".csv", ".parquet")
 METADATA_KEY = "footenv_sweep"
+KEY_COLUMNS = ("case_index", "case_id", "status")      # what makes a table a sweep's
+STATUSES = ("ok", "error")
+_CASE_ID = re.compile(r"[0-9a-f]{16}")
+
+
+class TornRowWarning(UserWarning):
+    """A results table was cut mid-row; the torn row is left out (its case runs again)."""
 
 
 def output_format(path) -> str:
@@ -98,6 +114,7 @@ class ResultsStore:
         self.metadata = metadata
         self.flush_every_s = flush_every_s
         self.rows: dict[str, dict] = {}
+        self.loaded_metadata: dict = {}       # of the output found on disk, if any
         self._journal = None
         self._last_write = time.monotonic()
         self._interval = flush_every_s
@@ -108,7 +125,7 @@ class ResultsStore:
         """Rows already on disk (output and journal), by case id."""
         rows = {}
         if self.path.exists():
-            table, _ = read_table(self.path)
+            table, self.loaded_metadata = read_table(self.path)
             for row in table:
                 rows[row["case_id"]] = row
         for row in read_journal(journal_path(self.path)):
@@ -222,14 +239,61 @@ def read_table(path) -> tuple[list[dict], dict]:
     fmt = output_format(p)
     if fmt == ".csv":
         with open(p, encoding="utf-8", newline="") as fh:
-            rows = [{k: _typed(k, val) for k, val in r.items()} for r in csv.DictReader(fh)]
+            rows = _csv_rows(path, fh.read())
         meta = json.loads(meta_path(p).read_text(encoding="utf-8")) if meta_path(p).exists() else {}
         return rows, meta
     _pyarrow(str(path))
     import pyarrow.parquet as pq
     table = pq.read_table(p)
+    _check_key_columns(path, table.column_names)
     raw = (table.schema.metadata or {}).get(METADATA_KEY.encode())
     return table.to_pylist(), (json.loads(raw) if raw else {})
+
+
+def _check_key_columns(path, header) -> None:
+    missing = [c for c in KEY_COLUMNS if c not in header]
+    if missing:
+        raise ValueError(f"{path}: not a sweep results table (missing column(s) {', '.join(missing)}; "
+                         "footenv sweep run writes them)")
+
+
+def _csv_rows(path, text: str) -> list[dict]:
+    """The typed rows of a CSV table, each checked whole (see the module doc)."""
+    records = list(csv.reader(io.StringIO(text, newline="")))
+    if not records:
+        raise ValueError(f"{path}: empty file, not a sweep results table")
+    header, records = records[0], records[1:]
+    _check_key_columns(path, header)
+    if records and not text.endswith("\n"):
+        warnings.warn(f"{path}: the file ends mid-row (line {len(records) + 1} is incomplete); that row "
+                      "is left out and its case runs again", TornRowWarning, stacklevel=3)
+        records = records[:-1]
+    rows = []
+    for line, record in enumerate(records, start=2):
+        row, problem = _checked_row(header, record)
+        if problem:
+            raise ValueError(f"{path}: line {line}: {problem}; not a row footenv sweep wrote (remove or "
+                             "repair it, or give another file)")
+        rows.append(row)
+    return rows
+
+
+def _checked_row(header: list[str], record: list[str]) -> tuple[dict | None, str | None]:
+    if len(record) != len(header):
+        return None, f"{len(record)} field(s), the header has {len(header)}"
+    row = {}
+    for k, val in zip(header, record):
+        try:
+            row[k] = _typed(k, val)
+        except ValueError:
+            return None, f"column {k} = {val!r} is not a number"
+    if row["status"] not in STATUSES:
+        return None, f"status = {row['status']!r}; allowed: {', '.join(STATUSES)}"
+    if row["case_id"] is None or not _CASE_ID.fullmatch(row["case_id"]):
+        return None, f"case_id = {row['case_id']!r}: expected 16 hex digits"
+    if row["case_index"] is None:
+        return None, "case_index is empty"
+    return row, None
 
 
 def read_results(path) -> tuple[list[dict], dict]:
