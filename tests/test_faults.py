@@ -317,9 +317,11 @@ def files(tmp_path):
     (tmp_path / "folder").mkdir()
     os.symlink(stance, tmp_path / "link.json")
     os.link(stance, tmp_path / "hard.json")
+    os.mkfifo(tmp_path / "fifo.json")
     return {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
                                         folder=tmp_path / "folder", link=tmp_path / "link.json",
-                                        hard=tmp_path / "hard.json", dir=tmp_path).items()}
+                                        hard=tmp_path / "hard.json", fifo=tmp_path / "fifo.json",
+                                        dir=tmp_path).items()}
 
 
 CLI_FAULTS = {
@@ -346,6 +348,7 @@ CLI_FAULTS = {
     "stance import --out is the recording": ("stance import {curves} --out {curves}", r"is the input FILE"),
     "--json in a missing folder": ("beam --json {dir}/nodir/a.json", r"folder .*nodir does not exist"),
     "--json is a folder": ("beam --json {folder}", r"is a directory"),
+    "--json is a FIFO": ("beam --json {fifo}", r"fifo.json: is not a regular file \(a FIFO, device or socket\)"),
 }
 
 
@@ -358,6 +361,7 @@ def test_cli_an_expected_failure_is_one_line_and_exit_2(files, capsys, case):
     assert len(err) == 1 and err[0].startswith(f"footenv {command}: error: "), err
     assert re.search(match, err[0]), err[0]
     assert os.path.getsize(files["stance"]) > 1000 and os.path.getsize(files["design"]) > 1000   # inputs intact
+    assert stat.S_ISFIFO(os.stat(files["fifo"]).st_mode)
 
 
 RAISED = {

@@ -344,6 +344,7 @@ def test_design_and_stance_files_relative_to_the_spec(tmp_path):
 # ------------------------------------------------------------------ faults
 GRID_SPEC = {"parameters": {"young_modulus_GPa": [55, 75]}, "protocols": BENCH_ONLY}
 NOT_A_TABLE = "a,b\n1,2\n"
+FIFO = None                  # a named pipe: never opened, never replaced
 VARIFLEX = load_design("variflex").to_dict()
 REFERENCE_STANCE = stance_to_csv_text(load_stance())
 SWEEP_FAULTS = {
@@ -401,6 +402,12 @@ SWEEP_FAULTS = {
     "stance named as --out": (
         {"s.json": {"parameters": {"stance": "r.csv"}, "protocols": BENCH_ONLY}, "r.csv": REFERENCE_STANCE},
         "sweep run {dir}/s.json --out {dir}/r.csv", r"--out .*r.csv: is the input parameters.stance\[0\]"),
+    "journal is a FIFO": ({"s.json": GRID_SPEC, "r.csv.journal.jsonl": FIFO},
+                          "sweep run {dir}/s.json --out {dir}/r.csv",
+                          r"--out's journal .*r.csv.journal.jsonl: is not a regular file"),
+    "metadata sidecar is a FIFO": ({"s.json": GRID_SPEC, "r.csv.meta.json": FIFO},
+                                   "sweep run {dir}/s.json --out {dir}/r.csv",
+                                   r"--out's metadata .*: is not a regular file"),
     "bench --workers 0": ({"s.json": GRID_SPEC}, "sweep bench {dir}/s.json --workers 0 --json {dir}/b.json",
                           r"--workers = 0: must be an integer >= 1"),
     "bench --workers 1 1": ({"s.json": GRID_SPEC}, "sweep bench {dir}/s.json --workers 1 1",
@@ -413,8 +420,16 @@ SWEEP_FAULTS = {
 
 def _write_files(folder, files):
     for name, content in files.items():
-        (folder / name).write_text(content if isinstance(content, str) else json.dumps(content), newline="")
-    return {p.name: p.read_bytes() for p in folder.iterdir()}
+        if content is FIFO:
+            os.mkfifo(folder / name)
+        else:
+            (folder / name).write_text(content if isinstance(content, str) else json.dumps(content),
+                                       newline="")
+    return _snapshot(folder)
+
+
+def _snapshot(folder) -> dict:
+    return {p.name: p.read_bytes() if p.is_file() else os.stat(p).st_mode for p in folder.iterdir()}
 
 
 @pytest.fixture
@@ -437,7 +452,7 @@ def test_a_sweep_fault_is_one_line_and_exit_2(tmp_path, capsys, within_60_s, cas
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and err[0].startswith("footenv sweep: error: "), err
     assert re.search(match, err[0]), err[0]
-    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+    assert _snapshot(tmp_path) == before
 
 
 def test_a_table_cut_mid_row_runs_that_case_again_saying_so(tmp_path, capsys):

@@ -4,7 +4,9 @@ Every command that writes files declares them once with :class:`Outputs`
 before doing any work. The check refuses, naming the option and the path:
 
 * an output that is a directory, or whose folder does not exist or is not
-  writable, or an existing output file that is not writable;
+  writable, or an existing output file that is not writable, or one that is not
+  a regular file (a FIFO, a device, a socket: the rename would replace it, and
+  reading a FIFO to resume would wait for ever);
 * an output that is the same file as an input (``--data``, ``--design``,
   ``--curves``) or as another output, comparing resolved paths (symlinks
   followed) and, for existing files, the file itself (hard links);
@@ -159,6 +161,9 @@ def check_output(flag: str, path, suffixes=None) -> Path:
         raise ValueError(f"{flag} {text}: folder {given.parent} does not exist")
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"{flag} {text}: folder {given.parent} is not writable (permission denied)")
+    if target.exists() and not target.is_file():
+        raise ValueError(f"{flag} {text}: is not a regular file (a FIFO, device or socket), which "
+                         "writing would replace; give a file name")
     if target.exists() and not os.access(target, os.W_OK):
         raise ValueError(f"{flag} {text}: the file exists and is not writable (permission denied)")
     return target
