@@ -368,8 +368,11 @@ SWEEP_FAULTS = {
                                    "heel_stiffness_scale": {"min": 0.5, "max": 1.5, "num": 400}},
                     "protocols": BENCH_ONLY}},
         "sweep run {dir}/s.json --out {dir}/r.csv",
-        r"the spec gives 160,000 cases, above the cap of 100,000 per sweep \(about 13 CPU-hours at "
-        r"~0.3 s per case\)"),
+        r"the spec gives 160,000 cases, above the cap of 100,000 per sweep \(about 8 CPU-hours at "
+        r"~0.2 s per case\)"),
+    "bench curve of 1,000,000 points": (
+        {"s.json": {"protocols": {"bench": {"tests": ["heel10"], "points": 1_000_000}}}},
+        "sweep run {dir}/s.json --out {dir}/r.csv", r"protocols.bench.points = 1000000: at most 100"),
     "thickness scale 11": (
         {"s.json": {"parameters": {"thickness_scale": 11}, "protocols": BENCH_ONLY}},
         "sweep run {dir}/s.json --out {dir}/r.csv", r"thickness_scale = 11.0: outside 0.25-4"),

@@ -32,7 +32,8 @@ that one sample is crossed with the lists, so every level sees the same points.
 Size: a spec gives at most ``MAX_CASES`` (100,000) cases, counted before any is
 built; a bigger one is refused with its count and an estimate of its CPU time
 (``CASE_CPU_S``: rough costs per protocol of the default preset), so split a
-bigger study into several specs.
+bigger study into several specs. A bench curve has at most ``MAX_BENCH_POINTS``
+(100) points, so that one case stays within seconds.
 """
 
 from __future__ import annotations
@@ -98,9 +99,10 @@ PROTOCOLS = {
     "energy_return": {},
 }
 MAX_CASES = 100_000
-# rough CPU seconds of one case per protocol (default preset, one core of a 2020s laptop),
-# for the size refusal's time estimate only
-CASE_CPU_S = {"bench_test": 0.3, "replay": 1.5}
+MAX_BENCH_POINTS = 100        # a bench curve's recorded loads: each is one more static solve
+# rough CPU seconds of a case: per bench load point and per stance replay (default preset,
+# fixed-point bench, one core of a shared two-core machine); for the refusals' estimates only
+CASE_CPU_S = {"bench_point": 0.06, "replay": 1.5}
 _TOP_KEYS = {"format", "name", "description", "designs", "sampling", "parameters", "protocols"}
 
 
@@ -213,7 +215,8 @@ def count_cases(spec: SweepSpec) -> int:
 
 def case_cpu_estimate_s(protocols: dict) -> float:
     """A rough CPU time of one case of these protocols [s] (see ``CASE_CPU_S``)."""
-    cost = len(protocols["bench"]["tests"]) * CASE_CPU_S["bench_test"] if "bench" in protocols else 0.0
+    bench = protocols.get("bench")
+    cost = len(bench["tests"]) * bench["points"] * CASE_CPU_S["bench_point"] if bench else 0.0
     if "replay" in protocols or "energy_return" in protocols:
         cost += CASE_CPU_S["replay"]
     return cost
@@ -413,6 +416,10 @@ def _protocols(raw) -> dict:
                 raise SpecError(f"protocols.bench.method = {resolved['method']!r}: unknown; allowed: "
                                 f"{', '.join(BENCH_METHODS)}")
             resolved["points"] = _wrap(v.positive_int, "protocols.bench.points", resolved["points"], minimum=2)
+            if resolved["points"] > MAX_BENCH_POINTS:
+                raise SpecError(f"protocols.bench.points = {resolved['points']}: at most {MAX_BENCH_POINTS} "
+                                f"(each is a static solve, ~{CASE_CPU_S['bench_point']:g} s; "
+                                f"{MAX_BENCH_POINTS} resolve a stiffness curve finely)")
         if name == "replay" and resolved["mode"] not in REPLAY_MODES:
             raise SpecError(f"protocols.replay.mode = {resolved['mode']!r}: unknown; allowed: "
                             f"{', '.join(REPLAY_MODES)}")
