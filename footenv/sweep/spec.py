@@ -28,6 +28,12 @@ grid, a range with ``num`` contributes ``num`` evenly spaced levels
 (``scale = "log"`` for geometric spacing). With ``lhs`` or ``sobol``, the ranges
 span a box sampled ``samples`` times (scipy.stats.qmc, scrambled, seeded), and
 that one sample is crossed with the lists, so every level sees the same points.
+
+Size: a spec gives at most ``MAX_CASES`` (100,000) cases, counted before any is
+built; a bigger one is refused with its count and an estimate of its CPU time
+(``CASE_CPU_S``: rough costs per protocol of the default preset), so split a
+bigger study into several specs. A bench curve has at most ``MAX_BENCH_POINTS``
+(100) points, so that one case stays within seconds.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common import validation as v
+from ..common.plausibility import YOUNG_MODULUS_REFUSE_PA, check_thickness_scale
 from ..design.designs import available_designs, load_design
 from ..chain.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
 from ..chain.geometry import stiffness_group_names
@@ -57,16 +64,25 @@ REFERENCE_STANCE = "reference"
 
 # parameter -> (kind, check); "number" parameters may be ranges, "text" ones only levels
 NUMERIC_PARAMETERS = {
-    "young_modulus_GPa": v.positive,
+    "young_modulus_GPa": lambda name, value: _modulus_GPa(name, v.positive(name, value)),
     "damping_Nms_per_rad": v.non_negative,
     "structural_damping_ratio": lambda name, value: _below_one(name, v.non_negative(name, value)),
     "keel_stiffness_scale": v.positive,
     "heel_stiffness_scale": v.positive,
     "junction_stiffness_scale": v.positive,
-    "thickness_scale": v.positive,
+    "thickness_scale": lambda name, value: check_thickness_scale(v.positive(name, value), name),
     "body_weight_N": lambda name, value: validate_body_weight(v.positive(name, value)),
 }
 TEXT_PARAMETERS = ("stance", "fidelity")
+
+
+def _modulus_GPa(name: str, value: float) -> float:
+    # refused at spec time where no case could be valid (the per-case warning range stays a warning)
+    low, high = YOUNG_MODULUS_REFUSE_PA
+    if not low <= value * 1e9 <= high:
+        raise ValueError(f"{name} = {value!r}: outside {low / 1e9:g}-{high / 1e9:g} GPa, where the lumped "
+                         "model of a carbon-fibre foot cannot be valid (carbon-fibre laminates: 20-150 GPa)")
+    return value
 
 
 def _below_one(name: str, value: float) -> float:
@@ -82,6 +98,11 @@ PROTOCOLS = {
     "replay": {"mode": ("contact", None)},
     "energy_return": {},
 }
+MAX_CASES = 100_000
+MAX_BENCH_POINTS = 100        # a bench curve's recorded loads: each is one more static solve
+# rough CPU seconds of a case: per bench load point and per stance replay (default preset,
+# fixed-point bench, one core of a shared two-core machine); for the refusals' estimates only
+CASE_CPU_S = {"bench_point": 0.06, "replay": 1.5}
 _TOP_KEYS = {"format", "name", "description", "designs", "sampling", "parameters", "protocols"}
 
 
@@ -173,8 +194,43 @@ def spec_from_dict(raw, source: str = "spec", base_dir: str = ".") -> SweepSpec:
     parameters = _parameters(raw.get("parameters", {}), sampling["method"], base_dir)
     _check_groups(resolved, parameters)
     protocols = _protocols(raw.get("protocols", {"bench": {}, "replay": {}, "energy_return": {}}))
-    return SweepSpec(resolved, sampling, parameters, protocols, name=str(raw.get("name", "")),
+    spec = SweepSpec(resolved, sampling, parameters, protocols, name=str(raw.get("name", "")),
                      description=str(raw.get("description", "")), source=source, base_dir=base_dir)
+    check_size(spec)
+    return spec
+
+
+def count_cases(spec: SweepSpec) -> int:
+    """How many cases the spec gives, without building them."""
+    n = len(spec.designs)
+    for value in spec.parameters.values():
+        if isinstance(value, list):
+            n *= len(value)
+        elif isinstance(value, dict) and spec.sampling["method"] == "grid":
+            n *= value["num"]
+    if spec.sampling["method"] != "grid":
+        n *= spec.sampling["samples"]
+    return n
+
+
+def case_cpu_estimate_s(protocols: dict) -> float:
+    """A rough CPU time of one case of these protocols [s] (see ``CASE_CPU_S``)."""
+    bench = protocols.get("bench")
+    cost = len(bench["tests"]) * bench["points"] * CASE_CPU_S["bench_point"] if bench else 0.0
+    if "replay" in protocols or "energy_return" in protocols:
+        cost += CASE_CPU_S["replay"]
+    return cost
+
+
+def check_size(spec: SweepSpec) -> int:
+    """Refuse a spec of more than ``MAX_CASES`` cases, naming its count and run time; returns the count."""
+    n = count_cases(spec)
+    if n > MAX_CASES:
+        per_case = case_cpu_estimate_s(spec.protocols)
+        raise SpecError(f"the spec gives {n:,} cases, above the cap of {MAX_CASES:,} per sweep (about "
+                        f"{n * per_case / 3600:,.0f} CPU-hours at ~{per_case:.1f} s per case); split the "
+                        "study into several specs, or give fewer levels or samples")
+    return n
 
 
 def _resolve_design(name: str, base_dir: str) -> str:
@@ -208,6 +264,7 @@ def _sampling(raw) -> dict:
     if "samples" not in raw:
         raise SpecError(f"sampling.samples: required for method {method!r} (the number of points)")
     samples = _wrap(v.positive_int, "sampling.samples", raw["samples"])
+    _too_many("sampling.samples", samples, "samples")
     if method == "sobol" and samples & (samples - 1):
         raise SpecError(f"sampling.samples = {samples}: a Sobol sample needs a power of 2 "
                         f"(e.g. {2 ** math.floor(math.log2(samples))} or {2 ** math.ceil(math.log2(samples))})")
@@ -236,17 +293,26 @@ def _parameters(raw, method: str, base_dir: str) -> dict:
             if isinstance(value, dict):
                 out[name] = _range(where, value, check, method)
             elif isinstance(value, list):
+                _too_many(where, len(value), "levels")
                 out[name] = _levels(where, [_wrap(check, f"{where}[{i}]", x) for i, x in enumerate(value)])
             else:
                 out[name] = _wrap(check, where, value)
         elif name in TEXT_PARAMETERS:
             values = value if isinstance(value, list) else [value]
+            _too_many(where, len(values), "levels")
             checked = [_text(where if len(values) == 1 else f"{where}[{i}]", name, x, base_dir)
                        for i, x in enumerate(values)]
             out[name] = _levels(where, checked) if isinstance(value, list) else checked[0]
         else:
             raise SpecError(f"{where}: unknown parameter; allowed: {', '.join(PARAMETERS)}")
     return out
+
+
+def _too_many(where: str, n: int, what: str) -> None:
+    # one axis alone above the cap: refused before its values are checked or built
+    if n > MAX_CASES:
+        raise SpecError(f"{where}: {n:,} {what}, above the cap of {MAX_CASES:,} cases per sweep; split "
+                        "the study into several specs")
 
 
 def _levels(where: str, values: list) -> list:
@@ -278,6 +344,7 @@ def _range(where: str, raw: dict, check, method: str) -> dict:
             raise SpecError(f"{where}.num: required for a range on a grid (how many levels), or use "
                             "sampling.method 'lhs' or 'sobol'")
         out["num"] = _wrap(v.positive_int, f"{where}.num", raw["num"], minimum=2)
+        _too_many(f"{where}.num", out["num"], "levels")
     elif "num" in raw:
         raise SpecError(f"{where}.num: only on a grid; with {method!r} the range is sampled "
                         "(sampling.samples)")
@@ -349,6 +416,10 @@ def _protocols(raw) -> dict:
                 raise SpecError(f"protocols.bench.method = {resolved['method']!r}: unknown; allowed: "
                                 f"{', '.join(BENCH_METHODS)}")
             resolved["points"] = _wrap(v.positive_int, "protocols.bench.points", resolved["points"], minimum=2)
+            if resolved["points"] > MAX_BENCH_POINTS:
+                raise SpecError(f"protocols.bench.points = {resolved['points']}: at most {MAX_BENCH_POINTS} "
+                                f"(each is a static solve, ~{CASE_CPU_S['bench_point']:g} s; "
+                                f"{MAX_BENCH_POINTS} resolve a stiffness curve finely)")
         if name == "replay" and resolved["mode"] not in REPLAY_MODES:
             raise SpecError(f"protocols.replay.mode = {resolved['mode']!r}: unknown; allowed: "
                             f"{', '.join(REPLAY_MODES)}")
@@ -398,6 +469,7 @@ def _sampled_values(spec: SweepSpec) -> tuple[list[str], list[list[float]]]:
 
 def expand_cases(spec: SweepSpec) -> list[Case]:
     """Every case of the spec, in a stable order, each with its input hash."""
+    check_size(spec)
     level_names = sorted(k for k, p in spec.parameters.items() if isinstance(p, list))
     levels = [spec.parameters[k] for k in level_names]
     sampled_names, sampled_rows = _sampled_values(spec)
