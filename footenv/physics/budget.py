@@ -18,9 +18,13 @@ damping of 10 N·m·s/rad) from turning into a run that never ends:
   simulated second; below the floor it is refused (a second of simulated time
   would be 1e8 substeps, hours of wall time).
 
-Wall times are estimates: ``SUBSTEP_COST_PER_BODY_S`` is the measured cost of
-a substep of the shipped Vari-Flex divided by its body count (14 µs for 22
-bodies on a shared two-core machine); they are meant to tell minutes from days.
+* ``LONG_RUN_WARN_S``: a run (a stance replay, a bench test) whose estimated
+  wall time, from its simulated time and physics step, is above it warns with
+  :class:`SlowStepWarning` and the estimate before it starts (:func:`warn_long_run`):
+  a damping of 1 N·m·s/rad makes a replay of the shipped stance take over a minute.
+
+Wall times are estimates (:mod:`footenv.common.cost`); they are meant to tell
+minutes from days.
 """
 
 from __future__ import annotations
@@ -28,10 +32,13 @@ from __future__ import annotations
 import math
 import warnings
 
+from ..common.cost import (SUBSTEP_COST_PER_BODY_S,  # noqa: F401  (re-exported)
+                            describe_wall_time, wall_time_estimate_s)
+
 MAX_SUBSTEPS_PER_STEP = 10_000_000
 PHYSICS_STEP_WARN_S = 1e-7
 PHYSICS_STEP_FLOOR_S = 1e-8
-SUBSTEP_COST_PER_BODY_S = 0.6e-6
+LONG_RUN_WARN_S = 60.0
 
 
 class WorkRefused(ValueError):
@@ -45,24 +52,6 @@ class SlowStepWarning(RuntimeWarning):
 def substeps(duration_s: float, physics_step_s: float) -> int:
     """Equal substeps no longer than ``physics_step_s`` that make up ``duration_s``."""
     return max(1, math.ceil(duration_s / physics_step_s - 1e-9))
-
-
-def wall_time_estimate_s(n_substeps: float, n_bodies: int) -> float:
-    """Rough wall time [s] of ``n_substeps`` substeps of a model with ``n_bodies`` bodies."""
-    return float(n_substeps) * SUBSTEP_COST_PER_BODY_S * max(int(n_bodies), 1)
-
-
-def describe_wall_time(seconds: float) -> str:
-    """'12 s', '3.4 min', '2.1 h', '5.0 days' or '3e+05 years'."""
-    if seconds < 120:
-        return f"{seconds:.2g} s"
-    if seconds < 7200:
-        return f"{seconds / 60:.2g} min"
-    if seconds < 2 * 86400:
-        return f"{seconds / 3600:.2g} h"
-    if seconds < 2 * 365.25 * 86400:
-        return f"{seconds / 86400:.2g} days"
-    return f"{seconds / (365.25 * 86400):.2g} years"
 
 
 def check_step(duration_s: float, physics_step_s: float, n_bodies: int,
@@ -92,3 +81,17 @@ def check_physics_step(physics_step_s: float, n_bodies: int, reason: str = "") -
     if physics_step_s < PHYSICS_STEP_FLOOR_S:
         raise WorkRefused(f"{message}; below the floor of {PHYSICS_STEP_FLOOR_S:g} s, refused")
     warnings.warn(f"{message} (below {PHYSICS_STEP_WARN_S:g} s)", SlowStepWarning, stacklevel=3)
+
+
+def warn_long_run(what: str, simulated_s: float, physics_step_s: float, n_bodies: int,
+                  at_least: bool = False) -> float:
+    """Warn if ``simulated_s`` of simulated time would take more than ``LONG_RUN_WARN_S`` of
+    wall time; returns the estimate [s]. ``at_least``: the simulated time is a lower bound."""
+    n = simulated_s / physics_step_s
+    wall = wall_time_estimate_s(n, n_bodies)
+    if wall > LONG_RUN_WARN_S:
+        bound = "at least " if at_least else ""
+        warnings.warn(f"{what}: {bound}{simulated_s:.3g} s of simulated time at a physics step of "
+                      f"{physics_step_s:.3g} s, {n:.3g} substeps, about {bound}{describe_wall_time(wall)} "
+                      "of wall time", SlowStepWarning, stacklevel=3)
+    return wall

@@ -95,6 +95,8 @@ from ..physics.model import FootModel
 from ..physics.settings import MAX_DRAG_RATE_PER_S, PRESET, ModelSettings
 from ..chain.statics import StaticSolverError, solve_static
 from ..common import validation as v
+from ..common.cost import describe_wall_time
+from ..physics.budget import warn_long_run
 
 
 @dataclass(frozen=True)
@@ -123,6 +125,12 @@ TANGENT_FRACTIONS = (0.2, 0.9)   # tangent stiffness ratio k(90 %) / k(20 %)
 TANGENT_HALF_WIDTH = 0.1         # chord over ±10 % of the maximum force
 DEFAULT_DRAG_RATE_PER_S = 600.0  # a damping ratio of about 0.55 for the first mode
 MAX_DRAG_BIAS = 0.01             # largest λ·dt
+# Bounds on a bench run, checked before any work. The thesis' protocol loads the foot to at most
+# 2000 N (0° flat, §3.1); far above it the laminas fold onto each other and the run ends in a
+# divergence or no rest after minutes. A curve of the thesis has about ten points; each point
+# takes at least move_time_s of simulated time (about 10 ms of wall time for the shipped foot).
+MAX_BENCH_FORCE_N = 5000.0
+MAX_POINTS = 1000
 
 
 class QuasiStaticError(RuntimeError):
@@ -353,6 +361,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     bench.build(design, young_modulus_Pa, damping_Nms_per_rad, stiffness_scale, bool(gravity),
                 physics_step_s, drag, resolve_fidelity(fidelity), iterations)
     model = bench.model
+    warn_long_run(f"{spec.name} ({method})", len(targets) * bench.move_time_s, model.physics_step_s,
+                  len(model.bodies), at_least=True)
     fmax = float(targets[-1]) if loading == "force" else 0.0   # displacement: the largest force reached
     result = QuasiStaticResult(spec.name, spec.tilt_deg, math.degrees(spec.pylon_angle_rad), spec.touch,
                                method, loading, fmax, friction=friction, gravity=bool(gravity),
@@ -418,15 +428,35 @@ def _targets(spec: BenchTest, loading: str, max_force_N, points, forces_N) -> np
             raise ValueError("forces_N: give at least one force")
         if np.any(np.diff(forces) <= 0):
             raise ValueError(f"forces_N = {forces.tolist()}: must be strictly increasing")
+        _bounded_points("forces_N", forces.size)
+        _bounded_force("forces_N[-1]", float(forces[-1]))
         return forces
-    n = v.positive_int("points", points, minimum=2)
+    n = _bounded_points("points", v.positive_int("points", points, minimum=2))
     steps = np.arange(1, n + 1) / n
     if loading == "displacement":
         if max_force_N is not None:
             raise ValueError("max_force_N: not used with loading = 'displacement' (give max_travel_m)")
         return steps
-    fmax = spec.max_force_N if max_force_N is None else v.positive("max_force_N", max_force_N)
+    fmax = spec.max_force_N if max_force_N is None else _bounded_force("max_force_N",
+                                                                       v.positive("max_force_N", max_force_N))
     return fmax * steps
+
+
+def _bounded_force(name: str, force_N: float) -> float:
+    if force_N > MAX_BENCH_FORCE_N:
+        raise ValueError(f"{name} = {force_N:g} N: above {MAX_BENCH_FORCE_N:g} N, 2.5 times the largest "
+                         "load of the thesis' bench protocol (2000 N flat, §3.1); the foot would fold "
+                         "and the run diverge or not come to rest. Give the force in newtons")
+    return force_N
+
+
+def _bounded_points(name: str, n: int) -> int:
+    if n > MAX_POINTS:
+        wall = describe_wall_time(n * 0.01)
+        raise ValueError(f"{name}: {n} points: at most {MAX_POINTS} per curve (each point takes at "
+                         f"least move_time_s of simulated time, about 10 ms of wall time for the shipped "
+                         f"foot: {n} points would take about {wall})")
+    return n
 
 
 class _Bench:

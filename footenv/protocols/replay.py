@@ -43,6 +43,7 @@ from ..analysis.energy import energy_return
 from ..analysis.grf import grf_highpass
 from ..analysis.rollover import rollover_by_window, rollover_window
 from ..chain.fidelity import DEFAULT_FIDELITY, Fidelity
+from ..physics.budget import warn_long_run
 from ..physics.model import FootModel, Sensors
 from ..common.plausibility import check_body_weight
 from ..chain.sole import resolve as resolve_sole_layer
@@ -196,6 +197,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                       stiffness_scale=stiffness_scale, lamina_contact=lamina_contact,
                       structural_damping_ratio=structural_damping_ratio, sole_layer=sole_layer, **solver)
     task.initialize_episode(model)
+    warn_long_run("replay", data.duration_s, model.physics_step_s, len(model.bodies))   # before the run
     n_steps, times = task.n_steps, task.times_s
     heel_x, toe_x = task.foot_frame.heel_x_m, task.foot_frame.toe_x_m
     result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
