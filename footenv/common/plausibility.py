@@ -20,12 +20,16 @@ Refused (``ValueError``), because no run of the model on them can be valid:
 * an ankle or load point farther than ``PYLON_POINT_DISTANCE_M`` (5 cm) from
   the pylon axis segment;
 * a sole segment listed twice;
-* a Young's modulus below 0.1 GPa or above 10 TPa, a body weight above 30 kN.
+* a Young's modulus below 0.1 GPa or above 10 TPa, a body weight above 30 kN
+  or below 10 N (a 1 kg subject).
 
 Warned (:class:`ImplausibleInputWarning`), because the model runs but the
 value is far from any carbon-fibre foot: a Young's modulus outside
 1 GPa–1 TPa (carbon-fibre laminates are 20–150 GPa), a body weight above
-3,000 N (about 300 kg).
+3,000 N (about 300 kg) or below 200 N (a 20 kg subject: the number is most
+likely a mass in kilograms, and the message says what it is in newtons), a
+lamina cut into fewer segments than the thesis' stiffness law needs to
+converge (:func:`check_segment_convergence`).
 """
 
 from __future__ import annotations
@@ -44,6 +48,14 @@ YOUNG_MODULUS_WARN_PA = (1e9, 1e12)
 YOUNG_MODULUS_REFUSE_PA = (1e8, 1e13)
 BODY_WEIGHT_WARN_N = 3000.0
 BODY_WEIGHT_REFUSE_N = 30000.0
+BODY_WEIGHT_KG_HINT_N = 200.0      # below: a 20 kg subject, most likely a mass in kg
+BODY_WEIGHT_FLOOR_N = 10.0         # below: a 1 kg subject, no foot of this kind
+# The thesis law k = c(N)·3·E·J/L (§2.2.2, c(N) = Σi²/N²) is exact for a uniform lamina at any N;
+# for a lamina of varying section each joint takes its own J, which is right only where the law
+# has converged to the local beam stiffness E·J/l (l = L/N): 3·c(N)/N = (N+1)(2N+1)/(2N²) -> 1.
+# Within 20 % of it from N = 8 (the thesis: keel 16, heel 9).
+THESIS_LAW_CONVERGENCE = 0.2
+GRAVITY_M_S2 = 9.81              # as everywhere in footenv
 
 
 class ImplausibleInputWarning(UserWarning):
@@ -138,6 +150,36 @@ def check_design(design, where: str | None = None) -> None:
                                  f"pylon axis (axis_bottom_m to axis_top_m); it must lie within "
                                  f"{PYLON_POINT_DISTANCE_M * 1e3:.0f} mm of it")
     check_young_modulus(design.material.young_modulus_Pa, f"{where}: material.young_modulus_Pa")
+    if design.stiffness_law == "analytic":
+        for lam in design.laminas:
+            check_segment_convergence(lam, f"{where}: laminas[{lam.name}].segments")
+
+
+def thesis_law_ratio(n_segments: int) -> float:
+    """3·c(N)/N: the thesis law's joint stiffness over the local E·J/l (1 as N grows)."""
+    n = int(n_segments)
+    return (n + 1) * (2 * n + 1) / (2.0 * n * n)
+
+
+def thesis_law_min_segments(tolerance: float = THESIS_LAW_CONVERGENCE) -> int:
+    """The smallest N at which 3·c(N)/N is within ``tolerance`` of 1 (8 for 20 %)."""
+    n = 1
+    while thesis_law_ratio(n) - 1.0 > tolerance:
+        n += 1
+    return n
+
+
+def check_segment_convergence(lamina, where: str = "segments") -> None:
+    """Warn for a lamina of varying width or thickness cut into fewer segments than the
+    thesis law needs to converge (see ``THESIS_LAW_CONVERGENCE``)."""
+    uniform = len(set(lamina.width_m)) == 1 and len(set(lamina.thickness_m)) == 1
+    n, need = lamina.segments, thesis_law_min_segments()
+    if uniform or n >= need:
+        return
+    _warn(f"{where} = {n}: below {need}, where the thesis law c(N)·3·E·J/L converges to the local "
+          f"beam stiffness (3·c(N)/N = {thesis_law_ratio(n):.2f} at {n}, within "
+          f"{THESIS_LAW_CONVERGENCE:.0%} of 1 from {need}); this lamina's width or thickness varies, "
+          f"so its joint stiffnesses are off: use at least {need} segments (the thesis: keel 16, heel 9)")
 
 
 # ------------------------------------------------------------------ values
@@ -157,11 +199,20 @@ def check_young_modulus(young_modulus_Pa: float, where: str = "young_modulus_Pa"
 
 
 def check_body_weight(body_weight_N: float, where: str = "body_weight_N") -> float:
-    """Refuse a body weight above 30 kN, warn above 3 kN; returns it."""
+    """Refuse a body weight above 30 kN or below 10 N; warn above 3 kN and below
+    200 N, where the number is most likely kilograms; returns it."""
     w = float(body_weight_N)
     if w > BODY_WEIGHT_REFUSE_N:
         raise ValueError(f"{where} = {w:g} N: above {BODY_WEIGHT_REFUSE_N:g} N, no foot of this kind "
                          "carries it (the simulation would diverge); give the weight in newtons")
+    if w < BODY_WEIGHT_FLOOR_N:
+        raise ValueError(f"{where} = {w:g} N: below {BODY_WEIGHT_FLOOR_N:g} N (a "
+                         f"{BODY_WEIGHT_FLOOR_N / GRAVITY_M_S2:.0f} kg subject), no stance of this foot "
+                         "is that light; give the weight in newtons")
     if w > BODY_WEIGHT_WARN_N:
         _warn(f"{where} = {w:g} N is above {BODY_WEIGHT_WARN_N:g} N (about 300 kg); check the unit (N)")
+    elif w < BODY_WEIGHT_KG_HINT_N:
+        _warn(f"{where} = {w:g} N is below {BODY_WEIGHT_KG_HINT_N:g} N (a "
+              f"{BODY_WEIGHT_KG_HINT_N / GRAVITY_M_S2:.0f} kg subject): {w:g} looks like kilograms: "
+              f"{w:g} kg is {w * GRAVITY_M_S2:.0f} N; give the weight in newtons")
     return w

@@ -406,6 +406,7 @@ class FootStanceEnv(gymnasium.Env):
         self._episode = self._episode_parameters({}, randomize=False)
         self._start_episode()
         self._ended = True   # reset() is still required before step()
+        self._failed_reset: str | None = None
 
     # ================================================================ episode set-up
     def _episode_parameters(self, options: dict, randomize: bool) -> dict:
@@ -421,7 +422,10 @@ class FootStanceEnv(gymnasium.Env):
                 ranges[key] = _range(f"options[{key!r}]", options[key], positive=True)
         young = options.get("young_modulus_Pa", self._young_modulus_Pa)
         damping = options.get("damping_Nms_per_rad", self._damping)
-        body_weight = options.get("body_weight_N", self._body_weight_N)
+        body_weight = self._body_weight_N
+        if "body_weight_N" in options:     # the constructor's checks, for this episode's value
+            body_weight = check_body_weight(validate_body_weight(options["body_weight_N"]),
+                                            "options['body_weight_N']")
         if randomize and dr:
             rng = self.np_random
             lo, hi = ranges["young_modulus_range_Pa"]
@@ -433,7 +437,7 @@ class FootStanceEnv(gymnasium.Env):
             # An explicit per-episode option beats the draw; constructor values do not.
             young = options.get("young_modulus_Pa", drawn_young)
             damping = options.get("damping_Nms_per_rad", drawn_damping)
-            body_weight = options.get("body_weight_N", drawn_bw)
+            body_weight = body_weight if "body_weight_N" in options else drawn_bw
         if young is not None:
             young = v.positive("young_modulus_Pa", young)
         if damping is not None:
@@ -498,10 +502,16 @@ class FootStanceEnv(gymnasium.Env):
         ``self.np_random`` (so the seed fixes it).
         """
         super().reset(seed=seed)
-        if options is not None and not isinstance(options, dict):
-            raise ValueError(f"options = {options!r}: expected a dict or None")
-        self._episode = self._episode_parameters(options or {}, randomize=True)
-        self._start_episode()
+        self._ended = True              # a reset that fails leaves no episode to step
+        self._failed_reset = None
+        try:
+            if options is not None and not isinstance(options, dict):
+                raise ValueError(f"options = {options!r}: expected a dict or None")
+            self._episode = self._episode_parameters(options or {}, randomize=True)
+            self._start_episode()
+        except Exception as exc:
+            self._failed_reset = " ".join(str(exc).split()) or type(exc).__name__
+            raise
         obs_si = self._observation_si(self._last_sensors)
         info = self._episode_info()
         info["observation_si"] = obs_si
@@ -511,6 +521,9 @@ class FootStanceEnv(gymnasium.Env):
 
     def step(self, action):
         if self._ended:
+            if self._failed_reset is not None:
+                raise RuntimeError(f"FootStanceEnv.step: the last reset() failed ({self._failed_reset}); "
+                                   "no episode is running: call reset() with valid options first")
             raise RuntimeError("FootStanceEnv.step: the episode has ended (or reset() was never "
                                "called); call reset() first")
         a = self._checked_action(action)

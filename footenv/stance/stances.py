@@ -69,7 +69,7 @@ _CHANNEL_FIELDS = tuple(column.field for column in COLUMNS)
 def validate_body_weight(body_weight_N) -> float:
     """Return ``body_weight_N`` as a float; it must be a positive finite force [N]."""
     message = f"body_weight_N must be a positive finite number of newtons, got {body_weight_N!r}"
-    if isinstance(body_weight_N, bool):
+    if isinstance(body_weight_N, (bool, str, bytes)):
         raise ValueError(message)
     try:
         value = float(body_weight_N)
