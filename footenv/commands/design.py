@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import warnings
 
 
 def add_arguments(p) -> None:
@@ -45,11 +46,14 @@ def run(args) -> int:
     design = load_design(args.design)
     if args.design_command == "segment":
         from ..common.outputs import Outputs
+        from ..common.plausibility import ImplausibleInputWarning
         out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": args.design})
         new = resegmented(design, _counts(args.segments))
         with out.target("--out") as tmp:
             tmp.write_text(json.dumps(new.to_dict(), indent=1) + "\n", encoding="utf-8")
-            load_design(tmp)                    # what was written loads back, before it replaces anything
+            with warnings.catch_warnings():     # its warnings were given for the resegmented design
+                warnings.simplefilter("ignore", ImplausibleInputWarning)
+                load_design(tmp)                # what was written loads back, before it replaces anything
         counts = ", ".join(f"{lam.name} {lam.segments}" for lam in new.laminas)
         print(f"wrote {args.out}: {new.name} with {counts} segments")
         return 0

@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -55,10 +56,36 @@ from typing import Any
 
 from ..common import validation as v
 from .contact import LAMINA_FRICTION_DEFAULT
+from ..common.cost import describe_wall_time, wall_time_estimate_s
 from ..common.plausibility import check_design
 from .stiffness import LAWS
 
 FORMAT = "footenv-design/1"
+
+# The physics step shrinks with the segment length: the Vari-Flex cut into 120 + 80 segments
+# has a step of 22 ns (measured, tests/test_faults.py), just above the 10 ns floor of
+# footenv.physics.budget, below which a model is refused after building it. A lamina of
+# more segments is refused before any work, with the step and wall time it would cost.
+MAX_SEGMENTS_PER_LAMINA = 200
+_STEP_AT_SEGMENTS = (200, 22e-9)      # (segments, physics step [s]) measured on the Vari-Flex
+
+
+def check_segment_count(where: str, n) -> int:
+    """A lamina's segment count: a whole number in 1..MAX_SEGMENTS_PER_LAMINA.
+
+    Above the cap the message estimates the cost, taking the step to shrink at
+    least as 1/N from the measured one (it shrinks faster where the joints stiffen)."""
+    count = v.positive_int(where, n)
+    if count > MAX_SEGMENTS_PER_LAMINA:
+        ref_n, ref_step = _STEP_AT_SEGMENTS
+        step = ref_step * ref_n / count
+        wall = describe_wall_time(wall_time_estimate_s(1.0 / step, count))
+        raise ValueError(f"{where} = {count}: at most {MAX_SEGMENTS_PER_LAMINA} segments per lamina "
+                         f"(the physics step shrinks with the segment length: {ref_step * 1e9:g} ns at "
+                         f"{ref_n} segments, near the 10 ns floor); {count} segments would be a step of "
+                         f"about {step:.2g} s or less, one simulated second {1.0 / step:.2g} substeps, "
+                         f"about {wall} of wall time or more")
+    return count
 _TOP_KEYS = {"format", "name", "description", "stiffness_law", "material", "laminas",
              "rigid_segments", "junction", "sole_segments", "base", "markers", "lamina_contact",
              "lamina_friction"}
@@ -162,7 +189,7 @@ class Design:
             for lam_name, n in segments.items():
                 v.choice("segments lamina", lam_name, names)
                 lam = raw["laminas"][names.index(lam_name)]
-                lam["segments"] = v.positive_int(f"segments[{lam_name}]", n)
+                lam["segments"] = check_segment_count(f"segments[{lam_name}]", n)
                 for key in ("width_m", "thickness_m"):
                     lam[key] = _resample_profile(lam[key], lam["segments"])
         return design_from_dict(raw, source=self.source)
@@ -245,6 +272,11 @@ def load_design(name_or_path: str | Path = "variflex") -> Design:
         ref = resources.files("footenv") / "data" / "designs" / f"{text_name}.json"
         return _parse_text(ref.read_text(encoding="utf-8"), source=f"shipped design {text_name!r}")
     path = Path(text_name)
+    if path.is_dir():
+        raise ValueError(f"design = {text_name!r}: is a directory; give a design name "
+                         f"({', '.join(shipped)}) or a .json design file")
+    if path.suffix == ".json" and path.exists() and not path.is_file():
+        raise ValueError(f"design = {text_name!r}: is not a regular file")
     if path.suffix == ".json" and path.is_file():
         return _parse_text(path.read_text(encoding="utf-8"), source=str(path))
     raise ValueError(f"design = {text_name!r}: unknown design; available: {', '.join(shipped)} "
@@ -306,7 +338,7 @@ def design_from_dict(raw: dict, source: str = "design") -> Design:
     for i, lam_raw in enumerate(raw["laminas"]):
         where = f"{source}: laminas[{i}]"
         _keys(where, lam_raw, _LAMINA_KEYS, _LAMINA_KEYS)
-        n = v.positive_int(f"{where}.segments", lam_raw["segments"])
+        n = check_segment_count(f"{where}.segments", lam_raw["segments"])
         poly = lam_raw["polyline_m"]
         if not isinstance(poly, list) or len(poly) < 2:
             raise ValueError(f"{where}.polyline_m: expected a list of at least two [x, y] points")
@@ -434,6 +466,20 @@ def _base(source: str, raw: Any) -> Base:
                 v.point(f"{where}.load_point_m", raw["load_point_m"]))
 
 
+def resegmented_name(design: Design, counts: dict[str, int]) -> str:
+    """The name of ``design`` cut into ``counts``: its own name if no count changes, else the
+    name with the counts, lamina initials first (``variflex-k12h7``), so that titles and
+    results name the foot that was simulated. A name already carrying counts is replaced."""
+    if all(counts[lam.name] == lam.segments for lam in design.laminas):
+        return design.name
+    initials = [lam.name[0] for lam in design.laminas]
+    labels = initials if len(set(initials)) == len(initials) else [lam.name for lam in design.laminas]
+    pattern = "-" + "".join(f"{re.escape(label)}\\d+" for label in labels) + "$"
+    base = re.sub(pattern, "", design.name)
+    suffix = "".join(f"{label}{counts[lam.name]}" for label, lam in zip(labels, design.laminas))
+    return f"{base}-{suffix}"
+
+
 def resegmented(design: Design, segments: dict[str, int]) -> Design:
     """The same silhouette cut into other segment counts (scaling studies, §7.1).
 
@@ -448,7 +494,7 @@ def resegmented(design: Design, segments: dict[str, int]) -> Design:
     counts = {lam.name: lam.segments for lam in design.laminas}
     for name, n in segments.items():
         v.choice("segments lamina", name, list(counts))
-        counts[name] = v.positive_int(f"segments[{name}]", n)
+        counts[name] = check_segment_count(f"segments[{name}]", n)
     old_index, start = {}, 1
     for lam in design.laminas:
         old_index[lam.name] = (start, lam.segments)
@@ -477,6 +523,7 @@ def resegmented(design: Design, segments: dict[str, int]) -> Design:
         return out
 
     raw = design.to_dict()
+    raw["name"] = resegmented_name(design, counts)
     for lam_raw, lam in zip(raw["laminas"], design.laminas):
         n = counts[lam.name]
         mids = (np.arange(n) + 0.5) / n

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..analysis.energy import EnergyReturn, energy_return
 from ..chain.fidelity import DEFAULT_FIDELITY, resolve as resolve_fidelity
-from ..design.designs import load_design
+from ..design.designs import check_segment_count, load_design
 from ..physics.model import FootModel
 from ..physics.settings import ModelSettings
 from ..design.stiffness import LAWS, second_moment_of_area
@@ -101,7 +101,7 @@ def run_beam(segments=(1, 2, 5, 10, 20), law: str = "analytic", load_N: float = 
     """The beam test for every segment count."""
     if not segments:
         raise ValueError("segments: give at least one segment count")
-    counts = [v.positive_int("segments", n) for n in segments]
+    counts = [check_segment_count("segments", n) for n in segments]   # all bounded before any work
     v.choice("law", law, LAWS)
     d = load_design(design)
     length, width, thickness = _beam_dimensions(d)
