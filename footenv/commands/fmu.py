@@ -36,10 +36,18 @@ def run(args) -> int:
     if args.fmu_command == "bench":
         return _bench(args)
 
-    from footenv.fmu.build import PYTHON_ENV, build_fmu
+    from pathlib import Path
 
+    from footenv.fmu.build import MODEL_NAME, PYTHON_ENV, build_fmu
+    from ..common.outputs import check_output
+
+    if not args.out.strip():
+        raise ValueError(f"--out {args.out!r}: empty file name; give a .fmu file or an existing folder")
+    given = Path(args.out)
+    dest = given / f"{MODEL_NAME}.fmu" if given.is_dir() else given
+    target = check_output("--out", dest)     # the file written: a symlink's target, never a FIFO or device
     try:
-        path = build_fmu(args.out, fmi_version=args.fmi_version)
+        path = build_fmu(target, fmi_version=args.fmi_version)
     except RuntimeError as exc:
         raise ValueError(str(exc)) from None
     print(f"wrote {path}")

@@ -5,6 +5,9 @@ before doing any work. The check refuses, naming the option and the path:
 
 * an output that is a directory, or whose folder does not exist or is not
   writable, or an existing output file that is not writable;
+* an output that exists and is not a regular file (a FIFO, a device node, a
+  socket), also behind a symlink: replacing it would remove the node, and
+  writing into it could block or reach a device;
 * an output that is the same file as an input (``--data``, ``--design``,
   ``--curves``) or as another output, comparing resolved paths (symlinks
   followed) and, for existing files, the file itself (hard links);
@@ -13,7 +16,7 @@ before doing any work. The check refuses, naming the option and the path:
 Writing goes through :func:`atomic_target`: the data is written to a temporary
 file next to the destination and renamed over it, so the destination holds the
 old file or the whole new one, never a part (an interrupted run leaves earlier
-outputs intact). An existing file keeps its permission bits; a new file gets
+outputs intact); it too refuses a destination that is not a regular file. An existing file keeps its permission bits; a new file gets
 the usual ``0666`` less the umask. A symlink keeps pointing where it did: its
 target is replaced, not the link.
 """
@@ -51,6 +54,7 @@ def atomic_target(path: str | os.PathLike) -> Iterator[Path]:
     exception, Ctrl-C included, the temporary file is removed and the
     destination is left as it was."""
     target = resolve(path)
+    _refuse_non_regular(os.fspath(path), target)
     fd, tmp = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=f".tmp{target.suffix}")
     os.close(fd)
     tmp_path = Path(tmp)
@@ -142,6 +146,25 @@ def _same_file(a: Path, b: Path) -> bool:
         return False
 
 
+_KINDS = ((stat.S_ISFIFO, "a FIFO (named pipe)"), (stat.S_ISCHR, "a character device"),
+          (stat.S_ISBLK, "a block device"), (stat.S_ISSOCK, "a socket"))
+
+
+def _refuse_non_regular(text: str, target: Path, flag: str = "") -> None:
+    """ValueError if ``target`` exists and is neither a regular file nor absent."""
+    try:
+        mode = os.stat(target).st_mode
+    except FileNotFoundError:
+        return
+    if stat.S_ISREG(mode) or stat.S_ISDIR(mode):     # directories are refused by the callers
+        return
+    kind = next((name for test, name in _KINDS if test(mode)), "not a regular file")
+    via = f" (through the symlink to {target})" if os.path.islink(text) else ""
+    prefix = f"{flag} " if flag else ""
+    raise ValueError(f"{prefix}{text}: is {kind}{via}; outputs are written only to regular files, "
+                     "give a file name")
+
+
 def check_output(flag: str, path, suffixes=None) -> Path:
     """Refuse an output path that cannot be written (see the module doc); returns
     the resolved destination."""
@@ -154,6 +177,7 @@ def check_output(flag: str, path, suffixes=None) -> Path:
         raise ValueError(f"{flag} {text}: expected a file ending in {' or '.join(suffixes)}")
     if target.is_dir():
         raise ValueError(f"{flag} {text}: is a directory; give a file name")
+    _refuse_non_regular(text, target, flag)
     folder = target.parent
     if not folder.is_dir():
         raise ValueError(f"{flag} {text}: folder {given.parent} does not exist")
