@@ -39,7 +39,10 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    from ..common.validation import input_file
     from ..stance.gait import find_stances, import_stance, read_trial, write_imported
+
+    input_file("FILE", args.file)      # a folder or a FIFO named as such, not as "no such file"
 
     if args.stance_command == "list":
         trial = read_trial(args.file)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
@@ -99,3 +100,16 @@ def point(name: str, value: Any) -> tuple[float, float]:
     if not isinstance(value, (list, tuple, np.ndarray)) or len(np.shape(value)) != 1 or len(value) != 2:
         raise ValueError(f"{name} = {value!r}: expected a point [x, y] of two numbers")
     return finite(f"{name}[0]", value[0]), finite(f"{name}[1]", value[1])
+
+
+def input_file(what: str, path) -> Path:
+    """An input file's path; ValueError naming ``what`` for a folder, a missing path or a
+    node that is not a regular file (a FIFO would block the read)."""
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{what} {p}: is a directory, not a file")
+    if not p.exists():
+        raise ValueError(f"{what} {p}: no such file")
+    if not p.is_file():
+        raise ValueError(f"{what} {p}: is not a regular file")
+    return p

@@ -164,9 +164,7 @@ def _plain(x):
 def load_curves(path: str | Path) -> list[Curve]:
     """Read a curves CSV (``test,force_N,deflection_m``); one :class:`Curve` per test,
     in order of first appearance. Errors name the file, line and column."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"curves file {path}: no such file")
+    path = v.input_file("curves file", path)
     with path.open(newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
         header = [h.strip() for h in (reader.fieldnames or [])]

@@ -185,12 +185,17 @@ def read_c3d(path) -> GaitTrial:
     analog_rate = float(c3d["header"]["analogs"]["frame_rate"])
     analogs = np.asarray(c3d["data"]["analogs"], dtype=float)[0]      # (n_channels, n_samples)
     units = [str(u).strip() for u in params["ANALOG"]["UNITS"]["value"]] if "UNITS" in params["ANALOG"] else []
+    _check_c3d_complete(path, points.shape[2])
     plates = []
     if "FORCE_PLATFORM" in params and "USED" in params["FORCE_PLATFORM"]:
         fp = params["FORCE_PLATFORM"]
         used = int(np.asarray(fp["USED"]["value"]).ravel()[0]) if np.asarray(fp["USED"]["value"]).size else 0
+        described = _c3d_plates_described(where, fp) if used > 0 else 0
+        if used > described:
+            raise GaitDataError(f"{where}: FORCE_PLATFORM:USED = {used}, but FORCE_PLATFORM:TYPE, CORNERS, "
+                                f"ORIGIN and CHANNEL describe {described} plate(s); the file is inconsistent")
         for k in range(used):
-            plates.append(_c3d_plate(where, fp, k, analogs, units, to_m))
+            plates.append(_c3d_plate(where, fp, k, analogs, units, to_m, analog_rate))
     body_weight, source = None, ""
     if "PROCESSING" in params and "Bodymass" in params["PROCESSING"]:
         mass = float(np.asarray(params["PROCESSING"]["Bodymass"]["value"]).ravel()[0])
@@ -207,7 +212,7 @@ def _first_string(params, group, name, default):
         return default
 
 
-def _c3d_plate(where, fp, k, analogs, units, to_m) -> Plate:
+def _c3d_plate(where, fp, k, analogs, units, to_m, rate_hz) -> Plate:
     label = f"{where}: FORCE_PLATFORM plate {k + 1}"
     plate_type = int(np.asarray(fp["TYPE"]["value"]).ravel()[k])
     if plate_type not in (2, 4):
@@ -220,13 +225,22 @@ def _c3d_plate(where, fp, k, analogs, units, to_m) -> Plate:
         raise GaitDataError(f"{label}: CHANNEL {list(channels + 1)} names analog channels that do not exist "
                             f"(the file has {analogs.shape[0]})")
     raw = analogs[channels].T.copy()                                           # (n, 6)
+    bad = ~np.isfinite(raw)
+    if np.any(bad):
+        j = int(np.argmax(bad.any(axis=0)))
+        first = int(np.argmax(bad[:, j]))
+        raise GaitDataError(f"{label}: channel {channels[j] + 1} ({_PLATE_CHANNELS[j]}) holds "
+                            f"{int(bad[:, j].sum())} NaN or infinite sample(s), the first at "
+                            f"t = {first / rate_hz:.3f} s; fill or cut them before importing")
+    moment_scale = 1.0
     for j, c in enumerate(channels):
         unit = units[c] if c < len(units) else ""
         kind = "force" if j < 3 else "moment"
         if kind == "force" and unit.replace(" ", "") not in ("N",):
             raise GaitDataError(f"{label}: channel {c + 1} ({kind}) has unit {unit!r}; allowed: N")
         if kind == "moment":
-            raw[:, j] *= _unit_scale(f"{label}: channel {c + 1} ({kind})", unit, MOMENT_UNITS)
+            moment_scale = _unit_scale(f"{label}: channel {c + 1} ({kind})", unit, MOMENT_UNITS)
+            raw[:, j] *= moment_scale
     if plate_type == 4:
         cal = np.asarray(fp["CAL_MATRIX"]["value"], dtype=float)[:, :, k]
         raw = raw @ cal.T
@@ -240,7 +254,88 @@ def _c3d_plate(where, fp, k, analogs, units, to_m) -> Plate:
         origin = -origin           # the working surface lies above the transducer origin
     force = raw[:, :3]
     moment_centre = raw[:, 3:] + np.cross(force, origin)
+    half = np.abs((corners - corners.mean(axis=0)) @ rotation).max(axis=0)[:2]   # half-sizes along x, y
+    _check_cop_on_plate(label, force, raw[:, 3:], origin, half, moment_scale)
     return Plate(force @ rotation.T, moment_centre @ rotation.T, corners.mean(axis=0), rotation[:, 2])
+
+
+_PLATE_CHANNELS = ("Fx", "Fy", "Fz", "Mx", "My", "Mz")
+COP_PLATE_MARGIN_M = 0.05         # how far outside its corners a plate's COP may seem to lie
+COP_LOADED_FRACTION = 0.1         # loaded: the normal force above this fraction of its peak
+COP_OFF_PLATE_FRACTION = 0.05     # refused when more loaded samples than this lie off the plate
+
+
+def _cop_off_plate(force, moment, origin, half) -> float | None:
+    """The fraction of loaded samples whose COP lies outside the plate plus the margin
+    (None if the plate is never loaded)."""
+    fz = force[:, 2]
+    peak = float(np.max(np.abs(fz))) if fz.size else 0.0
+    loaded = np.abs(fz) > max(LOAD_THRESHOLD_N, COP_LOADED_FRACTION * peak)
+    if not np.any(loaded):
+        return None
+    f = force[loaded]
+    m = moment[loaded] + np.cross(f, origin)                  # about the surface centre
+    cop = np.column_stack([-m[:, 1] / f[:, 2], m[:, 0] / f[:, 2]])
+    off = np.any(np.abs(cop) > half + COP_PLATE_MARGIN_M, axis=1)
+    return float(np.mean(off))
+
+
+def _check_cop_on_plate(label, force, moment, origin, half, moment_scale) -> None:
+    """Refuse a plate whose COP, while loaded, is off the plate as read but on it with the
+    other moment unit (N·m for N·mm or back): a unit label that does not match the numbers."""
+    other = 1e3 if moment_scale < 1.0 else 1e-3
+    as_read = _cop_off_plate(force, moment, origin, half)
+    if as_read is None:
+        return                                         # never loaded: no COP to check
+    if as_read <= COP_OFF_PLATE_FRACTION:
+        if moment_scale < 1.0 and _cop_off_plate(force, moment * other, origin, half) <= COP_OFF_PLATE_FRACTION:
+            raise GaitDataError(
+                f"{label}: the moments are labelled N·mm but hold N·m: read as N·mm, the centre of "
+                f"pressure hardly leaves the plate's centre (read as N·m, it moves over the plate, as in "
+                "walking); correct the moment unit (ANALOG:UNITS) to Nm")
+        return
+    size = f"{2 * half[0] * 1e3:.0f} x {2 * half[1] * 1e3:.0f} mm"
+    if _cop_off_plate(force, moment * other, origin, half) <= COP_OFF_PLATE_FRACTION:
+        read, meant = ("N·mm", "N·m") if moment_scale < 1.0 else ("N·m", "N·mm")
+        raise GaitDataError(
+            f"{label}: while loaded, the centre of pressure lies off the {size} plate in "
+            f"{as_read:.0%} of the samples; the moments are labelled {read} but hold {meant} "
+            f"(read as {meant}, it stays on the plate): correct the moment unit (ANALOG:UNITS)")
+    raise GaitDataError(
+        f"{label}: while loaded, the centre of pressure lies off the {size} plate (more than "
+        f"{COP_PLATE_MARGIN_M * 1e3:.0f} mm outside its corners) in {as_read:.0%} of the samples; "
+        "check the moment units (ANALOG:UNITS), FORCE_PLATFORM:ORIGIN and CORNERS")
+
+
+def _c3d_plates_described(where, fp) -> int:
+    """How many plates FORCE_PLATFORM:TYPE, CORNERS, ORIGIN and CHANNEL describe."""
+    counts = []
+    for name, per_plate in (("TYPE", 1), ("CORNERS", 12), ("ORIGIN", 3), ("CHANNEL", 6)):
+        if name not in fp:
+            raise GaitDataError(f"{where}: FORCE_PLATFORM:{name} is missing (FORCE_PLATFORM:USED "
+                                "says the file has force plates)")
+        counts.append(np.asarray(fp[name]["value"]).size // per_plate)
+    return min(counts)
+
+
+def _check_c3d_complete(path, frames_read: int) -> None:
+    """Refuse a C3D file holding fewer frames than its header announces (a truncated file)."""
+    import struct
+
+    with open(path, "rb") as f:
+        head = f.read(512)
+        if len(head) < 12 or head[0] < 1:
+            return
+        f.seek(512 * (head[0] - 1) + 3)             # the parameter section's processor type
+        processor = f.read(1)
+    order = ">" if processor == b"\x56" else "<"       # 86: MIPS, big-endian; 84 Intel, 85 DEC
+    first, last = struct.unpack(order + "HH", head[6:10])
+    if last == 0xFFFF or last < first:                # too many frames for the header (POINT:FRAMES)
+        return
+    announced = last - first + 1
+    if frames_read < announced:
+        raise GaitDataError(f"{path}: truncated C3D file: its header announces {announced} frames, the "
+                            f"file holds {frames_read} complete ones (copy it again from the source)")
 
 
 _MARKER_COLUMN = re.compile(r"^(?P<name>.+)_(?P<axis>[xyz])_(?P<unit>[A-Za-z]+)$")
