@@ -86,6 +86,15 @@ def test_work_a_physics_step_below_the_floor_is_refused_and_a_short_one_warns(ca
             make()
 
 
+def test_work_a_replay_estimated_over_a_minute_warns_before_it_starts():
+    # damping 1 N·m·s/rad limits the step to 0.18 µs: 1.23 s of stance is 6.7e6 substeps (70 s measured)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SlowStepWarning)    # the warning stops the run where it is given
+        with pytest.raises(SlowStepWarning, match=r"replay: 1.23 s of simulated time at a physics step of "
+                                                  r"1.84e-07 s, 6.69e\+06 substeps, about 88 s of wall time"):
+            replay("contact", damping_Nms_per_rad=1.0)
+
+
 def test_work_the_environment_refuses_a_control_step_of_100_ns():
     with pytest.raises(ValueError, match=r"control_step_s = 1e-07: must be >= 0.0001 s"):
         FootStanceEnv(control_step_s=1e-7)
@@ -246,6 +255,7 @@ WARNED = {
     "E = 0.5 GPa": (lambda: FootModel(young_modulus_Pa=0.5e9), r"outside 1 GPa-1 TPa"),
     "E = 2 TPa": (lambda: FootModel(young_modulus_Pa=2e12), r"check the unit \(Pa, not GPa\)"),
     "body weight 5000 N": (lambda: FootStanceEnv(body_weight_N=5000.0), r"above 3000 N"),
+    "body weight 80 N": (lambda: FootStanceEnv(body_weight_N=80.0), r"80 looks like kilograms: 80 kg is 785 N"),
 }
 
 
@@ -254,6 +264,34 @@ def test_plausibility_absurd_values_warn(case):
     make, match = WARNED[case]
     with pytest.warns(ImplausibleInputWarning, match=match):
         make()
+
+
+BODY_WEIGHTS_REFUSED = {
+    "1e-9 N": (1e-9, r"body_weight_N = 1e-09 N: below 10 N \(a 1 kg subject\)"),
+    "5 N": (5.0, r"below 10 N"),
+    "'800' (a string)": ("800", r"positive finite number of newtons, got '800'"),
+}
+
+
+@pytest.mark.parametrize("case", BODY_WEIGHTS_REFUSED)
+def test_plausibility_no_body_weight_of_a_person_is_refused_by_replay_and_env(case):
+    value, match = BODY_WEIGHTS_REFUSED[case]
+    with pytest.raises(ValueError, match=match):
+        replay("contact", body_weight_N=value)
+    with pytest.raises(ValueError, match=match):
+        FootStanceEnv(body_weight_N=value)
+
+
+def test_plausibility_a_segment_count_below_the_thesis_law_s_convergence_warns():
+    from footenv.common.plausibility import thesis_law_min_segments, thesis_law_ratio
+    # 3·c(N)/N = (N+1)(2N+1)/(2N²): the thesis law over the local E·J/l, within 20 % of 1 from N = 8
+    assert thesis_law_ratio(7) > 1.2 >= thesis_law_ratio(8) and thesis_law_min_segments() == 8
+    with pytest.warns(ImplausibleInputWarning, match=r"laminas\[heel\].segments = 7: below 8"):
+        _resegmented(16, 7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        _resegmented(8, 8)                             # converged
+        resegmented(load_design("beam"), {"beam": 2})  # uniform: the law is exact at any N
 
 
 def test_plausibility_a_body_weight_of_1e9_n_is_refused_before_the_run():
@@ -269,6 +307,36 @@ def test_plausibility_the_shipped_inputs_pass_without_a_warning():
         load_stance()
         FootModel("variflex", young_modulus_Pa=55e9)
         FootStanceEnv(body_weight_N=784.8)
+
+
+RESET_OPTIONS_REFUSED = {
+    "body weight as a string": ({"body_weight_N": "800"}, r"got '800'"),
+    "body weight 1e-9 N": ({"body_weight_N": 1e-9}, r"options\['body_weight_N'\] = 1e-09 N: below 10 N"),
+    "body weight 1e9 N": ({"body_weight_N": 1e9}, r"above 30000 N"),
+    "unknown option": ({"mass": 80.0}, r"unknown"),
+    "options not a dict": ("heavy", r"expected a dict or None"),
+}
+
+
+@pytest.mark.parametrize("case", RESET_OPTIONS_REFUSED)
+def test_reuse_a_failed_reset_applies_the_constructor_s_checks_and_leaves_no_episode(case):
+    options, match = RESET_OPTIONS_REFUSED[case]
+    env = FootStanceEnv()
+    env.reset(seed=0)
+    env.step(np.array([0.0]))
+    with pytest.raises(ValueError, match=match):
+        env.reset(seed=0, options=options)
+    with pytest.raises(RuntimeError, match=r"the last reset\(\) failed .*call reset\(\) with valid options"):
+        env.step(np.array([0.0]))
+    env.reset(seed=0)                                 # a good reset starts afresh
+    env.step(np.array([0.0]))
+
+
+def test_reuse_reset_options_warn_for_a_body_weight_in_kilograms():
+    env = FootStanceEnv()
+    with pytest.warns(ImplausibleInputWarning, match=r"options\['body_weight_N'\] = 78 N .* looks like kilograms"):
+        env.reset(seed=0, options={"body_weight_N": 78.0})
+    assert env.body_weight_N == 78.0
 
 
 # ------------------------------------------------------- reuse after divergence
@@ -307,9 +375,17 @@ def files(tmp_path):
     (tmp_path / "folder").mkdir()
     os.symlink(stance, tmp_path / "link.json")
     os.link(stance, tmp_path / "hard.json")
+    big = load_design("variflex").to_dict()
+    big["laminas"][0]["segments"] = 1000            # a 1016-segment foot (keel 1000, heel 16)
+    big["laminas"][1]["segments"] = 16
+    (tmp_path / "big.json").write_text(json.dumps(big), encoding="utf-8")
+    os.mkfifo(tmp_path / "pipe.json")
+    os.symlink(tmp_path / "pipe.json", tmp_path / "pipelink.json")
     return {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
                                         folder=tmp_path / "folder", link=tmp_path / "link.json",
-                                        hard=tmp_path / "hard.json", dir=tmp_path).items()}
+                                        hard=tmp_path / "hard.json", big=tmp_path / "big.json",
+                                        fifo=tmp_path / "pipe.json", fifolink=tmp_path / "pipelink.json",
+                                        dir=tmp_path).items()}
 
 
 CLI_FAULTS = {
@@ -336,6 +412,31 @@ CLI_FAULTS = {
     "stance import --out is the recording": ("stance import {curves} --out {curves}", r"is the input FILE"),
     "--json in a missing folder": ("beam --json {dir}/nodir/a.json", r"folder .*nodir does not exist"),
     "--json is a folder": ("beam --json {folder}", r"is a directory"),
+    # body weights that are no weight of a person
+    "body weight 1e-9 N": ("replay --body-weight 1e-9", r"body_weight_N = 1e-09 N: below 10 N"),
+    # segment counts bounded before any work, with the cap and the estimated cost
+    "beam --segments 1000": ("beam --segments 1000", r"segments = 1000: at most 200 segments per lamina "
+                             r".*one simulated second .* substeps, about .* of wall time"),
+    "beam --segments 1000000": ("beam --segments 5 1000000", r"segments = 1000000: at most 200"),
+    "design segment keel=1000000": ("design segment variflex --segments keel=1000000 --out {dir}/x.json",
+                                    r"segments\[keel\] = 1000000: at most 200 segments per lamina"),
+    "a 1016-segment foot": ("replay --design {big}", r"laminas\[0\].segments = 1000: at most 200"),
+    # bench tests bounded before any work
+    "quasistatic --max-force 1e5": ("quasistatic --max-force 1e5", r"max_force_N = 100000 N: above 5000 N"),
+    "quasistatic --points 1000000": ("quasistatic --points 1000000",
+                                     r"1000000 points: at most 1000 per curve .*about 2.8 h"),
+    # outputs only over regular files
+    "--json is a FIFO": ("replay --json {fifo}", r"--json .*pipe.json: is a FIFO \(named pipe\); outputs are "
+                                                  r"written only to regular files"),
+    "--json is a symlink to a FIFO": ("beam --json {fifolink}", r"is a FIFO \(named pipe\) \(through the "
+                                                                r"symlink to .*pipe.json\)"),
+    "fmu build --out a FIFO": ("fmu build --out {fifo}", r"--out .*pipe.json: is a FIFO"),
+    "stance import --out a FIFO": ("stance import {curves} --out {fifo}", r"is a FIFO"),
+    # inputs that are folders, said so
+    "stance import a folder": ("stance import {folder} --out {dir}/s.csv", r"FILE .*folder: is a directory"),
+    "stance list a folder": ("stance list {folder}", r"is a directory"),
+    "fit --curves a folder": ("fit --curves {folder}", r"curves file .*folder: is a directory"),
+    "--design a folder": ("replay --design {folder}", r"design = .*folder': is a directory"),
 }
 
 
@@ -348,6 +449,42 @@ def test_cli_an_expected_failure_is_one_line_and_exit_2(files, capsys, case):
     assert len(err) == 1 and err[0].startswith(f"footenv {command}: error: "), err
     assert re.search(match, err[0]), err[0]
     assert os.path.getsize(files["stance"]) > 1000 and os.path.getsize(files["design"]) > 1000   # inputs intact
+    assert stat.S_ISFIFO(os.stat(files["fifo"]).st_mode) and os.path.islink(files["fifolink"])   # nodes intact
+
+
+def test_cli_fmu_build_refuses_an_empty_out(capsys):
+    rc, err = _run(["fmu", "build", "--out", ""], capsys)
+    assert rc == 2 and len(err) == 1 and re.search(r"--out '': empty file name", err[0]), err
+
+
+CLI_WARNINGS = {
+    # name -> (argv, warning text); the run goes on and exits 0
+    "body weight 78, in kg": ("replay --body-weight 78", r"body_weight_N = 78 N is below 200 N \(a 20 kg "
+                              r"subject\): 78 looks like kilograms: 78 kg is 765 N"),
+    "keel cut into 3 segments": ("design segment variflex --segments keel=3 --out {dir}/k3.json",
+                                 r"laminas\[keel\].segments = 3: below 8, where the thesis law"),
+}
+
+
+@pytest.mark.parametrize("case", CLI_WARNINGS)
+def test_cli_an_implausible_input_warns_in_one_line_and_runs(files, capsys, case):
+    argv, match = CLI_WARNINGS[case]
+    rc = cli.main(argv.format(**files).split())
+    err = capsys.readouterr().err.strip().splitlines()
+    command = argv.split()[0]
+    assert rc == 0, err
+    warned = [line for line in err if line.startswith(f"footenv {command}: warning: ")]
+    assert len(warned) == 1 and re.search(match, warned[0]), err
+    assert len(err) == 1, err      # one line: no source line of the warning
+
+
+def test_cli_a_resegmented_design_is_named_for_its_counts(files, capsys):
+    out = os.path.join(files["dir"], "k12h9.json")
+    assert cli.main(["design", "segment", "variflex", "--segments", "keel=12", "--out", out]) == 0
+    assert "variflex-k12h9 with keel 12, heel 9 segments" in capsys.readouterr().out
+    again = resegmented(load_design(out), {"heel": 8})
+    assert load_design(out).name == "variflex-k12h9" and again.name == "variflex-k12h8"
+    assert resegmented(load_design("variflex"), {"keel": 16}).name == "variflex"   # no change, no new name
 
 
 RAISED = {
@@ -445,6 +582,17 @@ def test_outputs_an_interrupted_write_leaves_the_old_file(tmp_path, fault):
             tmp.write_text("half", encoding="utf-8")
             raise fault()
     assert path.read_text(encoding="utf-8") == "old" and os.listdir(tmp_path) == ["out.json"]
+
+
+def test_outputs_a_fifo_is_never_replaced_nor_written(tmp_path):
+    fifo, link = tmp_path / "pipe.json", tmp_path / "link.json"
+    os.mkfifo(fifo)
+    os.symlink(fifo, link)
+    for path in (fifo, link):
+        with pytest.raises(ValueError, match=r"is a FIFO \(named pipe\)"):
+            write_json(path, {"x": 1})
+    assert stat.S_ISFIFO(os.stat(fifo).st_mode) and os.readlink(link) == str(fifo)
+    assert sorted(os.listdir(tmp_path)) == ["link.json", "pipe.json"]      # no temporary left
 
 
 def test_outputs_json_with_nan_is_refused_and_the_old_file_stays(tmp_path):

@@ -274,6 +274,15 @@ def test_written_csv_loads_as_measured_stance_with_provenance(tmp_path):
     ("table unit", r"column 'KNEE_x_cm': unit 'cm' is not supported; allowed: mm, m"),
     ("table plate", r"missing comment line '# plate1_centre_m"),
     ("body weight in kg", r"body weight 80.0 N .* \(newtons, not kilograms\)"),
+    ("moments in N·m labelled N·mm", r"the moments are labelled N·mm but hold N·m: read as N·mm, the centre of "
+                                     r"pressure hardly leaves the plate's centre"),
+    ("moments in N·mm labelled N·m", r"the centre of pressure lies off the 2000 x 600 mm plate in 100% of the "
+                                     r"samples; the moments are labelled N·m but hold N·mm"),
+    ("more plates used than described", r"FORCE_PLATFORM:USED = 3, but FORCE_PLATFORM:TYPE, CORNERS, ORIGIN "
+                                        r"and CHANNEL describe 1 plate\(s\)"),
+    ("NaN in a force channel", r"plate 1: channel 3 \(Fz\) holds 50 NaN or infinite sample\(s\), the first "
+                               r"at t = 1.200 s"),
+    ("truncated file", r"truncated C3D file: its header announces 300 frames, the file holds \d+ complete"),
 ])
 def test_bad_recordings_are_refused_with_a_clear_message(tmp_path, case, pattern):
     rec = make_recording(noise=False)
@@ -307,8 +316,47 @@ def test_bad_recordings_are_refused_with_a_clear_message(tmp_path, case, pattern
         path.write_text(path.read_text().replace("# plate1_centre_m", "# centre"))
     elif case == "body weight in kg":
         path, kwargs = write_c3d(rec, tmp_path / "a.c3d"), {"body_weight_N": 80.0}
+    else:
+        path = bad_c3d(rec, tmp_path / "a.c3d", case)
     with pytest.raises(GaitDataError, match=pattern):
         import_stance(path, **kwargs)
+
+
+def bad_c3d(rec, path, case):
+    """A C3D file with one of the faults a recording may carry."""
+    if case == "moments in N·m labelled N·mm":       # the numbers N·m, the label N·mm
+        return write_c3d({**rec, "moment_p": rec["moment_p"] * 1e-3}, path, moment_unit="Nmm")
+    if case == "moments in N·mm labelled N·m":
+        return write_c3d({**rec, "moment_p": rec["moment_p"] * 1e3}, path, moment_unit="Nm")
+    if case == "NaN in a force channel":
+        force = rec["force_p"].copy()
+        force[1200:1250, 2] = np.nan
+        return write_c3d({**rec, "force_p": force}, path)
+    write_c3d(rec, path)
+    if case == "more plates used than described":
+        c = ezc3d.c3d(str(path))
+        c["parameters"]["FORCE_PLATFORM"]["USED"]["value"] = [3]
+        c.write(str(path))
+    elif case == "truncated file":
+        data = path.read_bytes()
+        path.write_bytes(data[:len(data) // 2])
+    return path
+
+
+C3D_FAULTS = ("moments in N·m labelled N·mm", "moments in N·mm labelled N·m", "more plates used than described",
+              "NaN in a force channel", "truncated file")
+
+
+@pytest.mark.parametrize("case", C3D_FAULTS)
+def test_bad_c3d_files_are_one_line_and_exit_2_on_the_command_line(tmp_path, capsys, case):
+    from footenv import cli
+    path = bad_c3d(make_recording(noise=False), tmp_path / "a.c3d", case)
+    before = path.read_bytes()
+    for argv in (["stance", "list", str(path)], ["stance", "import", str(path), "--out", str(tmp_path / "s.csv")]):
+        rc = cli.main(argv)
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and err[0].startswith("footenv stance: error: "), err
+    assert path.read_bytes() == before and not (tmp_path / "s.csv").exists()
 
 
 def test_stance_import_command_writes_a_replayable_csv(tmp_path):
