@@ -424,7 +424,7 @@ CLI_FAULTS = {
     # bench tests bounded before any work
     "quasistatic --max-force 1e5": ("quasistatic --max-force 1e5", r"max_force_N = 100000 N: above 5000 N"),
     "quasistatic --points 1000000": ("quasistatic --points 1000000",
-                                     r"1000000 points: at most 1000 per curve .*about 2.8 h"),
+                                     r"points = 1000000: at most 1000 points per curve .*about 2.8 h"),
     # outputs only over regular files
     "--json is a FIFO": ("replay --json {fifo}", r"--json .*pipe.json: is a FIFO \(named pipe\); outputs are "
                                                   r"written only to regular files"),
@@ -593,6 +593,19 @@ def test_outputs_a_fifo_is_never_replaced_nor_written(tmp_path):
             write_json(path, {"x": 1})
     assert stat.S_ISFIFO(os.stat(fifo).st_mode) and os.readlink(link) == str(fifo)
     assert sorted(os.listdir(tmp_path)) == ["link.json", "pipe.json"]      # no temporary left
+
+
+def test_outputs_fmu_build_writes_through_a_symlink_to_its_target(tmp_path, capsys):
+    import shutil
+    if not (os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")):
+        pytest.skip("building the FMU needs a C compiler")
+    target, link = tmp_path / "real.fmu", tmp_path / "link.fmu"
+    target.write_text("old", encoding="utf-8")
+    os.symlink(target, link)
+    rc, err = _run(["fmu", "build", "--out", str(link)], capsys)
+    assert rc == 0, err
+    assert link.is_symlink() and os.readlink(link) == str(target)
+    assert target.read_bytes()[:2] == b"PK"                  # the FMU (a zip) is in the target
 
 
 def test_outputs_json_with_nan_is_refused_and_the_old_file_stays(tmp_path):

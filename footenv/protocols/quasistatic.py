@@ -428,7 +428,7 @@ def _targets(spec: BenchTest, loading: str, max_force_N, points, forces_N) -> np
             raise ValueError("forces_N: give at least one force")
         if np.any(np.diff(forces) <= 0):
             raise ValueError(f"forces_N = {forces.tolist()}: must be strictly increasing")
-        _bounded_points("forces_N", forces.size)
+        _bounded_points("len(forces_N)", forces.size)
         _bounded_force("forces_N[-1]", float(forces[-1]))
         return forces
     n = _bounded_points("points", v.positive_int("points", points, minimum=2))
@@ -453,7 +453,7 @@ def _bounded_force(name: str, force_N: float) -> float:
 def _bounded_points(name: str, n: int) -> int:
     if n > MAX_POINTS:
         wall = describe_wall_time(n * 0.01)
-        raise ValueError(f"{name}: {n} points: at most {MAX_POINTS} per curve (each point takes at "
+        raise ValueError(f"{name} = {n}: at most {MAX_POINTS} points per curve (each point takes at "
                          f"least move_time_s of simulated time, about 10 ms of wall time for the shipped "
                          f"foot: {n} points would take about {wall})")
     return n
