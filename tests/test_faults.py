@@ -256,6 +256,8 @@ WARNED = {
     "E = 2 TPa": (lambda: FootModel(young_modulus_Pa=2e12), r"check the unit \(Pa, not GPa\)"),
     "body weight 5000 N": (lambda: FootStanceEnv(body_weight_N=5000.0), r"above 3000 N"),
     "body weight 80 N": (lambda: FootStanceEnv(body_weight_N=80.0), r"80 looks like kilograms: 80 kg is 785 N"),
+    "body-weight range 60-100 (kg)": (lambda: FootStanceEnv(body_weight_range_N=(60.0, 100.0)),
+                                      r"body_weight_range_N\[0\] = 60 N .*60 kg is 589 N"),
 }
 
 
@@ -314,6 +316,8 @@ RESET_OPTIONS_REFUSED = {
     "body weight 1e-9 N": ({"body_weight_N": 1e-9}, r"options\['body_weight_N'\] = 1e-09 N: below 10 N"),
     "body weight 1e9 N": ({"body_weight_N": 1e9}, r"above 30000 N"),
     "unknown option": ({"mass": 80.0}, r"unknown"),
+    "body-weight range down to 1 N": ({"body_weight_range_N": (1.0, 900.0)},
+                                      r"options\['body_weight_range_N'\]\[0\] = 1 N: below 10 N"),
     "options not a dict": ("heavy", r"expected a dict or None"),
 }
 

@@ -27,7 +27,7 @@ from ..physics.model import FootModel, Sensors, SimulationDiverged
 from ..protocols import stance_task
 from ..protocols.stance_task import (DEFAULT_BODY_WEIGHT_N, DEFAULT_REWARD_WEIGHTS, StanceTask,
                                      cop_in_foot_frame, stance_data)
-from ..common.plausibility import check_body_weight
+from ..common.plausibility import BODY_WEIGHT_KG_HINT_N, check_body_weight
 from ..stance.stances import StanceData, validate_body_weight
 from ..common import validation as v
 
@@ -344,7 +344,7 @@ class FootStanceEnv(gymnasium.Env):
             "young_modulus_range_Pa": _range("young_modulus_range_Pa", young_modulus_range_Pa, positive=True),
             "damping_range_Nms_per_rad": _range("damping_range_Nms_per_rad", damping_range_Nms_per_rad,
                                                 positive=True),
-            "body_weight_range_N": _range("body_weight_range_N", body_weight_range_N, positive=True),
+            "body_weight_range_N": _body_weight_range("body_weight_range_N", body_weight_range_N),
         }
         # -- simulation settings (fixed for the env's life)
         self.control_step_s = v.positive("control_step_s", control_step_s)
@@ -419,7 +419,9 @@ class FootStanceEnv(gymnasium.Env):
         ranges = dict(self._ranges)
         for key in ranges:
             if key in options:
-                ranges[key] = _range(f"options[{key!r}]", options[key], positive=True)
+                where = f"options[{key!r}]"
+                ranges[key] = (_body_weight_range(where, options[key]) if key == "body_weight_range_N"
+                               else _range(where, options[key], positive=True))
         young = options.get("young_modulus_Pa", self._young_modulus_Pa)
         damping = options.get("damping_Nms_per_rad", self._damping)
         body_weight = self._body_weight_N
@@ -698,6 +700,15 @@ def _range(name: str, value, positive: bool) -> tuple[float, float]:
     lo, hi = check(f"{name}[0]", value[0]), check(f"{name}[1]", value[1])
     if lo > hi:
         raise ValueError(f"{name} = {value!r}: low must be <= high")
+    return lo, hi
+
+
+def _body_weight_range(name: str, value) -> tuple[float, float]:
+    """A body-weight range whose ends pass :func:`check_body_weight` (a range in kg warns once)."""
+    lo, hi = _range(name, value, positive=True)
+    check_body_weight(lo, f"{name}[0]")
+    if hi >= BODY_WEIGHT_KG_HINT_N:          # below it, the low end has warned already
+        check_body_weight(hi, f"{name}[1]")
     return lo, hi
 
 
