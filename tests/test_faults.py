@@ -489,6 +489,7 @@ def test_cli_a_resegmented_design_is_named_for_its_counts(files, capsys):
     again = resegmented(load_design(out), {"heel": 8})
     assert load_design(out).name == "variflex-k12h9" and again.name == "variflex-k12h8"
     assert resegmented(load_design("variflex"), {"keel": 16}).name == "variflex"   # no change, no new name
+    assert load_design("beam").with_changes(segments={"beam": 5}).name == "beam-b5"
 
 
 RAISED = {

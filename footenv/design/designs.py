@@ -192,6 +192,7 @@ class Design:
                 lam["segments"] = check_segment_count(f"segments[{lam_name}]", n)
                 for key in ("width_m", "thickness_m"):
                     lam[key] = _resample_profile(lam[key], lam["segments"])
+            raw["name"] = resegmented_name(self, {lam["name"]: lam["segments"] for lam in raw["laminas"]})
         return design_from_dict(raw, source=self.source)
 
     def with_rigid_pylon_segments(self, count: int) -> "Design":
