@@ -61,8 +61,13 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
+    from ..common.validation import input_file
     from ..stance.gait import _check_side, find_stances, import_all, import_stance, read_trial, write_imported
 
+    input_file("FILE", args.file)      # a folder or a FIFO named as such, not as "no such file"
+    for option, path in (("--grf", args.grf), ("--external-loads", args.external_loads), ("--ik", args.ik)):
+        if path is not None:
+            input_file(option, path)
     out = None
     if args.stance_command == "import" and not args.all:
         from ..common.outputs import Outputs

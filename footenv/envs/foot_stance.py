@@ -27,7 +27,7 @@ from ..physics.model import FootModel, Sensors, SimulationDiverged
 from ..protocols import stance_task
 from ..protocols.stance_task import (DEFAULT_BODY_WEIGHT_N, DEFAULT_REWARD_WEIGHTS, StanceTask,
                                      cop_in_foot_frame, stance_data)
-from ..common.plausibility import check_body_weight
+from ..common.plausibility import BODY_WEIGHT_KG_HINT_N, check_body_weight
 from ..stance.stances import StanceData, validate_body_weight
 from ..common import validation as v
 
@@ -346,7 +346,7 @@ class FootStanceEnv(gymnasium.Env):
             "young_modulus_range_Pa": _range("young_modulus_range_Pa", young_modulus_range_Pa, positive=True),
             "damping_range_Nms_per_rad": _range("damping_range_Nms_per_rad", damping_range_Nms_per_rad,
                                                 positive=True),
-            "body_weight_range_N": _range("body_weight_range_N", body_weight_range_N, positive=True),
+            "body_weight_range_N": _body_weight_range("body_weight_range_N", body_weight_range_N),
         }
         # -- simulation settings (fixed for the env's life)
         self.control_step_s = v.positive("control_step_s", control_step_s)
@@ -409,6 +409,7 @@ class FootStanceEnv(gymnasium.Env):
         self._episode = self._episode_parameters({}, randomize=False)
         self._start_episode()
         self._ended = True   # reset() is still required before step()
+        self._failed_reset: str | None = None
 
     # ================================================================ episode set-up
     def _episode_parameters(self, options: dict, randomize: bool) -> dict:
@@ -421,10 +422,15 @@ class FootStanceEnv(gymnasium.Env):
         ranges = dict(self._ranges)
         for key in ranges:
             if key in options:
-                ranges[key] = _range(f"options[{key!r}]", options[key], positive=True)
+                where = f"options[{key!r}]"
+                ranges[key] = (_body_weight_range(where, options[key]) if key == "body_weight_range_N"
+                               else _range(where, options[key], positive=True))
         young = options.get("young_modulus_Pa", self._young_modulus_Pa)
         damping = options.get("damping_Nms_per_rad", self._damping)
-        body_weight = options.get("body_weight_N", self._body_weight_N)
+        body_weight = self._body_weight_N
+        if "body_weight_N" in options:     # the constructor's checks, for this episode's value
+            body_weight = check_body_weight(validate_body_weight(options["body_weight_N"]),
+                                            "options['body_weight_N']")
         if randomize and dr:
             rng = self.np_random
             lo, hi = ranges["young_modulus_range_Pa"]
@@ -436,7 +442,7 @@ class FootStanceEnv(gymnasium.Env):
             # An explicit per-episode option beats the draw; constructor values do not.
             young = options.get("young_modulus_Pa", drawn_young)
             damping = options.get("damping_Nms_per_rad", drawn_damping)
-            body_weight = options.get("body_weight_N", drawn_bw)
+            body_weight = body_weight if "body_weight_N" in options else drawn_bw
         if young is not None:
             young = v.positive("young_modulus_Pa", young)
         if damping is not None:
@@ -507,10 +513,16 @@ class FootStanceEnv(gymnasium.Env):
         ``self.np_random`` (so the seed fixes it).
         """
         super().reset(seed=seed)
-        if options is not None and not isinstance(options, dict):
-            raise ValueError(f"options = {options!r}: expected a dict or None")
-        self._episode = self._episode_parameters(options or {}, randomize=True)
-        self._start_episode()
+        self._ended = True              # a reset that fails leaves no episode to step
+        self._failed_reset = None
+        try:
+            if options is not None and not isinstance(options, dict):
+                raise ValueError(f"options = {options!r}: expected a dict or None")
+            self._episode = self._episode_parameters(options or {}, randomize=True)
+            self._start_episode()
+        except Exception as exc:
+            self._failed_reset = " ".join(str(exc).split()) or type(exc).__name__
+            raise
         obs_si = self._observation_si(self._last_sensors)
         info = self._episode_info()
         info["observation_si"] = obs_si
@@ -520,6 +532,9 @@ class FootStanceEnv(gymnasium.Env):
 
     def step(self, action):
         if self._ended:
+            if self._failed_reset is not None:
+                raise RuntimeError(f"FootStanceEnv.step: the last reset() failed ({self._failed_reset}); "
+                                   "no episode is running: call reset() with valid options first")
             raise RuntimeError("FootStanceEnv.step: the episode has ended (or reset() was never "
                                "called); call reset() first")
         a = self._checked_action(action)
@@ -694,6 +709,15 @@ def _range(name: str, value, positive: bool) -> tuple[float, float]:
     lo, hi = check(f"{name}[0]", value[0]), check(f"{name}[1]", value[1])
     if lo > hi:
         raise ValueError(f"{name} = {value!r}: low must be <= high")
+    return lo, hi
+
+
+def _body_weight_range(name: str, value) -> tuple[float, float]:
+    """A body-weight range whose ends pass :func:`check_body_weight` (a range in kg warns once)."""
+    lo, hi = _range(name, value, positive=True)
+    check_body_weight(lo, f"{name}[0]")
+    if hi >= BODY_WEIGHT_KG_HINT_N:          # below it, the low end has warned already
+        check_body_weight(hi, f"{name}[1]")
     return lo, hi
 
 
