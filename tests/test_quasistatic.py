@@ -288,3 +288,33 @@ def test_command_refuses_missing_output_folders_before_running(tmp_path):
         command.run(_args(["--test", "toe20", "--plot", str(tmp_path / "no" / "x.png")]))
     with pytest.raises(ValueError, match="--csv: the curves CSV holds one curve per test"):
         command.run(_args(["--method", "both", "--csv", str(tmp_path / "c.csv")]))
+
+
+# --------------------------------------------------------------- settling
+def test_toe10_fast_at_four_points_is_recorded_from_the_command_line(tmp_path, capsys):
+    """The press that held a steady 7e-4 m/s contact vibration (no settling time removed it)
+    no longer stops the test: the CLI exits 0 and every point carries the speed it reached."""
+    from footenv.cli import main
+    out = tmp_path / "toe10.json"
+    assert main(["quasistatic", "--test", "toe10", "--fidelity", "fast", "--points", "4", "--quiet",
+                 "--json", str(out)]) == 0
+    r = json.loads(out.read_text())["tests"][0]
+    assert len(r["rest_speed_reached_m_s"]) == len(r["force_N"]) == 5
+    limit = 1e-2
+    assert all(0.0 <= s <= limit for s in r["rest_speed_reached_m_s"])
+    assert all(r["rest_speed_reached_m_s"][i] >= r["rest_speed_m_s"] for i in r["unsettled_points"])
+
+
+def test_a_point_not_at_rest_is_reported_with_the_speed_it_reached_or_refused_above_the_limit():
+    """A settling time (40 ms) too short for the tapered drag to bring the foot to rest:
+    every loaded point is recorded with its speed above the rest speed, and listed; with a
+    limit below those speeds the test stops instead."""
+    from footenv.protocols.quasistatic import QuasiStaticError
+    r = run_quasistatic("heel20", method="fixed-point", fidelity="fast", points=2, settle_time_s=0.04)
+    assert r.unsettled_points == [1, 2]
+    assert all(r.rest_speed_reached_m_s[i] > r.rest_speed_m_s for i in r.unsettled_points)
+    with pytest.raises(QuasiStaticError, match="did not come to rest.*rest_speed_limit_m_s"):
+        run_quasistatic("heel20", method="fixed-point", fidelity="fast", points=2, settle_time_s=0.04,
+                        rest_speed_limit_m_s=1e-4)
+    with pytest.raises(ValueError, match="rest_speed_limit_m_s"):
+        run_quasistatic("heel20", method="fixed-point", fidelity="fast", points=2, rest_speed_limit_m_s=1e-5)

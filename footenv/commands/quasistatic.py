@@ -28,6 +28,14 @@ def add_arguments(p) -> None:
     p.add_argument("--friction", type=float, default=0.0, metavar="MU",
                    help="plate-foot friction coefficient, contact method (default 0)")
     p.add_argument("--gravity", action="store_true", help="include the foot's weight (default: off)")
+    p.add_argument("--settle-time-s", type=float, default=1.0, metavar="S",
+                   help="longest simulated time the foot may take to come to rest at each point [s] "
+                        "(default 1); a point not at rest by then is recorded with the speed it reached "
+                        "(shown, and in the JSON's rest_speed_reached_m_s) if no body is faster than "
+                        "--rest-speed-limit")
+    p.add_argument("--rest-speed-limit", type=float, default=1e-2, metavar="M_PER_S",
+                   help="largest body speed [m/s] accepted at a point not at rest after --settle-time-s "
+                        "(default 0.01; rest itself is 1e-4); faster stops the test with exit code 2")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "design")
     add_shared(p, "fidelity")
@@ -48,7 +56,9 @@ def run(args) -> int:
     methods = ["contact", "fixed-point"] if args.method == "both" else [args.method]
     options = dict(loading=args.loading, points=args.points, friction=args.friction,
                    gravity=args.gravity, design=args.design, fidelity=args.fidelity,
-                   lamina_contact=args.lamina_contact)
+                   lamina_contact=args.lamina_contact,
+                   settle_time_s=v.positive("--settle-time-s", args.settle_time_s),
+                   rest_speed_limit_m_s=v.positive("--rest-speed-limit", args.rest_speed_limit))
     if args.max_force is not None:
         options["max_force_N"] = args.max_force
     if args.max_travel_mm is not None:
@@ -77,6 +87,12 @@ def run(args) -> int:
         print(f"{r.name:>7}  {r.method:>11}  {r.max_force_N:>9.1f}  {r.deflection_m[-1] * 1e3:>10.3f}  "
               f"{r.secant_stiffness_N_per_m / 1e3:>13.3f}  {r.tangent_stiffness_ratio:>8.3f}  "
               f"{x0:>7.1f} -> {x1:>6.1f}  {r.wall_time_s:>8.2f}")
+    for r in results:
+        if r.unsettled_points:
+            worst = max(r.rest_speed_reached_m_s[i] for i in r.unsettled_points)
+            print(f"note: {r.name} ({r.method}): point(s) {', '.join(map(str, r.unsettled_points))} not at rest "
+                  f"({r.rest_speed_m_s:g} m/s) after {r.settle_time_s:g} s; recorded at a largest body speed "
+                  f"of {worst:.3g} m/s (accepted up to {args.rest_speed_limit:g} m/s)")
     return 0
 
 

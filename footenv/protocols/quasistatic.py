@@ -149,6 +149,10 @@ class QuasiStaticResult:
     tangent_stiffness_ratio: float = 0.0
     corrections: list = field(default_factory=list)        # plate position corrections per point
     deflection_at_target_m: list = field(default_factory=list)  # at exactly target_force_N (exact_targets)
+    rest_speed_reached_m_s: list = field(default_factory=list)  # largest body speed when recorded, per point
+    unsettled_points: list = field(default_factory=list)  # points recorded above rest_speed_m_s (settle_time_s out)
+    settle_time_s: float = 0.0
+    rest_speed_m_s: float = 0.0
     friction: float = 0.0
     gravity: bool = False
     design: str = ""
@@ -274,7 +278,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     gravity: bool = False, force_tolerance: float = 0.005,
                     max_travel_m: float | None = None, move_time_s: float = 0.005,
                     drag_rate_per_s: float | None = None, settle_time_s: float = 1.0,
-                    rest_speed_m_s: float = 1e-4, max_corrections: int = 12,
+                    rest_speed_m_s: float = 1e-4, rest_speed_limit_m_s: float = 1e-2,
+                    max_corrections: int = 12,
                     physics_step_s: float | None = None, lamina_contact: bool | None = None,
                     iterations: int | None = None, exact_targets: bool = False,
                     progress: bool = False) -> QuasiStaticResult:
@@ -302,9 +307,17 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     move_time_s: simulated time over which the plate (or load) moves to the next point.
     drag_rate_per_s: uniform drag λ [1/s] while moving and settling (its bias is compensated);
         default min(600, 0.0099/dt) for the physics step dt, so that λ·dt stays below 0.01.
-    settle_time_s: longest simulated time allowed for the foot to come to rest at a point.
+    settle_time_s: longest simulated time allowed for the foot to come to rest at a point
+        (``quasistatic --settle-time-s``).
     rest_speed_m_s: the foot is at rest when no body is faster (1e-4 m/s: with the lowest
         mode near 550 rad/s, a residual vibration of about 0.2 µm).
+    rest_speed_limit_m_s: a point that is not at rest after ``settle_time_s`` is still
+        recorded if no body is faster than this (default 1e-2 m/s: a residual vibration of
+        at most about 20 µm at 550 rad/s, 0.2 % of a 10 mm deflection), and the speed it
+        reached is kept in ``QuasiStaticResult.rest_speed_reached_m_s`` (``unsettled_points``
+        lists it); faster than this the test stops with :class:`QuasiStaticError`. Some
+        points hold a small steady vibration of the plate contact that no settling time
+        removes (toe10 at ``fast`` with 4 points: 7e-4 m/s after 1, 2 and 5 s).
     max_corrections: plate position corrections allowed per point before giving up.
     physics_step_s: override the stability-derived physics step.
     lamina_contact: keel-heel contact on or off; default the design's (off for the shipped foot).
@@ -346,9 +359,13 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     drag = None if drag_rate_per_s is None else v.positive("drag_rate_per_s", drag_rate_per_s)
     if drag is not None and drag > MAX_DRAG_RATE_PER_S:
         raise ValueError(f"drag_rate_per_s = {drag_rate_per_s}: must be <= {MAX_DRAG_RATE_PER_S:g}")
+    rest_speed = v.positive("rest_speed_m_s", rest_speed_m_s)
+    limit = v.positive("rest_speed_limit_m_s", rest_speed_limit_m_s)
+    if limit < rest_speed:
+        raise ValueError(f"rest_speed_limit_m_s = {rest_speed_limit_m_s}: must be >= rest_speed_m_s "
+                         f"({rest_speed_m_s})")
     bench = _Bench(spec, v.positive("move_time_s", move_time_s), v.positive("settle_time_s", settle_time_s),
-                   v.positive("rest_speed_m_s", rest_speed_m_s), tol,
-                   v.positive_int("max_corrections", max_corrections))
+                   rest_speed, tol, v.positive_int("max_corrections", max_corrections), limit)
     start = time.perf_counter()
     bench.build(design, young_modulus_Pa, damping_Nms_per_rad, stiffness_scale, bool(gravity),
                 physics_step_s, drag, resolve_fidelity(fidelity), iterations)
@@ -361,7 +378,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                                stiffness_scale={g: float((stiffness_scale or {}).get(g, 1.0))
                                                 for g in bench.intended.stiffness_groups},
                                physics_step_s=model.physics_step_s, drag_rate_per_s=bench.drag,
-                               lamina_contact=model.design.lamina_contact, fidelity=model.fidelity.name)
+                               lamina_contact=model.design.lamina_contact, fidelity=model.fidelity.name,
+                               settle_time_s=bench.settle_time_s, rest_speed_m_s=bench.rest_speed_m_s)
     steps = range(len(targets))
     if progress:
         from tqdm import tqdm
@@ -432,8 +450,11 @@ def _targets(spec: BenchTest, loading: str, max_force_N, points, forces_N) -> np
 class _Bench:
     """One bench set-up: the drag-compensated model, the fixed point, the recording."""
 
-    def __init__(self, spec, move_time_s, settle_time_s, rest_speed_m_s, tolerance, max_corrections):
+    def __init__(self, spec, move_time_s, settle_time_s, rest_speed_m_s, tolerance, max_corrections,
+                 rest_speed_limit_m_s=math.inf):
         self.spec = spec
+        self.rest_speed_limit_m_s = rest_speed_limit_m_s
+        self.last_rest = (0.0, True)     # (largest body speed [m/s], at rest) after the last settling
         self.move_time_s = move_time_s
         self.settle_time_s = settle_time_s
         self.rest_speed_m_s = rest_speed_m_s
@@ -494,10 +515,12 @@ class _Bench:
         rest = model.settle(max_time_s=self.settle_time_s, speed_tolerance_m_s=self.rest_speed_m_s,
                             drag_rate_per_s=model.drag_rate_per_s, bias_tolerance=1.01 * bias,
                             check_every_s=check)
-        if not rest.settled:
+        if not rest.settled and not rest.max_speed_m_s <= self.rest_speed_limit_m_s:
             raise QuasiStaticError(f"{where}: the foot did not come to rest within {self.settle_time_s} s of "
-                                   f"simulated time (largest speed {rest.max_speed_m_s:.3g} m/s); "
-                                   "raise settle_time_s")
+                                   f"simulated time (largest speed {rest.max_speed_m_s:.3g} m/s, above "
+                                   f"rest_speed_limit_m_s = {self.rest_speed_limit_m_s:g}); raise "
+                                   "settle_time_s (--settle-time-s)")
+        self.last_rest = (float(rest.max_speed_m_s), bool(rest.settled))
         return rest.sensors
 
     def _lowest_surface(self) -> tuple[float, float]:
@@ -516,6 +539,10 @@ class _Bench:
         result.deflection_m.append(float(deflection))
         result.contact_x_m.append(float(contact_x))
         result.corrections.append(int(corrections))
+        speed, settled = self.last_rest
+        result.rest_speed_reached_m_s.append(speed)
+        if not settled:
+            result.unsettled_points.append(len(result.force_N) - 1)
 
     def _start_plate(self, result, friction):
         x, y0 = self._lowest_surface()
