@@ -134,3 +134,28 @@ def test_prescribed_grf_loads_do_not_pump_the_foot(monkeypatch):
     front = np.abs(result.deflection_m["front"])
     assert front.max() > 0.02                       # the toe bends by centimetres in late stance
     assert front[-1] < 0.1 * front.max()            # and has sprung back once unloaded
+
+
+def test_ros_command_compares_the_moduli_on_one_shared_window(tmp_path, capsys):
+    """``footenv ros --young-modulus-gpa 55 65 75 --json F``: F names the window every run is
+    fitted on (the intersection of their own windows), each run's fit on it beside its own
+    window and radius, the radius's sensitivity to the window ends and the trend on both."""
+    from footenv.cli import main
+    out = tmp_path / "ros.json"
+    assert main(["ros", "--young-modulus-gpa", "55", "65", "75", "--fidelity", "fast", "--quiet",
+                 "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    common = data["shared_window"]
+    assert data["compared_on"] == "shared_window" and "intersection" in common["rule"]
+    runs = data["results"]
+    assert common["start_time_s"] == max(r["window"]["start_time_s"] for r in runs)
+    assert common["end_time_s"] == min(r["window"]["end_time_s"] for r in runs)
+    for r in runs:
+        assert r["shared_window"] == common
+        assert r["shared_window_fit"]["points"] == common["points"] <= r["window"]["points"]
+        assert r["window_sensitivity"]["largest_change_percent"] >= 0.0
+        if r["window"]["points"] == common["points"]:      # the run whose window is the shared one
+            assert r["shared_window_fit"]["radius_m"] == pytest.approx(r["radius_m"], rel=1e-12)
+    shared = [r["shared_window_fit"]["radius_m"] for r in runs]
+    assert data["trend"]["shared_window_percent"] == pytest.approx(100 * (shared[-1] / shared[0] - 1))
+    assert "shared window" in capsys.readouterr().out

@@ -317,3 +317,51 @@ def test_rigid_rocker_rolled_in_contact_mode_returns_its_radius(radius):
     assert r.ros["radius_m"] == pytest.approx(radius, rel=0.02)
     assert r.ros["rms_residual_m"] < 1e-3
     assert r.ros["window"]["points"] > 50
+
+
+# ------------------------------------------------------- comparing runs
+from footenv.analysis.rollover import refit_on_times, shared_window, window_sensitivity  # noqa: E402
+
+
+def _window(start, end):
+    return {"start_time_s": start, "end_time_s": end}
+
+
+def test_shared_window_is_the_intersection_of_the_runs_windows():
+    t = np.round(np.arange(0.0, 1.2, 0.01), 10)
+    w = shared_window([_window(0.13, 1.10), _window(0.13, 1.09), _window(0.15, 1.08)], t)
+    assert (w.start_time_s, w.end_time_s, w.points) == (0.15, 1.08, 94)
+    assert "intersection" in w.rule
+    with pytest.raises(ValueError, match="share 2 samples"):
+        shared_window([_window(0.10, 0.20), _window(0.19, 0.40)], t)
+
+
+def test_refit_on_a_sub_window_of_points_on_a_circle_gives_that_circle():
+    """Points on a circle of radius 0.3 m: any sub-window fits R = 0.3 m, and the radius
+    does not hang on the window's ends (sensitivity 0 within rounding)."""
+    t = np.arange(40) * 0.01
+    angle = np.linspace(-0.6, 0.6, t.size) - np.pi / 2
+    points = np.column_stack([0.05 + 0.3 * np.cos(angle), 0.35 + 0.3 * np.sin(angle)])
+    fit = refit_on_times(points, t, 0.10, 0.30)
+    assert fit["points"] == 21
+    assert fit["radius_m"] == pytest.approx(0.3, rel=1e-12)
+    assert fit["center_m"] == pytest.approx([0.05, 0.35], abs=1e-12)
+    assert fit["arc_length_m"] == pytest.approx(0.3 * 1.2 * 20 / 39, rel=1e-9)
+    s = window_sensitivity(points, t, 0.10, 0.30)
+    assert set(s["radius_m"]) == {"start_one_later", "start_one_earlier", "end_one_earlier", "end_one_later"}
+    assert s["largest_change_percent"] < 1e-9
+
+
+def test_the_radius_of_a_flattening_shape_hangs_on_its_window_end():
+    """A shape that flattens towards the toe (a circle, then a straight run): one more end
+    sample on the straight part raises the radius, and the sensitivity says so."""
+    t = np.arange(30) * 0.01
+    angle = np.linspace(-0.5, 0.3, 25) - np.pi / 2
+    arc = np.column_stack([0.3 * np.cos(angle), 0.3 + 0.3 * np.sin(angle)])
+    tangent = np.array([-np.sin(angle[-1]), np.cos(angle[-1])])
+    flat = arc[-1] + np.outer(np.arange(1, 6) * 0.01, tangent)
+    points = np.vstack([arc, flat])
+    on_arc = refit_on_times(points, t, 0.0, 0.24)["radius_m"]
+    longer = refit_on_times(points, t, 0.0, 0.29)["radius_m"]
+    assert on_arc == pytest.approx(0.3, rel=1e-9) and longer > 1.02 * on_arc
+    assert window_sensitivity(points, t, 0.0, 0.24)["largest_change_percent"] > 0.0

@@ -374,3 +374,72 @@ def rollover_by_window(window: RolloverWindow, cop_x_m, cop_y_m, ankle_x_m, ankl
     angles = np.unwrap(np.arctan2(ros_y - fit.center_y_m, ros_x - fit.center_x_m))
     span = float(angles.max() - angles.min())
     return RolloverShape(window, fit, fit.radius_m * span, span, tuple(zip(ros_x.tolist(), ros_y.tolist())))
+
+
+# ------------------------------------------------------- comparing runs
+SHARED_WINDOW_RULE = ("intersection of the runs' own windows: from the latest start to the earliest end, "
+                      "so that every run is fitted on the same part of stance")
+_TIME_TOLERANCE_S = 1e-9
+
+
+@dataclass(frozen=True)
+class SharedWindow:
+    """The part of stance several runs are compared on (times in s, inclusive)."""
+
+    start_time_s: float
+    end_time_s: float
+    points: int                # samples of the stance grid inside it
+    rule: str = SHARED_WINDOW_RULE
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+def shared_window(windows, time_s) -> SharedWindow:
+    """The intersection of ``windows`` (:class:`RolloverWindow` or their dicts) on the common
+    sample times ``time_s`` [s]; ValueError if fewer than 3 samples are shared."""
+    items = [w.to_dict() if isinstance(w, RolloverWindow) else dict(w) for w in windows]
+    if not items:
+        raise ValueError("windows: give at least one")
+    start = max(float(w["start_time_s"]) for w in items)
+    end = min(float(w["end_time_s"]) for w in items)
+    t = _as_finite_1d("time_s", time_s)
+    points = int(np.count_nonzero((t >= start - _TIME_TOLERANCE_S) & (t <= end + _TIME_TOLERANCE_S)))
+    if points < _MIN_CIRCLE_POINTS:
+        raise ValueError(f"the runs' windows share {points} samples ({start:.4g} s to {end:.4g} s): a common "
+                         f"roll-over fit needs at least {_MIN_CIRCLE_POINTS}")
+    return SharedWindow(start, end, points)
+
+
+def refit_on_times(points_m, time_s, start_time_s: float, end_time_s: float) -> dict:
+    """The circle fit of a roll-over shape's points (shank frame, one per sample at
+    ``time_s``) between two times (inclusive): ``radius_m``, ``center_m``,
+    ``rms_residual_m``, ``arc_length_m``, ``arc_angle_rad``, ``points``."""
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 2)
+    t = _as_finite_1d("time_s", time_s)
+    if t.size != pts.shape[0]:
+        raise ValueError(f"points_m ({pts.shape[0]}) and time_s ({t.size}) must have the same length")
+    keep = (t >= start_time_s - _TIME_TOLERANCE_S) & (t <= end_time_s + _TIME_TOLERANCE_S)
+    x, y = pts[keep, 0], pts[keep, 1]
+    fit = pratt_circle_fit(x, y)
+    angles = np.unwrap(np.arctan2(y - fit.center_y_m, x - fit.center_x_m))
+    span = float(angles.max() - angles.min())
+    return {**fit.to_dict(), "arc_length_m": float(fit.radius_m * span), "arc_angle_rad": span,
+            "points": int(keep.sum())}
+
+
+def window_sensitivity(points_m, time_s, start_time_s: float, end_time_s: float) -> dict:
+    """How much the radius hangs on the window's ends: the radius [m] with one sample
+    dropped or added at the start and at the end (where the samples exist), and the
+    largest change in percent of the radius on the window itself."""
+    t = np.asarray(time_s, dtype=float)
+    base = refit_on_times(points_m, t, start_time_s, end_time_s)["radius_m"]
+    inside = np.flatnonzero((t >= start_time_s - _TIME_TOLERANCE_S) & (t <= end_time_s + _TIME_TOLERANCE_S))
+    i0, i1 = int(inside[0]), int(inside[-1])
+    out = {}
+    for name, a, b in (("start_one_later", i0 + 1, i1), ("start_one_earlier", i0 - 1, i1),
+                       ("end_one_earlier", i0, i1 - 1), ("end_one_later", i0, i1 + 1)):
+        if 0 <= a and b < t.size and b - a + 1 >= _MIN_CIRCLE_POINTS:
+            out[name] = refit_on_times(points_m, t, float(t[a]), float(t[b]))["radius_m"]
+    changes = [abs(r / base - 1.0) * 100.0 for r in out.values()]
+    return {"radius_m": out, "largest_change_percent": max(changes, default=0.0)}

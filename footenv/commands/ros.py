@@ -1,8 +1,14 @@
-"""``footenv ros``: roll-over shape radius against Young's modulus."""
+"""``footenv ros``: roll-over shape radius against Young's modulus.
+
+The runs are compared on one shared window, the intersection of their own windows
+(:func:`footenv.analysis.rollover.shared_window`): the JSON's ``shared_window`` and each
+result's ``shared_window_fit``, beside each run's own ``window`` and ``radius_m``, its
+``window_sensitivity`` (the radius with the shared window's end samples moved by one)
+and the ``trend`` from the first modulus to the last on both."""
 
 from __future__ import annotations
 
-from ..protocols.replay import MODES, ros_vs_modulus
+from ..protocols.replay import MODES, radius_trend, ros_vs_modulus
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
 from ._options import add_progress, add_shared, gpa_to_pa, show_progress
@@ -31,17 +37,29 @@ def run(args) -> int:
                             body_weight_N=args.body_weight,
                             lamina_contact=args.lamina_contact,
                             progress=show_progress(args))
-    out.write_json("--json", {"mode": args.mode, "fidelity": args.fidelity, "results": [p.to_dict() for p in points]})
+    trend = radius_trend(points)
+    out.write_json("--json", {"mode": args.mode, "fidelity": args.fidelity, "compared_on": "shared_window",
+                              "shared_window": points[0].shared_window, "trend": trend,
+                              "results": [p.to_dict() for p in points]})
     if "--plot" in out:
         from ..analysis.plots import plot_ros
         from ..stance.stances import load_stance
         with out.target("--plot") as tmp:
             plot_ros(points, tmp, args.mode, synthetic=load_stance(args.data).synthetic,
                      design=args.design, fidelity=args.fidelity)
-    print(f"roll-over shape ({args.mode} replay)")
-    print(f"{'E [GPa]':>8}  {'radius [cm]':>11}  {'rms residual [mm]':>17}  {'arc [mm]':>8}  window [s]")
+    common = points[0].shared_window
+    print(f"roll-over shape ({args.mode} replay), compared on the shared window "
+          f"{common['start_time_s']:.3f}-{common['end_time_s']:.3f} s ({common['points']} points: the "
+          "intersection of the runs' own windows)")
+    print(f"{'E [GPa]':>8}  {'R shared [cm]':>13}  {'rms [mm]':>8}  {'R own [cm]':>10}  {'own window [s]':>22}  "
+          f"{'R vs window ends':>16}")
     for p in points:
-        w = p.window
-        print(f"{p.young_modulus_Pa / 1e9:>8.1f}  {p.radius_m * 100:>11.1f}  {p.rms_residual_m * 1e3:>17.2f}  "
-              f"{p.arc_length_m * 1e3:>8.0f}  {w['start_time_s']:.2f}-{w['end_time_s']:.2f} ({w['points']} points)")
+        w, s = p.window, p.shared_window_fit
+        print(f"{p.young_modulus_Pa / 1e9:>8.1f}  {s['radius_m'] * 100:>13.1f}  {s['rms_residual_m'] * 1e3:>8.2f}  "
+              f"{p.radius_m * 100:>10.1f}  {w['start_time_s']:.3f}-{w['end_time_s']:.3f} ({w['points']:>3} pts)  "
+              f"{p.window_sensitivity['largest_change_percent']:>14.1f} %")
+    if len(points) > 1:
+        print(f"trend {points[0].young_modulus_Pa / 1e9:g} -> {points[-1].young_modulus_Pa / 1e9:g} GPa: "
+              f"{trend['shared_window_percent']:+.1f} % on the shared window, "
+              f"{trend['own_windows_percent']:+.1f} % on the runs' own windows")
     return 0

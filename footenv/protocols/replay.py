@@ -41,7 +41,8 @@ import numpy as np
 
 from ..analysis.energy import energy_return
 from ..analysis.grf import grf_highpass
-from ..analysis.rollover import rollover_by_window, rollover_window
+from ..analysis.rollover import (refit_on_times, rollover_by_window, rollover_window, shared_window,
+                                 window_sensitivity)
 from ..chain.fidelity import DEFAULT_FIDELITY, Fidelity
 from ..physics.model import FootModel, Sensors
 from ..common.plausibility import check_body_weight
@@ -348,7 +349,11 @@ class RosPoint:
     points_m: list
     wall_time_s: float
     arc_length_m: float = 0.0
-    window: dict = field(default_factory=dict)
+    window: dict = field(default_factory=dict)          # this run's own window (radius_m is fitted on it)
+    time_s: list = field(default_factory=list)          # the sample time of each of points_m
+    shared_window: dict = field(default_factory=dict)   # the window every run of the comparison shares
+    shared_window_fit: dict = field(default_factory=dict)   # this run's circle on the shared window
+    window_sensitivity: dict = field(default_factory=dict)  # radius with the shared window's ends moved
 
     def to_dict(self) -> dict:
         return dict(self.__dict__)
@@ -356,7 +361,15 @@ class RosPoint:
 
 def ros_vs_modulus(young_moduli_Pa=(55e9, 65e9, 75e9), mode: str = "contact", stance=None,
                    progress: bool = False, **replay_kwargs) -> list[RosPoint]:
-    """Roll-over shape radius for each Young's modulus (one replay each)."""
+    """Roll-over shape radius for each Young's modulus (one replay each), on each run's own
+    window (``radius_m``, ``window``) and on the window they all share (``shared_window``,
+    ``shared_window_fit``: :func:`compare_on_shared_window`).
+
+    Compare runs on the shared window: each run's own window ends where its COP comes to
+    rest, a sample or so apart between runs, and the radius hangs on those end samples
+    (on a measured stance the fast preset with the shoe read 10.2 % above the thesis with
+    its own window, 0.4 % on the same window; 55 -> 75 GPa read +47 % on own windows, +20 %
+    on one window)."""
     if not young_moduli_Pa:
         raise ValueError("young_moduli_Pa: give at least one value")
     moduli = [v.positive("young_modulus_Pa", e) for e in young_moduli_Pa]
@@ -370,5 +383,26 @@ def ros_vs_modulus(young_moduli_Pa=(55e9, 65e9, 75e9), mode: str = "contact", st
         if not r.ros:
             raise ValueError(f"E = {e:g} Pa: no roll-over shape ({r.metrics.get('ros_note', 'too few loaded samples')})")
         out.append(RosPoint(e, r.ros["radius_m"], r.ros["center_m"], r.ros["rms_residual_m"],
-                            r.ros["points_m"], r.wall_time_s, r.ros["arc_length_m"], r.ros["window"]))
-    return out
+                            r.ros["points_m"], r.wall_time_s, r.ros["arc_length_m"], r.ros["window"],
+                            list(r.ros["time_s"])))
+    return compare_on_shared_window(out, r.time_s)
+
+
+def compare_on_shared_window(points: list[RosPoint], time_s) -> list[RosPoint]:
+    """Refit every run's roll-over shape on the window all share (the intersection of their
+    own windows, :func:`footenv.analysis.rollover.shared_window`, on the stance's sample
+    times ``time_s``), with the radius's sensitivity to that window's end samples."""
+    common = shared_window([p.window for p in points], time_s)
+    for p in points:
+        p.shared_window = common.to_dict()
+        p.shared_window_fit = refit_on_times(p.points_m, p.time_s, common.start_time_s, common.end_time_s)
+        p.window_sensitivity = window_sensitivity(p.points_m, p.time_s, common.start_time_s, common.end_time_s)
+    return points
+
+
+def radius_trend(points: list[RosPoint]) -> dict:
+    """The radius change from the first run to the last [%], on own windows and on the shared one."""
+    first, last = points[0], points[-1]
+    return {"own_windows_percent": 100.0 * (last.radius_m / first.radius_m - 1.0),
+            "shared_window_percent": 100.0 * (last.shared_window_fit["radius_m"]
+                                              / first.shared_window_fit["radius_m"] - 1.0)}
