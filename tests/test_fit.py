@@ -3,6 +3,7 @@
 import argparse
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -259,3 +260,71 @@ def test_with_lamina_contact_the_fixed_point_fit_runs_the_pymunk_bench_test():
     plain = model_deflections(curve, {}, method="fixed-point")
     touching = model_deflections(curve, {}, method="fixed-point", lamina_contact=True)
     assert touching[0] < 0.8 * plain[0]
+
+
+# ------------------------------------------- the curves carry their settings
+@pytest.fixture(scope="module")
+def contact_csv(tmp_path_factory):
+    """``footenv quasistatic --fidelity fast --points 3 --csv`` (the default method: contact)."""
+    from footenv.cli import main
+    path = tmp_path_factory.mktemp("curves") / "c.csv"
+    assert main(["quasistatic", "--fidelity", "fast", "--points", "3", "--quiet", "--csv", str(path)]) == 0
+    return path
+
+
+def test_quasistatic_curves_name_the_settings_that_made_them(contact_csv):
+    curves = load_curves(contact_csv)
+    assert [c.test for c in curves] == list(BENCH_TESTS)
+    s = curves[0].settings
+    assert (s.method, s.design, s.fidelity, s.lamina_contact, s.points) == ("contact", "variflex", "fast", False, 3)
+    assert s.young_modulus_Pa == 55e9 and all(c.settings == s for c in curves)
+
+
+def test_a_fit_with_other_physics_than_made_the_curves_is_refused_naming_both(contact_csv, tmp_path, capsys):
+    """Contact curves fitted by the fixed-point evaluator gave keel 2.64 and heel 100 (its
+    bound) without a word: now exit 2 naming both methods, or with --allow-mismatch the fit
+    runs, warns, and --fail-at-bound turns the factor at its bound into exit code 3."""
+    from footenv.cli import main
+    curves = load_curves(contact_csv)
+    with pytest.raises(ValueError, match="method = 'fixed-point', but the curves were made with method = 'contact'"):
+        fit_stiffness(curves, method="fixed-point")
+    for option, match in ((["--method", "fixed-point"], "method = 'fixed-point'.*method = 'contact'"),
+                          (["--fidelity", "standard"], "fidelity = 'standard'.*fidelity = 'fast'"),
+                          (["--young-modulus-gpa", "65"], "young_modulus_Pa = 65000000000.0.*young_modulus_Pa = 55000000000.0"),
+                          (["--lamina-contact"], "lamina_contact = True.*lamina_contact = False")):
+        assert main(["fit", "--curves", str(contact_csv), "--quiet", *option]) == 2
+        assert re.search(match, capsys.readouterr().err), option
+    out = tmp_path / "fit.json"
+    code = main(["fit", "--curves", str(contact_csv), "--quiet", "--method", "fixed-point", "--allow-mismatch",
+                 "--fail-at-bound", "--json", str(out)])
+    shown = capsys.readouterr().out
+    data = json.loads(out.read_text())
+    assert data["settings_overridden"] == [{"setting": "method", "given": "fixed-point", "curves": "contact"}]
+    assert "warning: method = 'fixed-point' overrides the curves' 'contact'" in shown
+    assert data["at_bound"] and code == command.AT_BOUND_EXIT
+    assert "warning: at the search bounds" in shown
+
+
+def test_a_settings_line_that_disagrees_with_the_rows_is_refused(contact_csv, tmp_path):
+    text = contact_csv.read_text().replace("# points=3", "# points=4")
+    with pytest.raises(ValueError, match=r"test heel20 has 4 rows, but its settings say points=4"):
+        load_curves(_write(tmp_path, text))
+    with pytest.raises(ValueError, match=r"line 5, setting 'lamina_contact': 'maybe' is not True or False"):
+        load_curves(_write(tmp_path, contact_csv.read_text().replace("lamina_contact=False",
+                                                                     "lamina_contact=maybe")))
+
+
+@pytest.mark.slow
+def test_fit_after_quasistatic_recovers_factors_of_one_with_the_curves_method(contact_csv, capsys):
+    """``quasistatic --csv C`` then ``fit --curves C`` with no --method: the contact evaluator
+    (the curves' method, fidelity and modulus) gives back keel, heel and junction of 1 within
+    1 % (about 3e-5 measured, in 10 evaluations of the four curves)."""
+    from footenv.cli import main
+    out = contact_csv.parent / "fit.json"
+    assert main(["fit", "--curves", str(contact_csv), "--quiet", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["method"] == "contact" and data["fidelity"] == "fast"
+    assert data["settings_source"]["method"] == "curves" and data["settings_overridden"] == []
+    for group in ("keel", "heel", "junction"):
+        assert data["stiffness_scale"][group] == pytest.approx(1.0, rel=0.01)
+    assert data["at_bound"] == []

@@ -28,9 +28,9 @@ def add_arguments(p) -> None:
     p.add_argument("--friction", type=float, default=0.0, metavar="MU",
                    help="plate-foot friction coefficient, contact method (default 0)")
     p.add_argument("--gravity", action="store_true", help="include the foot's weight (default: off)")
-    p.add_argument("--settle-time-s", type=float, default=1.0, metavar="S",
+    p.add_argument("--settle-time-s", type=float, default=3.0, metavar="S",
                    help="longest simulated time the foot may take to come to rest at each point [s] "
-                        "(default 1); a point not at rest by then is recorded with the speed it reached "
+                        "(default 3); a point not at rest by then is recorded with the speed it reached "
                         "(shown, and in the JSON's rest_speed_reached_m_s) if no body is faster than "
                         "--rest-speed-limit")
     p.add_argument("--rest-speed-limit", type=float, default=1e-2, metavar="M_PER_S",

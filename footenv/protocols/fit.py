@@ -68,13 +68,28 @@ Curves file (CSV)
 Header ``test,force_N,deflection_m`` (other columns are ignored), one row per
 point: ``test`` one of heel20, heel10, toe10, toe20; ``force_N`` >= 0 along the
 load axis; ``deflection_m`` the plate travel since first contact.
+
+Curves made by ``footenv quasistatic --csv`` (:func:`write_curves` of bench-test
+results) start with comment lines ``# key=value`` giving the settings that decided
+them (:class:`CurveSettings`: method, design, fidelity, lamina contact, Young
+modulus, points, loading, friction, gravity). :func:`load_curves` reads them into
+``Curve.settings``, and :func:`fit_stiffness` fits with them: a setting not given
+is the curves' (a fit of contact curves uses the contact evaluator), a setting
+given that differs from the curves' is refused with both values named, unless
+``allow_mismatch`` (``fit --allow-mismatch``), which fits with the given one and
+lists it in ``FitResult.settings_overridden``. A contact curve fitted by the
+fixed-point evaluator returned keel 2.64, heel 100 (its bound), junction 0.32.
+Measured curves carry no settings: the defaults apply (fixed-point, variflex, the
+default preset, the design's modulus and lamina contact).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import math
 import time
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -96,13 +111,78 @@ DAMPING_NOTE = ("joint damping is not fitted: every point of a quasi-static curv
                 "equilibrium, which does not depend on damping")
 
 
+SETTINGS_LINE = "# footenv curves: the settings that made them (footenv fit reads them)"
+
+
+@dataclass(frozen=True)
+class CurveSettings:
+    """The settings that decide a simulated bench curve (``footenv quasistatic``'s)."""
+
+    method: str                  # contact or fixed-point
+    design: str                  # the design's name (or the design file given)
+    fidelity: str                # preset name
+    lamina_contact: bool
+    young_modulus_Pa: float
+    points: int                  # recorded points after the unloaded one
+    loading: str = "force"
+    friction: float = 0.0
+    gravity: bool = False
+
+    @classmethod
+    def from_result(cls, result: QuasiStaticResult) -> "CurveSettings":
+        return cls(result.method, result.design, result.fidelity, bool(result.lamina_contact),
+                   float(result.young_modulus_Pa), len(result.force_N) - 1, result.loading,
+                   float(result.friction), bool(result.gravity))
+
+    def lines(self) -> list[str]:
+        return [f"# {k}={val!r}" if isinstance(val, float) else f"# {k}={val}" for k, val in self.__dict__.items()]
+
+    @classmethod
+    def parse(cls, path, items: list[tuple[int, str]]) -> "CurveSettings":
+        """From the ``# key=value`` lines (line number, text) of a curves file."""
+        kinds = {f.name: f.type for f in dataclasses.fields(cls)}
+        values = {}
+        for line, text in items:
+            key, sep, raw = text.partition("=")
+            key, raw = key.strip(), raw.strip()
+            if not sep or key not in kinds:
+                raise ValueError(f"{path}: line {line}: {text!r} is not a setting; expected key=value with key "
+                                 f"one of {', '.join(kinds)}")
+            values[key] = _setting(path, line, key, kinds[key], raw)
+        missing = [k for k in ("method", "design", "fidelity", "lamina_contact", "young_modulus_Pa", "points")
+                   if k not in values]
+        if missing:
+            raise ValueError(f"{path}: the settings lines lack {', '.join(missing)}")
+        return cls(**values)
+
+
+def _setting(path, line, key, kind, raw):
+    where = f"{path}: line {line}, setting {key!r}"
+    if kind == "bool":
+        if raw not in ("True", "False"):
+            raise ValueError(f"{where}: {raw!r} is not True or False")
+        return raw == "True"
+    if kind in ("float", "int"):
+        value = _number(path, line, key, raw)
+        if kind == "int":
+            if value != int(value) or value < 1:
+                raise ValueError(f"{where}: {raw!r} is not a whole number >= 1")
+            return int(value)
+        return value
+    if key == "method":
+        v.choice(f"{where}: method", raw, FIT_METHODS)
+    return raw
+
+
 @dataclass
 class Curve:
-    """One measured (or simulated) force–deflection curve of a bench test."""
+    """One measured (or simulated) force–deflection curve of a bench test; ``settings``
+    are those that made a simulated one (None for measured curves)."""
 
     test: str
     force_N: np.ndarray
     deflection_m: np.ndarray
+    settings: CurveSettings | None = None
 
     def __post_init__(self):
         v.choice("test", self.test, BENCH_TESTS)
@@ -115,7 +195,8 @@ class Curve:
 
     @classmethod
     def from_result(cls, result: QuasiStaticResult) -> "Curve":
-        return cls(result.name, np.array(result.force_N), np.array(result.deflection_m))
+        return cls(result.name, np.array(result.force_N), np.array(result.deflection_m),
+                   CurveSettings.from_result(result))
 
 
 @dataclass
@@ -149,6 +230,10 @@ class FitResult:
     model_evaluations: int = 0               # every evaluation of the curves, finite differences included
     wall_time_s: float = 0.0
     history_rmse_m: list = field(default_factory=list)
+    fidelity: str = ""
+    curves_settings: dict | None = None      # the settings the curves file gives (None: none given)
+    settings_source: dict = field(default_factory=dict)   # per setting: curves, argument or default
+    settings_overridden: list = field(default_factory=list)   # given against the curves' (allow_mismatch)
 
     def to_dict(self) -> dict:
         return {k: (dict(val) if isinstance(val, dict) else list(val) if isinstance(val, list) else val)
@@ -163,34 +248,46 @@ def _plain(x):
 # ------------------------------------------------------------------ curves
 def load_curves(path: str | Path) -> list[Curve]:
     """Read a curves CSV (``test,force_N,deflection_m``); one :class:`Curve` per test,
-    in order of first appearance. Errors name the file, line and column."""
+    in order of first appearance, each with the file's settings lines (``# key=value``
+    before the header; None without them). Errors name the file, line and column."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"curves file {path}: no such file")
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        header = [h.strip() for h in (reader.fieldnames or [])]
-        missing = [c for c in COLUMNS if c not in header]
-        if missing:
-            raise ValueError(f"{path}: missing column(s) {missing}; required: {', '.join(COLUMNS)} "
-                             f"(found: {', '.join(header) or 'no header'})")
-        reader.fieldnames = header
-        rows: dict[str, list[tuple[float, float]]] = {}
-        for row in reader:
-            line = reader.line_num
-            test = (row["test"] or "").strip()
-            if test not in BENCH_TESTS:
-                raise ValueError(f"{path}: line {line}, column 'test': {test!r} is not a bench test; "
-                                 f"allowed: {', '.join(BENCH_TESTS)}")
-            force = _number(path, line, "force_N", row["force_N"])
-            if force < 0.0:
-                raise ValueError(f"{path}: line {line}, column 'force_N': {force:g} is negative; "
-                                 "forces along the load axis must be >= 0")
-            deflection = _number(path, line, "deflection_m", row["deflection_m"])
-            rows.setdefault(test, []).append((force, deflection))
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    comments = 0
+    while comments < len(lines) and lines[comments].lstrip().startswith("#"):
+        comments += 1
+    items = [(i + 1, line.strip().lstrip("#").strip()) for i, line in enumerate(lines[:comments])]
+    items = [(i, text) for i, text in items if "=" in text]     # others are free comments
+    settings = CurveSettings.parse(path, items) if items else None
+    reader = csv.DictReader(io.StringIO("".join(lines[comments:]), newline=""))
+    header = [h.strip() for h in (reader.fieldnames or [])]
+    missing = [c for c in COLUMNS if c not in header]
+    if missing:
+        raise ValueError(f"{path}: missing column(s) {missing}; required: {', '.join(COLUMNS)} "
+                         f"(found: {', '.join(header) or 'no header'})")
+    reader.fieldnames = header
+    rows: dict[str, list[tuple[float, float]]] = {}
+    for row in reader:
+        line = reader.line_num + comments
+        test = (row["test"] or "").strip()
+        if test not in BENCH_TESTS:
+            raise ValueError(f"{path}: line {line}, column 'test': {test!r} is not a bench test; "
+                             f"allowed: {', '.join(BENCH_TESTS)}")
+        force = _number(path, line, "force_N", row["force_N"])
+        if force < 0.0:
+            raise ValueError(f"{path}: line {line}, column 'force_N': {force:g} is negative; "
+                             "forces along the load axis must be >= 0")
+        deflection = _number(path, line, "deflection_m", row["deflection_m"])
+        rows.setdefault(test, []).append((force, deflection))
     if not rows:
         raise ValueError(f"{path}: no data rows after the header")
-    return [Curve(test, np.array([p[0] for p in pts]), np.array([p[1] for p in pts]))
+    if settings is not None:
+        for test, pts in rows.items():
+            if len(pts) != settings.points + 1:
+                raise ValueError(f"{path}: test {test} has {len(pts)} rows, but its settings say "
+                                 f"points={settings.points} (the unloaded point and {settings.points} more)")
+    return [Curve(test, np.array([p[0] for p in pts]), np.array([p[1] for p in pts]), settings)
             for test, pts in rows.items()]
 
 
@@ -205,18 +302,37 @@ def _number(path, line, column, raw) -> float:
 
 
 def write_curves(path: str | Path, curves) -> Path:
-    """Write curves (:class:`Curve` or :class:`QuasiStaticResult`) as a curves CSV."""
+    """Write curves (:class:`Curve` or :class:`QuasiStaticResult`) as a curves CSV, with
+    their settings as ``# key=value`` lines first (curves of one file share them)."""
     path = Path(path)
     items = [c if isinstance(c, Curve) else Curve.from_result(c) for c in curves]
     if not items:
         raise ValueError("curves: give at least one curve")
+    settings = common_settings(items)
     with path.open("w", newline="", encoding="utf-8") as fh:
+        if settings is not None:
+            fh.write("\n".join([SETTINGS_LINE, *settings.lines()]) + "\n")
         writer = csv.writer(fh)
         writer.writerow(COLUMNS)
         for c in items:
             for f, d in zip(c.force_N, c.deflection_m):
                 writer.writerow([c.test, repr(float(f)), repr(float(d))])
     return path
+
+
+def common_settings(curves) -> CurveSettings | None:
+    """The settings every curve shares (None when none has any); curves made with
+    different settings are refused, naming the first difference."""
+    first = curves[0].settings
+    for c in curves[1:]:
+        if c.settings != first:
+            if first is None or c.settings is None:
+                raise ValueError(f"curves: {curves[0].test} and {c.test}: one carries its settings, the "
+                                 "other none; give curves of one origin")
+            diff = next(k for k in first.__dict__ if getattr(first, k) != getattr(c.settings, k))
+            raise ValueError(f"curves: {curves[0].test} has {diff} = {getattr(first, diff)!r}, {c.test} "
+                             f"{getattr(c.settings, diff)!r}; curves of one fit share their settings")
+    return first
 
 
 # --------------------------------------------------------------- evaluation
@@ -253,12 +369,13 @@ def model_deflections(curve: Curve, stiffness_scale: dict[str, float], *, method
 
 
 def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None = None,
-                  method: str = "fixed-point", design: Design | str = "variflex",
+                  method: str | None = None, design: Design | str | None = None,
                   young_modulus_Pa: float | None = None, lamina_contact: bool | None = None,
                   max_iterations: int = 100, xatol: float | None = None, fatol: float = 1e-10,
                   bounds: tuple[float, float] = (0.01, 100.0),
                   quasistatic_options: dict | None = None, contact_options: dict | None = None,
-                  fidelity: str | None = None, progress: bool = False) -> FitResult:
+                  fidelity: str | None = None, allow_mismatch: bool = False,
+                  progress: bool = False) -> FitResult:
     """Fit joint stiffness scale factors to one or several curves (bounded least squares).
 
     Parameters
@@ -268,9 +385,18 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         (keel, heel, junction for the shipped foot). Groups not fitted keep their
         ``initial`` factor (default 1).
     initial: starting factors by group (default 1.0 each).
-    method: "fixed-point" or "contact": the physics of ``quasistatic --method``.
+    method: "fixed-point" or "contact": the physics of ``quasistatic --method``; default
+        the curves' (``Curve.settings``), else fixed-point.
     design, young_modulus_Pa, lamina_contact, fidelity: the foot and the preset, as for
-        :func:`run_quasistatic` (the fixed-point evaluator solves the preset's chain).
+        :func:`run_quasistatic` (the fixed-point evaluator solves the preset's chain);
+        default the curves', else variflex, the design's modulus and lamina contact, the
+        default preset. With the curves' friction and gravity, these are every setting
+        that decides a bench curve; the fit uses the curves' for all of them.
+    allow_mismatch: a method, design, fidelity, lamina contact or modulus given that
+        differs from the curves' raises ValueError naming both (fitting curves with other
+        physics than made them gives factors that mean nothing: contact curves fitted by
+        the fixed-point evaluator gave keel 2.64, heel 100, junction 0.32); True fits with
+        the given ones and lists them in ``FitResult.settings_overridden``.
     max_iterations: largest number of Jacobian evaluations (least-squares iterations).
     xatol: convergence tolerance on the step in the log factors; default 1e-6 (1e-4 %) for
         the fixed-point static solver, 1e-4 (0.01 %) for the contact evaluator, whose
@@ -289,6 +415,14 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
     for i, c in enumerate(curves):
         if not isinstance(c, Curve):
             raise ValueError(f"curves[{i}]: expected a Curve, got {type(c).__name__}")
+    if not isinstance(allow_mismatch, bool):
+        raise ValueError(f"allow_mismatch = {allow_mismatch!r}: expected True or False")
+    recorded = common_settings(curves)
+    chosen, source, overridden = _fit_settings(recorded, dict(
+        method=method, design=design, fidelity=fidelity, lamina_contact=lamina_contact,
+        young_modulus_Pa=young_modulus_Pa), allow_mismatch)
+    method, design, fidelity = chosen["method"], chosen["design"], chosen["fidelity"]
+    lamina_contact, young_modulus_Pa = chosen["lamina_contact"], chosen["young_modulus_Pa"]
     v.choice("method", method, FIT_METHODS)
     design_obj = with_lamina_contact(design, lamina_contact)
     groups = stiffness_group_names(design_obj)
@@ -318,6 +452,8 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         raise ValueError("curves: every deflection is 0; nothing to fit")
     data_rms = math.sqrt(norm / data.size)
     options = {**(contact_options or {}), **(quasistatic_options or {})}
+    if recorded is not None:
+        _curve_options(recorded, method, design_obj, options)
     start = time.perf_counter()
     history: list[float] = []
     bar = None
@@ -405,7 +541,70 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
         message=str(opt.message), lamina_contact=bool(design_obj.lamina_contact),
         condition_number=condition, jacobian_singular_values=[float(x) for x in singular],
         standard_error_log_factor=stderr, model_evaluations=len(seen),
-        wall_time_s=time.perf_counter() - start, history_rmse_m=history)
+        wall_time_s=time.perf_counter() - start, history_rmse_m=history,
+        fidelity=resolve_fidelity(fidelity).name,
+        curves_settings=None if recorded is None else dict(recorded.__dict__),
+        settings_source=source, settings_overridden=overridden)
+
+
+FIT_DEFAULTS = {"method": "fixed-point", "design": "variflex", "fidelity": None, "lamina_contact": None,
+                "young_modulus_Pa": None}    # None: the preset's default, the design's own
+
+
+def _fit_settings(recorded: CurveSettings | None, given: dict, allow_mismatch: bool):
+    """The fit's method, design, fidelity, lamina contact and modulus: the given ones, else the
+    curves', else the defaults; a given one that differs from the curves' is refused (or,
+    with ``allow_mismatch``, used and listed). Returns (chosen, source by setting, overridden)."""
+    chosen, source, overridden = {}, {}, []
+    for key, value in given.items():
+        if value is None:
+            if recorded is not None:
+                chosen[key], source[key] = getattr(recorded, key), "curves"
+            else:
+                chosen[key], source[key] = FIT_DEFAULTS[key], "default"
+            continue
+        chosen[key], source[key] = value, "argument"
+        if recorded is None:
+            continue
+        theirs = getattr(recorded, key)
+        if _same_setting(key, value, theirs):
+            continue
+        shown = value.name if isinstance(value, Design) else value
+        if not allow_mismatch:
+            raise ValueError(f"{key} = {shown!r}, but the curves were made with {key} = {theirs!r}: a fit "
+                             "with other physics than made the curves gives factors that mean nothing; "
+                             f"leave {key} out to fit with the curves' (or allow_mismatch = True, "
+                             "fit --allow-mismatch)")
+        overridden.append({"setting": key, "given": shown, "curves": theirs})
+        source[key] = "argument (overriding the curves')"
+    return chosen, source, overridden
+
+
+def _same_setting(key: str, given, theirs) -> bool:
+    if key == "design":
+        name = given.name if isinstance(given, Design) else load_design(given).name
+        return name == theirs or given == theirs
+    if key == "young_modulus_Pa":
+        return math.isclose(float(given), float(theirs), rel_tol=1e-9)
+    if key == "fidelity":
+        return resolve_fidelity(given).name == theirs
+    return given == theirs
+
+
+def _curve_options(recorded: CurveSettings, method: str, design: Design, options: dict) -> None:
+    """The curves' friction and gravity for the evaluator (``options`` of :func:`run_quasistatic`)."""
+    for key, off in (("friction", 0.0), ("gravity", False)):
+        theirs = getattr(recorded, key)
+        if key in options and options[key] != theirs:
+            raise ValueError(f"quasistatic_options[{key!r}] = {options[key]!r}, but the curves were made with "
+                             f"{key} = {theirs!r}")
+        if theirs == off:
+            continue
+        if method == "fixed-point" and not design.lamina_contact:
+            raise ValueError(f"curves made with {key} = {theirs!r}: the fixed-point evaluator (the static "
+                             f"solver) has no {'plate' if key == 'friction' else 'weight'}; fit them with "
+                             "the method that made them")
+        options[key] = theirs
 
 
 def _parameters(parameters, groups) -> list[str]:

@@ -277,7 +277,7 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     damping_Nms_per_rad: float | None = None, friction: float = 0.0,
                     gravity: bool = False, force_tolerance: float = 0.005,
                     max_travel_m: float | None = None, move_time_s: float = 0.005,
-                    drag_rate_per_s: float | None = None, settle_time_s: float = 1.0,
+                    drag_rate_per_s: float | None = None, settle_time_s: float = 3.0,
                     rest_speed_m_s: float = 1e-4, rest_speed_limit_m_s: float = 1e-2,
                     max_corrections: int = 12,
                     physics_step_s: float | None = None, lamina_contact: bool | None = None,
@@ -308,7 +308,9 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     drag_rate_per_s: uniform drag λ [1/s] while moving and settling (its bias is compensated);
         default min(600, 0.0099/dt) for the physics step dt, so that λ·dt stays below 0.01.
     settle_time_s: longest simulated time allowed for the foot to come to rest at a point
-        (``quasistatic --settle-time-s``).
+        (``quasistatic --settle-time-s``; default 3 s: a foot that comes to rest sooner stops
+        there, so a longer bound changes no curve that settled; some toe10 presses at
+        ``fast`` with the plate corrections of ``footenv fit`` took 1-3 s).
     rest_speed_m_s: the foot is at rest when no body is faster (1e-4 m/s: with the lowest
         mode near 550 rad/s, a residual vibration of about 0.2 µm).
     rest_speed_limit_m_s: a point that is not at rest after ``settle_time_s`` is still
