@@ -23,6 +23,10 @@ _spec.loader.exec_module(golden_outputs)
 
 RELATIVE_TOLERANCE = 1e-9    # other pymunk / numpy builds: sample values within this
 MAX_REPORTED = 25            # differences listed in a failure message
+# outputs added after the capture (new JSON keys; every value the capture holds stays checked):
+# the bench tests' settling record
+ADDED_SINCE_CAPTURE = {"quasistatic": ("rest_speed_m_s", "rest_speed_reached_m_s", "settle_time_s",
+                                       "unsettled_points")}
 
 
 @pytest.fixture(scope="module")
@@ -94,7 +98,8 @@ def _differences(want_runs: dict, got_runs: dict, exact: bool) -> list[str]:
             if key not in got:
                 out.append(f"{run} / {key}: missing now")
             elif key not in want:
-                out.append(f"{run} / {key}: new output, not in the golden file")
+                if key.split(".")[0].split("[")[0] not in ADDED_SINCE_CAPTURE.get(run.split(".")[0], ()):
+                    out.append(f"{run} / {key}: new output, not in the golden file")
             elif exact:
                 if want[key] != got[key]:
                     w, g = want[key], got[key]
