@@ -22,6 +22,10 @@ depend on the training seed except through the random policy's generator).
 Usage::
 
     python examples/train_ppo.py [--timesteps 20000] [--n-envs 2] [--seeds 0 1 2] [--eval-episodes 10] [--out ppo_footstance]
+
+``FOOTENV_EXAMPLE_QUICK=1`` (the test suite's short run): 512 steps, one environment, one
+seed, one evaluation episode; there, without Stable-Baselines3 installed, the script says
+so and evaluates only the baselines (reference, zero, random) instead of failing.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import time
 from pathlib import Path
 
@@ -38,14 +43,19 @@ import gymnasium as gym
 
 from footenv.envs import FOOT_STANCE_ID, register_envs
 
+QUICK = os.environ.get("FOOTENV_EXAMPLE_QUICK", "") not in ("", "0")
 try:
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
+    MISSING_RL = None
 except ImportError as exc:  # pragma: no cover - depends on the optional extra
-    raise SystemExit(f"train_ppo.py needs Stable-Baselines3: pip install 'footenv[rl]' ({exc})")
+    MISSING_RL = f"train_ppo.py needs Stable-Baselines3: pip install 'footenv[rl]' ({exc})"
+    if not QUICK:
+        raise SystemExit(MISSING_RL)
+    BaseCallback = object
 
 
 class LearningCurve(BaseCallback):
@@ -146,15 +156,21 @@ def _stats(values) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--timesteps", type=int, default=20_000, help="PPO training steps per seed (default 20000)")
-    p.add_argument("--n-envs", type=int, default=2, help="parallel environments, one process each (default 2)")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds (default 0 1 2)")
-    p.add_argument("--eval-episodes", type=int, default=10,
-                   help="randomised evaluation episodes per policy (default 10)")
+    quick = " (FOOTENV_EXAMPLE_QUICK=1: {})" if QUICK else ""
+    p.add_argument("--timesteps", type=int, default=512 if QUICK else 20_000,
+                   help="PPO training steps per seed (default 20000)" + quick.format(512))
+    p.add_argument("--n-envs", type=int, default=1 if QUICK else 2,
+                   help="parallel environments, one process each (default 2)" + quick.format(1))
+    p.add_argument("--seeds", type=int, nargs="+", default=[0] if QUICK else [0, 1, 2],
+                   help="training seeds (default 0 1 2)" + quick.format(0))
+    p.add_argument("--eval-episodes", type=int, default=1 if QUICK else 10,
+                   help="randomised evaluation episodes per policy (default 10)" + quick.format(1))
     p.add_argument("--out", type=Path, default=Path("ppo_footstance"), help="output folder")
     args = p.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     register_envs()
+    if MISSING_RL:
+        return baselines_only(args)
     torch.set_num_threads(1)   # the physics is the bottleneck; leave the cores to the env processes
     settings = dict(TRAINING_SETTINGS)
     env = gym.make(FOOT_STANCE_ID, domain_randomization=True, **settings)
@@ -204,6 +220,22 @@ def main(argv=None) -> int:
     print(f"PPO beats zero-action for every seed: {summary['ppo_beats_zero_every_seed']}, "
           f"beats random: {summary['ppo_beats_random_every_seed']}")
     print(f"saved {args.out}/learning_curve.csv, learning_curve.png, evaluation.json, ppo_seed*.zip")
+    return 0
+
+
+def baselines_only(args) -> int:
+    """Without Stable-Baselines3 (quick runs only): the baselines on the evaluation episodes."""
+    print(f"{MISSING_RL}\ntraining skipped; the baselines only:", flush=True)
+    env = gym.make(FOOT_STANCE_ID, domain_randomization=True, **TRAINING_SETTINGS)
+    low, high = env.action_space.low, env.action_space.high
+    rng = np.random.default_rng(0)
+    policies = {"reference": lambda obs, e: e.unwrapped.reference_action().astype(np.float32),
+                "zero": lambda obs, e: np.zeros(e.action_space.shape, dtype=np.float32),
+                "random": lambda obs, e: rng.uniform(low, high).astype(np.float32)}
+    for name, policy in policies.items():
+        returns = evaluate(env, policy, args.eval_episodes, 1000)
+        print(f"  {name:<9} mean return {np.mean(returns):8.2f} over {args.eval_episodes} randomised episode(s)")
+    env.close()
     return 0
 
 
