@@ -130,11 +130,13 @@ class CurveSettings:
 
     @classmethod
     def from_result(cls, result: QuasiStaticResult) -> "CurveSettings":
+        """The settings of a bench-test result."""
         return cls(result.method, result.design, result.fidelity, bool(result.lamina_contact),
                    float(result.young_modulus_Pa), len(result.force_N) - 1, result.loading,
                    float(result.friction), bool(result.gravity))
 
     def lines(self) -> list[str]:
+        """The ``# key=value`` lines of a curves file (floats by repr: they read back exactly)."""
         return [f"# {k}={val!r}" if isinstance(val, float) else f"# {k}={val}" for k, val in self.__dict__.items()]
 
     @classmethod
