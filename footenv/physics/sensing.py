@@ -44,10 +44,14 @@ class Sensors:
     equals the mean of every substep's contact impulses (tested), which the
     samples only estimate: a sole layer's pads ring against the ground at a few
     hundred hertz, which sampled readings alias into the gait band. It agrees with
-    the mean of every substep's contact impulses to about 1e-6 N in the median; in
-    rare steps where an arbiter touches again, they differ by up to about 0.1 % of
-    the load, there the impulse reading is the one that is off (Chipmunk carries a
-    cached arbiter's old accumulated impulse). Its own error is the held loads'
+    the mean of every substep's contact impulses to about 1e-6 of the force in the
+    median; in rare steps where an arbiter touches again the impulse reading is off
+    (Chipmunk carries a cached arbiter's old accumulated impulse), by up to
+    ``IMPULSE_READING_BOUND``: 0.6 % of the force in 10 ms steps (measured on the
+    shipped stance: 0.48 % at ``fast``, 0.17 % at ``standard``) and 6 % in a single
+    1 ms step, whose fewer substeps weigh one stale impulse more (measured: 4.5 %
+    at ``fast``, 99 % of the steps within 0.6 %); ``tests/test_contact_readings.py``
+    measures it. Its own error is the held loads'
     drift within the step, about 1e-7 of a load; with no contact on the samples, a
     reading below ``BALANCE_FLOOR`` (1e-6) of the loads and weight is 0 (a free
     pylon tumbling in the air can read a few mN). ``in_contact``, the COP and the
@@ -196,6 +200,11 @@ def contact_forces(acc: ContactTotals, plate=None) -> ContactForces:
         pylon_moment_Nm=float(acc.servo / contact_duration),
         plate_force_N=plate_force * IMPULSE_SIGN, plate_cop_m=plate_cop,
         lamina_contact=acc.lamina > 0)
+
+
+# The worst step of the contact-impulse readings (``in_contact``, the COP, the pylon moment)
+# against the momentum balance, as a share of the force, by control step (see Sensors).
+IMPULSE_READING_BOUND = {"10 ms": 0.006, "1 ms": 0.06}
 
 
 # ------------------------------------------------------------ momentum balance
