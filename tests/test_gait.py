@@ -283,6 +283,8 @@ def test_written_csv_loads_as_measured_stance_with_provenance(tmp_path):
     ("NaN in a force channel", r"plate 1: channel 3 \(Fz\) holds 50 NaN or infinite sample\(s\), the first "
                                r"at t = 1.200 s"),
     ("truncated file", r"truncated C3D file: its header announces 300 frames, the file holds \d+ complete"),
+    ("NaN rows in a gait table", r"column 'plate1_fx_N' has 20 NaN or infinite value\(s\), the first at "
+                                 r"time_s = 1.2; force-plate and time columns must be complete"),
 ])
 def test_bad_recordings_are_refused_with_a_clear_message(tmp_path, case, pattern):
     rec = make_recording(noise=False)
@@ -316,6 +318,13 @@ def test_bad_recordings_are_refused_with_a_clear_message(tmp_path, case, pattern
         path.write_text(path.read_text().replace("# plate1_centre_m", "# centre"))
     elif case == "body weight in kg":
         path, kwargs = write_c3d(rec, tmp_path / "a.c3d"), {"body_weight_N": 80.0}
+    elif case == "NaN rows in a gait table":
+        path = write_table(rec, tmp_path / "a.csv")
+        lines = path.read_text().splitlines()
+        first = next(i for i, line in enumerate(lines) if line.startswith("1.200000,"))
+        for i in range(first, first + 20):         # whole rows lost: every value NaN but the time
+            lines[i] = lines[i].split(",")[0] + ",nan" * (lines[i].count(","))
+        path.write_text("\n".join(lines) + "\n")
     else:
         path = bad_c3d(rec, tmp_path / "a.c3d", case)
     with pytest.raises(GaitDataError, match=pattern):

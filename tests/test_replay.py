@@ -216,3 +216,21 @@ def test_ros_command_compares_the_moduli_on_one_shared_window(tmp_path, capsys):
     shared = [r["shared_window_fit"]["radius_m"] for r in runs]
     assert data["trend"]["shared_window_percent"] == pytest.approx(100 * (shared[-1] / shared[0] - 1))
     assert "shared window" in capsys.readouterr().out
+
+
+def test_the_reference_window_is_the_same_for_every_foot_on_a_stance():
+    """The roll-over fit on the reference window (the window rule on the stance's reference COP
+    and load) does not move with the foot, unlike each run's own window; a sweep's cases carry it
+    (``ros_reference_window_*`` columns), so designs made apart compare on one window."""
+    from footenv.protocols.replay import replay
+    soft, stiff = (replay("contact", fidelity="fast", young_modulus_Pa=e) for e in (45e9, 75e9))
+    assert soft.ros["reference_window"] == stiff.ros["reference_window"]
+    w = soft.ros["reference_window"]
+    assert w["start_time_s"] >= soft.time_s[0] and w["end_time_s"] <= soft.time_s[-1]
+    for r in (soft, stiff):
+        fit = r.ros["reference_window_fit"]
+        assert fit["points"] == w["points"] >= 3
+        if r.ros["window"]["start_time_s"] == w["start_time_s"] and r.ros["window"]["end_time_s"] == w["end_time_s"]:
+            assert fit["radius_m"] == pytest.approx(r.ros["radius_m"], rel=1e-9)
+    # the refit uses the run's own points: moving the window changes the radius
+    assert stiff.ros["reference_window_fit"]["radius_m"] != pytest.approx(stiff.ros["radius_m"], rel=1e-3)

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..analysis.energy import energy_return
 from ..analysis.grf import grf_highpass
-from ..analysis.rollover import (refit_on_times, rollover_by_window, rollover_window, shared_window,
+from ..analysis.rollover import (hansen_transform, refit_on_times, rollover_by_window, rollover_window, shared_window,
                                  window_sensitivity)
 from ..chain.fidelity import DEFAULT_FIDELITY, Fidelity
 from ..physics.budget import warn_long_run
@@ -293,6 +293,30 @@ def _with_applied_grf(model: FootModel, s: Sensors, sole, weights, grf) -> Senso
     return s
 
 
+REFERENCE_WINDOW_RULE = ("the roll-over window rule applied to the stance's reference COP and load instead "
+                         "of the simulated ones: the same part of stance for every foot replayed on that "
+                         "stance and body weight")
+
+
+def _on_reference_window(result: ReplayResult, model: FootModel, ankle, angle, applied, foot_length_m) -> dict:
+    """The roll-over fit on the reference window (``REFERENCE_WINDOW_RULE``): a window that does
+    not depend on the foot, so that runs made apart (a sweep's cases) compare on one window."""
+    window = rollover_window(result.time_s, result.cop_reference_m, applied / result.body_weight_N,
+                             foot_length_m=foot_length_m)
+    cop = np.array([np.nan if c is None else c for c in result.cop_m], dtype=float)
+    x, y = hansen_transform(cop, model.ground_height_m, ankle[:, 0], ankle[:, 1], angle)
+    sl = slice(window.start, window.end + 1)
+    ok = np.isfinite(x[sl]) & np.isfinite(y[sl])
+    t = np.asarray(result.time_s, dtype=float)[sl][ok]
+    points = np.column_stack([x[sl][ok], y[sl][ok]])
+    if t.size < 3:
+        raise ValueError(f"the reference window ({window.start_time_s:.3f}-{window.end_time_s:.3f} s) holds "
+                         f"{t.size} samples with a simulated COP: a roll-over fit needs at least 3")
+    return {"reference_window": {"start_time_s": window.start_time_s, "end_time_s": window.end_time_s,
+                                 "points": int(t.size), "rule": REFERENCE_WINDOW_RULE},
+            "reference_window_fit": refit_on_times(points, t, window.start_time_s, window.end_time_s)}
+
+
 def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: float, toe_x: float) -> None:
     grf = np.array(result.grf_vertical_N)
     applied = -np.array(result.applied_vertical_N)
@@ -309,6 +333,7 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
                                        ankle[:, 1], angle)
             result.ros = shape.to_dict()
             result.ros["time_s"] = [float(t) for t in result.time_s[window.start:window.end + 1]]
+            result.ros.update(_on_reference_window(result, model, ankle, angle, applied, toe_x - heel_x))
         except ValueError as exc:        # too few progressing samples: no shape, and why
             result.ros = {}
             metrics["ros_note"] = str(exc)

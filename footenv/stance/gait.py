@@ -407,6 +407,14 @@ def read_table(path) -> GaitTrial:
     if len(data) < MIN_SAMPLES:
         raise GaitDataError(f"{where}: {len(data)} data rows; at least {MIN_SAMPLES} are needed")
     time = data[:, header.index("time_s")]
+    for j, name in enumerate(header):      # markers may have gaps (NaN, filled or refused later)
+        bad = ~np.isfinite(data[:, j])
+        if bad.any() and (name == "time_s" or _PLATE_COLUMN.match(name)):
+            first = int(np.argmax(bad))
+            at = "" if name == "time_s" else f", the first at time_s = {time[first]:g}"
+            raise GaitDataError(f"{where}: column {name!r} has {int(bad.sum())} NaN or infinite value(s){at}; "
+                                "force-plate and time columns must be complete (only marker columns may "
+                                "have gaps)")
     steps = np.diff(time)
     if np.any(steps <= 0) or np.ptp(steps) > 1e-6 * max(1.0, float(np.mean(steps))) + 1e-9:
         raise GaitDataError(f"{where}: time_s must increase in equal steps (one sampling rate)")

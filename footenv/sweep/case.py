@@ -23,7 +23,8 @@ PARAMETER_COLUMNS = ("design", "young_modulus_GPa", "damping_Nms_per_rad", "stru
                      "body_weight_N", "stance", "fidelity")
 BENCH_METRICS = ("secant_stiffness_N_per_m", "tangent_stiffness_20_N_per_m",
                  "tangent_stiffness_90_N_per_m", "k90_k20_ratio", "max_deflection_m")
-REPLAY_COLUMNS = ("ros_radius_m", "ros_rms_residual_m", "deflection_back_peak_m", "deflection_mid_peak_m",
+REPLAY_COLUMNS = ("ros_radius_m", "ros_rms_residual_m", "ros_reference_window_radius_m",
+                  "ros_reference_window_start_s", "ros_reference_window_end_s", "deflection_back_peak_m", "deflection_mid_peak_m",
                   "deflection_front_peak_m", "cop_progression_percent_foot", "cop_rmse_percent_foot",
                   "grf_vertical_mean_ratio", "grf_vertical_rms_error_percent_bw",
                   "lamina_contact_fraction", "rocker_effect_shown")
@@ -95,6 +96,9 @@ def _replay_columns(case: Case, options: dict) -> dict:
         loaded = [c for c, f in zip(r.cop_foot_m, applied) if c is not None and f > 0.2 * r.body_weight_N]
         out.update({
             "ros_radius_m": r.ros.get("radius_m"), "ros_rms_residual_m": r.ros.get("rms_residual_m"),
+            "ros_reference_window_radius_m": r.ros.get("reference_window_fit", {}).get("radius_m"),
+            "ros_reference_window_start_s": r.ros.get("reference_window", {}).get("start_time_s"),
+            "ros_reference_window_end_s": r.ros.get("reference_window", {}).get("end_time_s"),
             "deflection_back_peak_m": _peak(r.deflection_m["back"]),
             "deflection_mid_peak_m": _peak(r.deflection_m["mid"]),
             "deflection_front_peak_m": _peak(r.deflection_m["front"]),
