@@ -24,9 +24,16 @@ _spec.loader.exec_module(golden_outputs)
 RELATIVE_TOLERANCE = 1e-9    # other pymunk / numpy builds: sample values within this
 MAX_REPORTED = 25            # differences listed in a failure message
 # outputs added after the capture (new JSON keys; every value the capture holds stays checked):
-# the bench tests' settling record
+# the bench tests' settling record, the replay's body-weight source and its reference-window roll-over fit
 ADDED_SINCE_CAPTURE = {"quasistatic": ("rest_speed_m_s", "rest_speed_reached_m_s", "settle_time_s",
-                                       "unsettled_points")}
+                                       "unsettled_points"),
+                       "replay": ("body_weight_source", "ros.reference_window", "ros.reference_window_fit")}
+
+
+def _added_since_capture(run: str, key: str) -> bool:
+    """Whether ``key`` of ``run`` is, or lies under, an output added after the capture."""
+    return any(key == entry or key.startswith((f"{entry}.", f"{entry}["))
+               for entry in ADDED_SINCE_CAPTURE.get(run.split(".")[0], ()))
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +105,7 @@ def _differences(want_runs: dict, got_runs: dict, exact: bool) -> list[str]:
             if key not in got:
                 out.append(f"{run} / {key}: missing now")
             elif key not in want:
-                if key.split(".")[0].split("[")[0] not in ADDED_SINCE_CAPTURE.get(run.split(".")[0], ()):
+                if not _added_since_capture(run, key):
                     out.append(f"{run} / {key}: new output, not in the golden file")
             elif exact:
                 if want[key] != got[key]:

@@ -65,7 +65,7 @@ def run(args) -> int:
     from ..stance.gait import _check_side, find_stances, import_all, import_stance, read_trial, write_imported
 
     input_file("FILE", args.file)      # a folder or a FIFO named as such, not as "no such file"
-    for option, path in (("--grf", args.grf), ("--external-loads", args.external_loads), ("--ik", args.ik)):
+    for option, path in (("--grf", args.grf), ("--external-loads", args.external_loads), ("--ik", getattr(args, "ik", None))):
         if path is not None:
             input_file(option, path)
     out = None
