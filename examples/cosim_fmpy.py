@@ -23,8 +23,8 @@ the vertical GRF next to the applied load; the plot uses mm and degrees.
 
     python examples/cosim_fmpy.py [--duration 1.23] [--step 0.01] [--plot FILE] [--out-dir DIR]
 
-Needs footenv with its ``fmu`` extra (FMPy, and pythonfmu for the controller), a C compiler and
-matplotlib. One
+Needs FMPy (footenv's ``fmu`` extra), PythonFMU for the controller (``pip install pythonfmu``;
+footenv's ``dev`` extra has it, footenv itself does not use it), a C compiler and matplotlib. One
 second of stance costs about 4 s of computer time.
 """
 

@@ -31,6 +31,9 @@ def test_versions_agree_across_package_pyproject_citation_and_changelog():
     assert footenv.__version__ == version
     citation = (ROOT / "CITATION.cff").read_text(encoding="utf-8")
     assert re.search(rf"^version: {re.escape(version)}$", citation, re.MULTILINE)
+    preferred = citation.split("preferred-citation:", 1)[1].split("\nreferences:", 1)[0]
+    assert re.search(rf"^  version: {re.escape(version)}$", preferred, re.MULTILINE)
+    assert re.search(r"^  year: 20\d\d$", preferred, re.MULTILINE)
     assert f"## [{version}]" in (ROOT / "CHANGELOG.md").read_text(encoding="utf-8")
 
 
