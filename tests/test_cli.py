@@ -94,3 +94,34 @@ def test_version_and_python_dash_m():
                          capture_output=True, text=True, check=True, cwd=ROOT)
     assert "theory tip deflection" in out.stdout
     assert "it/s" not in out.stderr and "case/s" not in out.stderr     # --quiet: no bar
+
+
+WROTE_RUNS = {
+    "beam": (["beam", "--segments", "1", "--json", "{d}/beam.json"], ["beam.json"]),
+    "quasistatic": (["quasistatic", "--test", "heel20", "--method", "fixed-point", "--points", "2",
+                     "--fidelity", "fast", "--json", "{d}/q.json", "--plot", "{d}/q.png", "--csv", "{d}/q.csv"],
+                    ["q.json", "q.png", "q.csv"]),
+    "replay": (["replay", "--fidelity", "fast", "--json", "{d}/r.json", "--plot", "{d}/r.png"],
+               ["r.json", "r.png"]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(WROTE_RUNS))
+def test_every_file_written_is_named_in_one_wrote_line(name, tmp_path, capsys):
+    """A command that writes files says so on stdout, one ``wrote FILE`` line per file, and
+    the file is there; ``--quiet`` drops the lines (and writes the files all the same)."""
+    from footenv.cli import main
+    argv, files = WROTE_RUNS[name]
+    assert main([a.format(d=tmp_path) for a in argv]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    for f in files:
+        path = tmp_path / f
+        said = [line for line in lines if line.split(" (")[0] == f"wrote {path}"]
+        assert len(said) == 1, f"{name}: no single 'wrote {path}' line in:\n" + "\n".join(lines)
+        assert path.is_file() and path.stat().st_size > 0
+    if name == "beam":
+        (tmp_path / files[0]).unlink()
+        assert main([a.format(d=tmp_path) for a in argv] + ["--quiet"]) == 0
+        assert not any(line.startswith("wrote ") for line in capsys.readouterr().out.splitlines())
+        assert (tmp_path / files[0]).is_file()
+

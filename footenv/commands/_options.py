@@ -72,12 +72,13 @@ def add_shared(p: argparse.ArgumentParser, name: str, **overrides) -> argparse.A
 
 
 def add_progress(p: argparse.ArgumentParser) -> None:
-    """``--progress`` / ``--quiet``: progress bars on or off (default: on when stderr is a terminal)."""
+    """``--progress`` / ``--quiet``: progress bars on or off (default: on when stderr is a terminal);
+    ``--quiet`` also drops the ``wrote FILE`` lines."""
     group = p.add_mutually_exclusive_group()
     group.add_argument("--progress", dest="progress", action="store_const", const=True, default=None,
                        help="show progress bars (default: only when stderr is a terminal)")
     group.add_argument("--quiet", dest="progress", action="store_const", const=False,
-                       help="no progress bars")
+                       help="no progress bars and no 'wrote FILE' lines")
 
 
 def show_progress(args, stream=None) -> bool:
@@ -87,6 +88,11 @@ def show_progress(args, stream=None) -> bool:
     stream = sys.stderr if stream is None else stream
     isatty = getattr(stream, "isatty", None)
     return bool(isatty and isatty())
+
+
+def quiet(args) -> bool:
+    """``--quiet`` given: no progress bars and no ``wrote FILE`` lines (see ``Outputs``)."""
+    return getattr(args, "progress", None) is False
 
 
 def gpa_to_pa(flag: str, value):

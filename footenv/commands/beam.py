@@ -5,7 +5,7 @@ from __future__ import annotations
 from ..protocols.beam import run_beam
 from ..design.stiffness import LAWS
 from ..common.outputs import Outputs
-from ._options import add_progress, add_shared, show_progress
+from ._options import add_progress, add_shared, quiet, show_progress
 
 
 def add_arguments(p) -> None:
@@ -20,7 +20,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    out = Outputs({"--json": (args.json, None)})
+    out = Outputs({"--json": (args.json, None)}, quiet=quiet(args))
     result = run_beam(args.segments, args.law, args.load, fidelity=args.fidelity, progress=show_progress(args))
     out.write_json("--json", result.to_dict())
     print(f"cantilever L = {result.length_m} m, E = {result.young_modulus_Pa / 1e9:g} GPa, "

@@ -6,7 +6,7 @@ from ..benchmarks.accuracy import REFERENCE_FIDELITY
 from ..benchmarks.peer import PEER_NAMES
 from ..chain.fidelity import FIDELITY_NAMES
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
-from ._options import add_progress, add_shared, show_progress
+from ._options import add_progress, add_shared, quiet, show_progress
 
 
 def add_arguments(p) -> None:
@@ -31,7 +31,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     from ..benchmarks.speed import preset_study, run_bench, scaling_study
-    out_files = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)})
+    out_files = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)}, quiet=quiet(args))
     if args.plot and not (args.scaling or args.study):
         raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
     if args.peer:
@@ -58,7 +58,9 @@ def run(args) -> int:
             from ..analysis.plots import plot_scaling
             if args.study:    # the study has the --plot file; the scaling plot goes beside it
                 stem, _, suffix = args.plot.rpartition(".")
-                plot_scaling(out["scaling"], f"{stem}_scaling.{suffix}")
+                beside = f"{stem}_scaling.{suffix}"
+                plot_scaling(out["scaling"], beside)
+                out_files.report(beside)
             else:
                 with out_files.target("--plot") as tmp:
                     plot_scaling(out["scaling"], tmp)

@@ -47,7 +47,8 @@ def run(args) -> int:
     if args.design_command == "segment":
         from ..common.outputs import Outputs
         from ..common.plausibility import ImplausibleInputWarning
-        out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": args.design})
+        out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": args.design},
+                      announce=False)    # the line below says what was written
         new = resegmented(design, _counts(args.segments))
         with out.target("--out") as tmp:
             tmp.write_text(json.dumps(new.to_dict(), indent=1) + "\n", encoding="utf-8")

@@ -7,7 +7,7 @@ from pathlib import Path
 from ..protocols.replay import MODES, replay
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
-from ._options import add_progress, add_shared, gpa_to_pa, show_progress
+from ._options import add_progress, add_shared, gpa_to_pa, quiet, show_progress
 
 
 def add_arguments(p) -> None:
@@ -49,7 +49,7 @@ def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
                    "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
                    "--mot .xml": (None if args.mot is None else str(Path(args.mot).with_suffix(".xml")), (".xml",))},
-                  inputs={"--data": args.data, "--design": args.design})   # before the simulation
+                  inputs={"--data": args.data, "--design": args.design}, quiet=quiet(args))   # before the run
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                     lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
@@ -107,7 +107,7 @@ def _run_many(args, files) -> int:
     import statistics
     if args.plot or args.gif:
         raise ValueError("--plot and --gif draw one stance; give one --data file, or drop them")
-    out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files})
+    out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files}, quiet=quiet(args))
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     rows, results = [], []
     print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity})")
@@ -143,8 +143,6 @@ def _run_many(args, files) -> int:
           f"({hp['min']:.3f}..{hp['max']:.3f}); roll-over radius median {radius['median'] * 100:.1f} cm "
           f"({radius['min'] * 100:.1f}..{radius['max'] * 100:.1f})")
     out.write_json("--json", {"stances": results, "summary": summary, "files": [str(f) for f in files]})
-    if args.json:
-        print(f"wrote {args.json}")
     return 0
 
 
@@ -159,9 +157,8 @@ def _write_mot(result, out, body: str) -> None:
     force[~on] = 0.0
     point = np.zeros((n, 3))
     point[on, 0] = [c for c in result.cop_m if c is not None]
-    mot, xml = out.path("--mot"), out.path("--mot .xml")
-    with out.target("--mot") as tmp:
+    mot = out.path("--mot")
+    with out.target("--mot", note=f"OpenSim force set on {body}") as tmp:
         write_grf_mot(tmp, result.time_s, force, point, title=mot.name)
-    with out.target("--mot .xml") as tmp:
+    with out.target("--mot .xml", note=f"its ExternalLoads, applied to {body}") as tmp:
         write_external_loads(tmp, mot.name, body=body)
-    print(f"wrote {mot} and {xml} (OpenSim force set on {body})")

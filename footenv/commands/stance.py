@@ -65,13 +65,15 @@ def run(args) -> int:
     from ..stance.gait import _check_side, find_stances, import_all, import_stance, read_trial, write_imported
 
     input_file("FILE", args.file)      # a folder or a FIFO named as such, not as "no such file"
-    for option, path in (("--grf", args.grf), ("--external-loads", args.external_loads), ("--ik", args.ik)):
+    ik = getattr(args, "ik", None)       # list takes no --ik
+    for option, path in (("--grf", args.grf), ("--external-loads", args.external_loads), ("--ik", ik)):
         if path is not None:
             input_file(option, path)
     out = None
     if args.stance_command == "import" and not args.all:
         from ..common.outputs import Outputs
-        out = Outputs({"--out": (args.out, None)}, inputs={"FILE": args.file})   # before any reading
+        out = Outputs({"--out": (args.out, None)}, inputs={"FILE": args.file},   # before any reading
+                      announce=False)     # _summary says what was written
     trial = read_trial(args.file, args.grf, args.external_loads)
     if args.stance_command == "list":
         side = _check_side(trial, args.side) if args.side else None

@@ -6,7 +6,7 @@ import signal
 import sys
 
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
-from ._options import add_progress, show_progress
+from ._options import add_progress, quiet, show_progress
 
 
 def add_arguments(p) -> None:
@@ -51,15 +51,16 @@ def run(args) -> int:
 
 def _run(args) -> int:
     from ..sweep import run_sweep
-    from ..sweep.store import output_format
-    Outputs({"--out": (args.out, (".csv", ".parquet"))}, inputs={"SPEC": args.spec})
-    output_format(args.out)
+    from ..sweep.store import meta_path, output_format
+    files = Outputs({"--out": (args.out, (".csv", ".parquet"))}, inputs={"SPEC": args.spec}, quiet=quiet(args))
+    fmt = output_format(args.out)
     result = run_sweep(args.spec, args.out, executor=args.executor, workers=args.workers,
                        ray_address=args.ray_address, retry_failed=args.retry_failed,
                        progress=show_progress(args))
     print(f"{result.cases} cases: {result.skipped} already in {result.out}, {result.ran} run "
           f"({result.failed} failed) in {result.wall_time_s:.1f} s on {result.executor} "
           f"with {result.workers} worker(s)")
+    files.report(result.out, f"metadata in {meta_path(result.out)}" if fmt == ".csv" else "")
     if result.signal:
         # the sweep has stopped and cleaned up; a further Ctrl-C while Python exits must not
         # turn a clean stop into a traceback or a death by signal
@@ -76,9 +77,9 @@ def _plot(args) -> int:
     from pathlib import Path
     from ..sweep.plot import plot_sweep
     out = args.out or str(Path(args.results).with_suffix(".png"))
-    Outputs({"--out": (out, FIGURE_SUFFIXES)}, inputs={"RESULTS": args.results})
+    files = Outputs({"--out": (out, FIGURE_SUFFIXES)}, inputs={"RESULTS": args.results})
     notes = plot_sweep(args.results, out)
-    print(f"wrote {out}")
+    files.report(out)
     for note in notes:
         print(f"  {note}")
     return 0

@@ -13,6 +13,10 @@ before doing any work. The check refuses, naming the option and the path:
   followed) and, for existing files, the file itself (hard links);
 * a name without an allowed suffix where the format comes from the suffix.
 
+Every output written through :class:`Outputs` is announced on stdout in one line,
+``wrote FILE`` (once per file), unless the command runs ``--quiet``: a run never
+leaves a file behind without saying so.
+
 Writing goes through :func:`atomic_target`: the data is written to a temporary
 file next to the destination and renamed over it, so the destination holds the
 old file or the whole new one, never a part (an interrupted run leaves earlier
@@ -27,6 +31,7 @@ import contextlib
 import json
 import os
 import stat
+import sys
 import tempfile
 from pathlib import Path
 from typing import Iterator
@@ -93,10 +98,14 @@ class Outputs:
     ``outputs`` maps an option name (``"--json"``) to ``(path, suffixes)``,
     ``suffixes`` None for any name; ``inputs`` maps option names to input paths
     (entries that are None, or not existing files, such as a shipped design's
-    name, are skipped)."""
+    name, are skipped). Each file written is announced (:meth:`report`) unless
+    ``quiet``; ``announce=False`` leaves it to the command (which says more)."""
 
-    def __init__(self, outputs: dict[str, tuple], inputs: dict[str, object] | None = None):
+    def __init__(self, outputs: dict[str, tuple], inputs: dict[str, object] | None = None,
+                 quiet: bool = False, announce: bool = True):
         self.paths: dict[str, Path] = {}
+        self.quiet = bool(quiet) or not announce
+        self._reported: set[str] = set()
         seen: dict[Path, str] = {}
         input_files = {}
         for flag, path in (inputs or {}).items():
@@ -124,17 +133,29 @@ class Outputs:
         """The path given for the ``flag`` output (as given, not resolved)."""
         return self.paths[flag]
 
-    def write_json(self, flag: str, data) -> Path | None:
+    def write_json(self, flag: str, data, note: str = "") -> Path | None:
         """Write ``data`` as JSON to the ``flag`` output, if it was given."""
         if flag not in self.paths:
             return None
-        return write_json(self.paths[flag], data)
+        path = write_json(self.paths[flag], data)
+        self.report(path, note)
+        return path
 
     @contextlib.contextmanager
-    def target(self, flag: str) -> Iterator[Path]:
-        """A temporary path for the ``flag`` output, renamed over it on success."""
+    def target(self, flag: str, note: str = "") -> Iterator[Path]:
+        """A temporary path for the ``flag`` output, renamed over it on success (and reported)."""
         with atomic_target(self.paths[flag]) as tmp:
             yield tmp
+        self.report(self.paths[flag], note)
+
+    def report(self, path: str | os.PathLike, note: str = "") -> None:
+        """Print ``wrote PATH[ (note)]`` on stdout, once per path, unless quiet. For files a
+        command writes itself (a sweep's table, a second figure beside the first)."""
+        key = os.fspath(path)
+        if self.quiet or key in self._reported:
+            return
+        self._reported.add(key)
+        print(f"wrote {key}" + (f" ({note})" if note else ""), file=sys.stdout, flush=True)
 
 
 def _same_file(a: Path, b: Path) -> bool:
