@@ -87,3 +87,56 @@ def test_titles_name_the_fidelity_preset_when_the_result_has_one():
         name = "thesis"
     result.fidelity = Preset()
     assert "fidelity thesis" in _texts(replay_figure(result))[-1]
+
+
+def _ros_axes(fig):
+    return next(ax for ax in fig.axes if ax.get_title().startswith("roll-over")
+                or ax.get_title().startswith("Roll-over"))
+
+
+@pytest.mark.parametrize("which", ["replay", "ros"])
+def test_roll_over_legend_sits_off_the_data_and_the_panel_is_not_a_strip(which):
+    """The legend's box lies wholly below the axes (it cannot hide a point), the panel is at
+    equal aspect, and it is at least a third as tall as it is wide."""
+    points = [RosPoint(e, 0.3, [0.05, 0.2], 0.0, [[0.05, -0.1], [0.1, -0.09], [0.0, -0.09]], 1.0)
+              for e in (55e9, 75e9)]
+    fig = replay_figure(fake_replay()) if which == "replay" else ros_figure(points, design="variflex")
+    fig.canvas.draw()
+    ax = _ros_axes(fig)
+    box, legend = ax.get_window_extent(), ax.get_legend().get_window_extent()
+    assert legend.y1 <= box.y0, f"legend top {legend.y1:.0f} px is above the axes' bottom {box.y0:.0f} px"
+    assert ax.get_aspect() == 1.0
+    assert box.height >= box.width / 3
+    other = [a.get_window_extent() for a in fig.axes if a is not ax]
+    assert all(box.width >= 0.9 * o.width for o in other)       # as wide as the other panels
+
+
+def test_gif_and_environment_draw_the_grf_arrow_at_one_scale():
+    """One constant, metres per body weight, for both pictures of the GRF."""
+    from footenv.analysis import plots
+    from footenv.envs import render
+    assert render.GRF_ARROW_M_PER_BW is plots.GRF_ARROW_M_PER_BW
+    assert "arrow_mm_per_bw = 120" not in open(plots.__file__, encoding="utf-8").read()
+
+
+def test_a_one_test_quasistatic_figure_keeps_its_whole_title(tmp_path):
+    """The suptitle fits inside a one-column figure (it was cut at both sides)."""
+    from types import SimpleNamespace
+    from footenv.commands import quasistatic
+    import matplotlib.pyplot as plt
+    r = SimpleNamespace(name="heel20", method="fixed-point", tangent_stiffness_ratio=0.9, deflection_m=[0, 0.01],
+                        force_N=[0, 400], contact_x_m=[-0.02, -0.03], tilt_deg=20, touch="heel",
+                        design="a-long-design-name-k12h9", young_modulus_Pa=55e9, fidelity="standard")
+    figures = []
+    original = plt.close
+    plt.close = lambda fig=None: figures.append(fig)
+    try:
+        quasistatic.plot_curves(tmp_path / "q.png", [r])
+    finally:
+        plt.close = original
+    fig = figures[-1]
+    renderer = fig.canvas.get_renderer()
+    title = fig._suptitle.get_window_extent(renderer)
+    assert title.x0 >= 0 and title.x1 <= fig.bbox.width
+    assert "a-long-design-name-k12h9" in fig._suptitle.get_text()
+    original(fig)

@@ -24,6 +24,9 @@ def _check_target(path, suffixes) -> Path:
 
 
 SYNTHETIC_LABEL = "SYNTHETIC DATA - not measured"
+# Length of the GRF arrow for a force of one body weight [m], in the replay's GIF and in the
+# environment's frames alike (footenv.envs.render), so the two pictures compare.
+GRF_ARROW_M_PER_BW = 0.15
 
 
 def label_synthetic(fig, synthetic: bool = True) -> None:
@@ -79,7 +82,7 @@ def replay_figure(result):
     plt = _pyplot()
     pct = _percent_stance(result)
     bw = result.body_weight_N
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    fig, axes = plt.subplots(2, 2, figsize=(12, 10), gridspec_kw=dict(height_ratios=(1, 1.25)))
     fig.suptitle(run_title(f"Stance replay ({result.mode} mode)", result.design, result.young_modulus_Pa,
                            getattr(result, "fidelity", None))
                  + f"\nbody weight {bw:.0f} N, sole layer: "
@@ -133,9 +136,11 @@ def _ros_panel(ax, fits, margin_mm: float = 30.0) -> None:
     """Roll-over points and fitted circles in the shank frame, at equal aspect (circles stay round).
 
     ``fits``: [(ros dict, colour, label prefix)]; the points shown are those in the fit window.
+    The view spans the points and the ankle (the frame's origin), so the shape is seen at its
+    height under the ankle, not as a thin strip; the legend sits below the axes, off the data.
     """
     a = np.linspace(0, 2 * np.pi, 600)
-    lo, hi = np.array([np.inf, np.inf]), np.array([-np.inf, -np.inf])
+    lo, hi = np.zeros(2), np.zeros(2)          # the ankle, the shank frame's origin, is in view
     for ros, colour, prefix in fits:
         if not ros:
             continue
@@ -147,10 +152,11 @@ def _ros_panel(ax, fits, margin_mm: float = 30.0) -> None:
         ax.plot(cx + r * np.cos(a), cy + r * np.sin(a), "-", color=colour, lw=0.9,
                 label=(f"{prefix}: " if prefix else "") + "Pratt fit, " + _ros_label(ros))
         lo, hi = np.minimum(lo, pts.min(axis=0)), np.maximum(hi, pts.max(axis=0))
-    if np.all(np.isfinite(lo)):
+    if any(ros for ros, _, _ in fits):
+        ax.plot([0.0], [0.0], "+", color="k", ms=10, mew=1.5, label="ankle (origin of the shank frame)")
         ax.set_xlim(lo[0] - margin_mm, hi[0] + margin_mm)
         ax.set_ylim(lo[1] - margin_mm, hi[1] + margin_mm)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=1, frameon=False)
     ax.set_aspect("equal", adjustable="box")
     ax.set_title("roll-over shape (shank frame, equal scales)", fontsize=10)
     ax.set_xlabel("along the foot from the ankle [mm]")
@@ -167,7 +173,8 @@ def animate_replay(result, path, fps: int = 20) -> Path:
     from matplotlib.animation import FuncAnimation, PillowWriter
     poses = np.array(result.poses_m) * 1e3
     bw = result.body_weight_N
-    arrow_mm_per_bw = 120.0
+    arrow_mm_per_bw = GRF_ARROW_M_PER_BW * 1e3
+    peak_grf_bw = max(np.max(np.abs(result.grf_vertical_N)), bw) / bw
     fig, ax = plt.subplots(figsize=(6.4, 4.4))
     lines = [ax.plot([], [], "-", lw=2.5, color="C0")[0] for _ in range(poses.shape[1])]
     lines[0].set_label("foot (segments)")
@@ -176,7 +183,7 @@ def animate_replay(result, path, fps: int = 20) -> Path:
     grf_head, = ax.plot([], [], "^", color="C1", ms=7)
     ax.axhline(0, color="k", lw=1)
     ax.set_xlim(poses[..., 0].min() - 40, poses[..., 0].max() + 40)
-    ax.set_ylim(-15, max(poses[..., 1].max(), arrow_mm_per_bw) + 25)
+    ax.set_ylim(-15, max(poses[..., 1].max(), peak_grf_bw * arrow_mm_per_bw) + 25)
     ax.set_aspect("equal")
     ax.set_xlabel("x [mm] (ground frame)"), ax.set_ylabel("y [mm]")
     ax.legend(loc="upper right", fontsize=8)
@@ -226,7 +233,7 @@ def ros_figure(points, mode: str = "contact", synthetic: bool = True, design: st
                fidelity: str | None = None):
     """The figure of :func:`plot_ros` (matplotlib Figure, not saved)."""
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7.5, 6))
+    fig, ax = plt.subplots(figsize=(8.5, 7.2))
     fits = [(dict(points_m=p.points_m, center_m=p.center_m, radius_m=p.radius_m,
                   rms_residual_m=p.rms_residual_m, arc_length_m=getattr(p, "arc_length_m", 0.0),
                   window=getattr(p, "window", None)), f"C{i}",
@@ -270,6 +277,14 @@ def plot_scaling(rows, path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def wrapped_title(text: str, width_in: float, fontsize: float = 12.0) -> str:
+    """``text`` broken at words into lines that fit a figure ``width_in`` inches wide (a
+    suptitle is not wrapped by matplotlib and runs off a narrow figure)."""
+    import textwrap
+    chars = max(20, int(width_in * 72 / (0.55 * fontsize)))    # a character is about 0.55 em wide
+    return "\n".join(textwrap.fill(line, chars) for line in text.splitlines())
 
 
 def plot_grf_highpass(results, labels, path) -> Path:

@@ -104,7 +104,8 @@ def plot_curves(path, results) -> None:
     import matplotlib.pyplot as plt
 
     names = list(dict.fromkeys(r.name for r in results))
-    fig, axes = plt.subplots(2, len(names), figsize=(4.2 * len(names), 7.5), squeeze=False)
+    width_in = max(4.2 * len(names), 6.0)
+    fig, axes = plt.subplots(2, len(names), figsize=(width_in, 7.5), squeeze=False)
     styles = {"contact": dict(ls="-", marker="o"), "fixed-point": dict(ls="--", marker="s")}
     for col, name in enumerate(names):
         top, bottom = axes[0][col], axes[1][col]
@@ -125,9 +126,9 @@ def plot_curves(path, results) -> None:
         bottom.grid(True, alpha=0.3)
         bottom.legend(fontsize=8)
     first = results[0]
-    from ..analysis.plots import run_title
-    fig.suptitle(run_title("Quasi-static bench tests", first.design, first.young_modulus_Pa,
-                           first.fidelity))
+    from ..analysis.plots import run_title, wrapped_title
+    fig.suptitle(wrapped_title(run_title("Quasi-static bench tests", first.design, first.young_modulus_Pa,
+                                         first.fidelity), width_in))
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

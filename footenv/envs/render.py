@@ -14,10 +14,11 @@ import sys
 
 import numpy as np
 
+from ..analysis.plots import GRF_ARROW_M_PER_BW   # one arrow scale for the GIF and these frames
+
 LAMINA_COLOURS = ("#1f4e79", "#2e8b57", "#8b4513", "#6a3d9a")
 VIEW_X_M = (-0.30, 0.35)      # world window; the foot stays within it during a stance
 VIEW_Y0_M = -0.04             # bottom of the window; its top follows from the frame's aspect
-GRF_ARROW_M_PER_BW = 0.25     # arrow length for a GRF of one body weight
 
 
 def display_available() -> bool:
