@@ -119,9 +119,28 @@ def test_every_file_written_is_named_in_one_wrote_line(name, tmp_path, capsys):
         said = [line for line in lines if line.split(" (")[0] == f"wrote {path}"]
         assert len(said) == 1, f"{name}: no single 'wrote {path}' line in:\n" + "\n".join(lines)
         assert path.is_file() and path.stat().st_size > 0
+    if name == "replay":       # the header says how the laminas meet: off for the shipped foot
+        assert "lamina contact off" in lines[len(files)]
     if name == "beam":
         (tmp_path / files[0]).unlink()
         assert main([a.format(d=tmp_path) for a in argv] + ["--quiet"]) == 0
         assert not any(line.startswith("wrote ") for line in capsys.readouterr().out.splitlines())
         assert (tmp_path / files[0]).is_file()
 
+
+
+def test_design_list_wraps_at_words_and_validate_names_the_preset(capsys):
+    """Descriptions are shown whole, broken between words; the physics step is the preset's."""
+    from footenv.cli import main
+    from footenv.chain.fidelity import DEFAULT_FIDELITY
+    from footenv.commands.design import LIST_WIDTH
+    from footenv.design.designs import available_designs, load_design
+    assert main(["design", "list"]) == 0
+    listed = capsys.readouterr().out
+    assert all(len(line) <= LIST_WIDTH for line in listed.splitlines())
+    words = " ".join(line[14:] for line in listed.splitlines()).split()
+    for name in available_designs():
+        assert " ".join(load_design(name).description.split()) in " ".join(words)
+    assert main(["design", "validate", "variflex"]) == 0
+    step_line = next(line for line in capsys.readouterr().out.splitlines() if "physics step" in line)
+    assert f"fidelity preset {DEFAULT_FIDELITY}" in step_line

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import textwrap
 import warnings
+
+LIST_WIDTH = 100        # characters per line of ``design list``
 
 
 def add_arguments(p) -> None:
@@ -36,12 +39,19 @@ def _counts(items) -> dict[str, int]:
     return out
 
 
+def _listed(name: str, description: str) -> str:
+    """``name: description``, the description's first paragraph wrapped at words under the name."""
+    first = description.strip().split("\n\n")[0]
+    return textwrap.fill(" ".join(first.split()), LIST_WIDTH, initial_indent=f"{name:>12}: ",
+                         subsequent_indent=" " * 14)
+
+
 def run(args) -> int:
     from ..design.designs import available_designs, load_design, resegmented
 
     if args.design_command == "list":
         for name in available_designs():
-            print(f"{name:>12}: {load_design(name).description.splitlines()[0][:100]}")
+            print(_listed(name, load_design(name).description))
         return 0
     design = load_design(args.design)
     if args.design_command == "segment":
@@ -71,6 +81,7 @@ def run(args) -> int:
               f"length {sum(s.length_m for s in segs) * 1e3:.1f} mm")
     print(f"  {len(geo.segments)} segments on {len(geo.bodies)} rigid bodies, {len(geo.joints)} joints "
           f"(k = {min(k):.3g}..{max(k):.3g} N·m/rad), sole {len(geo.sole)} segments")
-    print(f"  foot mass {model.total_mass_kg * 1e3:.1f} g; stable physics step {model.physics_step_s:.3g} s")
+    print(f"  foot mass {model.total_mass_kg * 1e3:.1f} g; stable physics step {model.physics_step_s:.3g} s "
+          f"(fidelity preset {model.fidelity.name}, the default)")
     print(f"  markers: {', '.join(sorted(geo.markers))}")
     return 0

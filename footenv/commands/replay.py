@@ -74,7 +74,7 @@ def run(args) -> int:
     synthetic = "SYNTHETIC reference data" if result.synthetic_data else f"data: {result.data_source}"
     print(f"stance replay ({result.mode}), {result.design}, fidelity {result.fidelity}, "
           f"E = {result.young_modulus_Pa / 1e9:g} GPa, "
-          f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {synthetic}")
+          f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {_lamina_contact_text(args, m)}, {synthetic}")
     if result.sole_layer is not None:
         layer = result.sole_layer
         print(f"  sole layer {layer['name']}: {layer['thickness_m'] * 1e3:g} mm, E = {layer['modulus_Pa'] / 1e6:g} MPa, "
@@ -101,6 +101,19 @@ def run(args) -> int:
     return 0
 
 
+def _lamina_contact_text(args, metrics: dict) -> str:
+    """'lamina contact off' or 'lamina contact on (touching in N % of steps)': the setting the
+    replay ran with, --lamina-contact or the design's own."""
+    on = args.lamina_contact
+    if on is None:
+        from ..design.designs import load_design
+        on = load_design(args.design).lamina_contact
+    if not on:
+        return "lamina contact off"
+    fraction = metrics.get("lamina_contact_fraction")
+    return "lamina contact on" + ("" if fraction is None else f" (touching in {100 * fraction:.0f} % of steps)")
+
+
 def _run_many(args, files) -> int:
     """Several stances: one replay each, one line per stance, a summary; --json holds them all."""
     import math
@@ -110,7 +123,8 @@ def _run_many(args, files) -> int:
     out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files}, quiet=quiet(args))
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     rows, results = [], []
-    print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity})")
+    print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity}, "
+          f"{_lamina_contact_text(args, {})})")
     for path in files:
         result = replay(args.mode, path, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                         lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
