@@ -57,3 +57,23 @@ def test_tutorial_commands_are_real_commands():
     parser = build_parser()
     for line in commands:
         parser.parse_args(line.split()[1:])
+
+
+def _github_anchor(heading: str) -> str:
+    """The anchor GitHub gives a heading: lower case, punctuation dropped, spaces to hyphens."""
+    text = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return text.replace(" ", "-")
+
+
+def test_readme_contents_link_to_its_headings_and_usage_comes_first():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    prose = re.sub(r"```.*?```", "", text, flags=re.DOTALL)
+    headings = re.findall(r"^#{2,3} (.+)$", prose, re.MULTILINE)
+    anchors = {_github_anchor(h) for h in headings}
+    links = re.findall(r"\]\(#([^)]+)\)", prose)
+    assert links and not [a for a in links if a not in anchors]
+    order = [h.split(":")[0] for h in re.findall(r"^## (.+)$", prose, re.MULTILINE)]
+    assert order.index("Quickstart") < order.index("Replaying a stance") < order.index("What is in the model")
+    assert order.index("What is in the model") < order.index("Limitations")
+    quickstart = re.search(r"## Quickstart\n.*?```bash\n(.*?)```", text, re.DOTALL).group(1)
+    assert quickstart.splitlines()[-1] == "python -m pytest" and len(quickstart.splitlines()) == 2
