@@ -7,7 +7,7 @@ from pathlib import Path
 from ..protocols.replay import MODES, replay
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
-from ._options import add_progress, add_shared, gpa_to_pa, show_progress
+from ._options import add_progress, add_shared, gpa_to_pa, quiet, show_progress
 
 
 def add_arguments(p) -> None:
@@ -49,7 +49,7 @@ def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
                    "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
                    "--mot .xml": (None if args.mot is None else str(Path(args.mot).with_suffix(".xml")), (".xml",))},
-                  inputs={"--data": args.data, "--design": args.design})   # before the simulation
+                  inputs={"--data": args.data, "--design": args.design}, quiet=quiet(args))   # before the run
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                     lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
@@ -74,7 +74,7 @@ def run(args) -> int:
     synthetic = "SYNTHETIC reference data" if result.synthetic_data else f"data: {result.data_source}"
     print(f"stance replay ({result.mode}), {result.design}, fidelity {result.fidelity}, "
           f"E = {result.young_modulus_Pa / 1e9:g} GPa, "
-          f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {synthetic}")
+          f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {_lamina_contact_text(args, m)}, {synthetic}")
     if result.sole_layer is not None:
         layer = result.sole_layer
         print(f"  sole layer {layer['name']}: {layer['thickness_m'] * 1e3:g} mm, E = {layer['modulus_Pa'] / 1e6:g} MPa, "
@@ -101,16 +101,30 @@ def run(args) -> int:
     return 0
 
 
+def _lamina_contact_text(args, metrics: dict) -> str:
+    """'lamina contact off' or 'lamina contact on (touching in N % of steps)': the setting the
+    replay ran with, --lamina-contact or the design's own."""
+    on = args.lamina_contact
+    if on is None:
+        from ..design.designs import load_design
+        on = load_design(args.design).lamina_contact
+    if not on:
+        return "lamina contact off"
+    fraction = metrics.get("lamina_contact_fraction")
+    return "lamina contact on" + ("" if fraction is None else f" (touching in {100 * fraction:.0f} % of steps)")
+
+
 def _run_many(args, files) -> int:
     """Several stances: one replay each, one line per stance, a summary; --json holds them all."""
     import math
     import statistics
     if args.plot or args.gif:
         raise ValueError("--plot and --gif draw one stance; give one --data file, or drop them")
-    out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files})
+    out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files}, quiet=quiet(args))
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     rows, results = [], []
-    print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity})")
+    print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity}, "
+          f"{_lamina_contact_text(args, {})})")
     for path in files:
         result = replay(args.mode, path, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                         lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
@@ -143,8 +157,6 @@ def _run_many(args, files) -> int:
           f"({hp['min']:.3f}..{hp['max']:.3f}); roll-over radius median {radius['median'] * 100:.1f} cm "
           f"({radius['min'] * 100:.1f}..{radius['max'] * 100:.1f})")
     out.write_json("--json", {"stances": results, "summary": summary, "files": [str(f) for f in files]})
-    if args.json:
-        print(f"wrote {args.json}")
     return 0
 
 
@@ -159,9 +171,8 @@ def _write_mot(result, out, body: str) -> None:
     force[~on] = 0.0
     point = np.zeros((n, 3))
     point[on, 0] = [c for c in result.cop_m if c is not None]
-    mot, xml = out.path("--mot"), out.path("--mot .xml")
-    with out.target("--mot") as tmp:
+    mot = out.path("--mot")
+    with out.target("--mot", note=f"OpenSim force set on {body}") as tmp:
         write_grf_mot(tmp, result.time_s, force, point, title=mot.name)
-    with out.target("--mot .xml") as tmp:
+    with out.target("--mot .xml", note=f"its ExternalLoads, applied to {body}") as tmp:
         write_external_loads(tmp, mot.name, body=body)
-    print(f"wrote {mot} and {xml} (OpenSim force set on {body})")
