@@ -280,6 +280,7 @@ def test_quasistatic_curves_name_the_settings_that_made_them(contact_csv):
     assert s.young_modulus_Pa == 55e9 and all(c.settings == s for c in curves)
 
 
+@pytest.mark.slow
 def test_a_fit_with_other_physics_than_made_the_curves_is_refused_naming_both(contact_csv, tmp_path, capsys):
     """Contact curves fitted by the fixed-point evaluator gave keel 2.64 and heel 100 (its
     bound) without a word: now exit 2 naming both methods, or with --allow-mismatch the fit

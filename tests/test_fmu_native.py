@@ -131,6 +131,7 @@ def test_stance_from_an_empty_environment_matches_the_direct_model(master, fmu):
     assert run.stderr == ""
 
 
+@pytest.mark.slow
 def test_twenty_runs_of_the_c_master_all_exit_cleanly(master, fmu):
     """Instantiate, a short stance, terminate, free, process exit: 20 runs, all rc 0, all alike."""
     script = stance_script(fmu, 3)
@@ -226,6 +227,7 @@ URI_FORMS = ["file:/{p}", "file:///{p}", "file://localhost/{p}", "file:/{p}/", "
              "file://localhost/{p}/", "file:///{q}", "file:///{q}/", "file://localhost/{q}", "file:/{q}"]
 
 
+@pytest.mark.slow
 def test_resource_uri_forms(master, fmu):
     """RFC 8089 local forms, with and without a trailing slash, with the folder's space
     written as a space ({p}) or as %20 ({q}): each instantiates, initialises and steps."""
