@@ -13,6 +13,7 @@ nothing outside :mod:`footenv.physics` needs pymunk's objects.
   with each other, never within one lamina.
 * A clamped pylon or a wall base is a kinematic body; a servo pylon is held to a kinematic
   reference body by a stiff, critically damped rotary spring.
+* ``hysteresis`` adds a friction slider beside every joint spring (:mod:`footenv.physics.hysteresis`).
 * The sole layer's pads hang on damped springs under their segments (:mod:`footenv.chain.sole`).
 """
 
@@ -26,6 +27,7 @@ import pymunk
 
 from ..chain.geometry import BASE
 from ..design.contact import COLLISION_SLOP_M, collision_bias
+from .hysteresis import add_joint_friction
 from .loads import ConstantForce
 from .sensing import CAT_GROUND, CAT_LAMINA0, CAT_PLATE, CAT_SOLE, FOOT, GROUND, ContactReader
 from .settings import ModelSettings
@@ -89,6 +91,8 @@ class Assembly:
             self.pivots.append(pivot)
             self.springs.append(spring)
             space.add(pivot, spring)
+        self.sliders = ([] if s.joint_friction_Nm is None
+                        else add_joint_friction(space, self.springs, s.joint_friction_Nm))
         self._add_sole_layer()
         self.solver_state = SolverState(space, self.pivots, self.bodies + self.pad_bodies)
         self.rest_angles = np.array([sp.rest_angle for sp in self.springs])

@@ -148,6 +148,9 @@ class FootModel:
     sole_layer: a compliant, damped layer under the sole (:mod:`footenv.chain.sole`): a name
         (``"none"``, ``"shoe"``), a :class:`~footenv.chain.sole.SoleLayer`, or None (the default,
         the bare foot). Its pads' springs can shorten the default physics step.
+    hysteresis: the laminate's rate-independent loss, the share of a slow body-weight load cycle's
+        work lost, as Coulomb friction in every joint solved by Chipmunk
+        (:mod:`~footenv.physics.hysteresis`); 0 (default) switches it off, at most 0.5.
     stiffness_scale: joint stiffness factors by group, e.g. ``{"keel": 1.0, "heel": 1.0,
         "junction": 1.0}`` (see :func:`footenv.chain.geometry.build_geometry`); default none.
 
@@ -160,7 +163,8 @@ class FootModel:
                  physics_step_s=None, step_safety=PRESET, iterations=PRESET, inertia_scale: float = 1.0,
                  drag_rate_per_s: float = 0.0, divergence_tolerance_m=None, stiffness_scale=None,
                  contact_samples=PRESET, lamina_contact=None, reduced_joints=PRESET,
-                 rotary_inertia_shift=PRESET, structural_damping_ratio: float = 0.0, sole_layer=None):
+                 rotary_inertia_shift=PRESET, structural_damping_ratio: float = 0.0, sole_layer=None,
+                 hysteresis: float = 0.0):
         options = {name: value for name, value in locals().items() if name not in ("self", "design")}
         self._start(ModelSettings.resolve(design, **_older_preset_spellings(options)))
 
@@ -189,6 +193,8 @@ class FootModel:
     design, fidelity, geometry, chain_info = map(_setting, ("design", "fidelity", "geometry", "chain_info"))
     young_modulus_Pa, damping = _setting("young_modulus_Pa"), _setting("damping_Nms_per_rad")
     structural_damping_ratio = _setting("structural_damping_ratio")
+    hysteresis = _setting("hysteresis")
+    joint_friction_Nm = _setting("joint_friction_Nm", "Friction torque T_j [N·m] per joint, None when off.")
     joint_damping_Nms_per_rad = _setting("joint_damping_Nms_per_rad")
     stability, physics_step_s = _setting("stability"), _setting("physics_step_s")
     sole_layer, pads, sole_step_limit_s = map(_setting, ("sole_layer", "pads", "sole_step_limit_s"))

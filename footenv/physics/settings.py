@@ -33,6 +33,7 @@ from ..common import validation as v
 from ..common.plausibility import check_young_modulus
 from ..design.designs import Design, load_design
 from . import budget
+from .hysteresis import friction_torques
 
 PYLON_MODES = ("clamped", "servo", "free")
 # Largest uniform velocity drag λ [1/s]: pymunk's per-substep factor e^(−λ) on its
@@ -76,6 +77,8 @@ class ModelSettings:
     drag_rate_per_s: float           # the initial uniform drag λ
     divergence_tolerance_m: float
     contact_samples: int | None      # substeps per step whose contacts are read; None = all
+    hysteresis: float = 0.0          # loss fraction of a slow load cycle (footenv.physics.hysteresis)
+    joint_friction_Nm: np.ndarray | None = None   # friction torque T_j per joint; None when off
 
     @classmethod
     def resolve(cls, design: Design | str = "variflex", *, fidelity: str | Fidelity | None = None,
@@ -87,7 +90,8 @@ class ModelSettings:
                 divergence_tolerance_m: float | None = None,
                 stiffness_scale: dict[str, float] | None = None, contact_samples=PRESET,
                 lamina_contact: bool | None = None, reduced_joints=PRESET, rotary_inertia_shift=PRESET,
-                structural_damping_ratio: float = 0.0, sole_layer=None) -> "ModelSettings":
+                structural_damping_ratio: float = 0.0, sole_layer=None,
+                hysteresis: float = 0.0) -> "ModelSettings":
         """The settings for :class:`~footenv.model.FootModel`'s keyword arguments (see its doc);
         :data:`PRESET` takes the preset's value."""
         design = load_design(design) if not isinstance(design, Design) else design
@@ -139,6 +143,7 @@ class ModelSettings:
         tolerance = (max(0.05 * shortest, 5e-4) if divergence_tolerance_m is None
                      else v.positive("divergence_tolerance_m", divergence_tolerance_m))
         samples = None if contact_samples is None else v.positive_int("contact_samples", contact_samples)
+        friction = friction_torques(geometry, hysteresis)
         return cls(design=design, fidelity=preset, young_modulus_Pa=modulus, damping_Nms_per_rad=damping,
                    structural_damping_ratio=ratio, pylon_mode=pylon_mode, gravity=bool(gravity),
                    ground=bool(ground), ground_height_m=v.finite("ground_height_m", ground_height_m),
@@ -146,7 +151,8 @@ class ModelSettings:
                    chain_info=chain_info, joint_damping_Nms_per_rad=joints_b, stability=stability,
                    sole_layer=layer, pads=pads, sole_step_limit_s=sole_limit, physics_step_s=step,
                    step_reason=reason, iterations=iterations, drag_rate_per_s=drag,
-                   divergence_tolerance_m=tolerance, contact_samples=samples)
+                   divergence_tolerance_m=tolerance, contact_samples=samples,
+                   hysteresis=float(hysteresis), joint_friction_Nm=friction if friction.any() else None)
 
     @property
     def clamped_base(self) -> bool:
