@@ -55,6 +55,11 @@ SHARED: dict[str, SharedOption] = {
         "--sole-layer", dict(choices=SOLE_LAYER_NAMES, default="none",
                              help="compliant, damped layer under the sole: none (default, the bare foot "
                                   "as in the thesis) or shoe (foot shell and walking shoe; footenv.chain.sole)")),
+    "hysteresis": SharedOption(
+        "--hysteresis", dict(type=float, default=0.0, metavar="H",
+                             help="laminate hysteresis: the share of a slow body-weight load cycle's work "
+                                  "lost, as friction in every joint (e.g. 0.1; default 0, off; at most 0.5; "
+                                  "footenv.physics.hysteresis)")),
     "json": SharedOption("--json", dict(metavar="FILE", help="write the results as JSON")),
     "plot": SharedOption("--plot", dict(metavar="PNG", help="write a figure (.png, .pdf or .svg)")),
 }

@@ -23,6 +23,7 @@ def add_arguments(p) -> None:
     add_shared(p, "sole_layer")
     add_shared(p, "young_modulus_gpa")
     add_shared(p, "damping")
+    add_shared(p, "hysteresis")
     p.add_argument("--structural-damping", type=float, default=0.0, metavar="ZETA",
                    help="laminate damping ratio at the foot's first mode, as stiffness-proportional "
                         "joint damping (e.g. 0.02; default 0)")
@@ -53,6 +54,7 @@ def run(args) -> int:
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                     lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
+                    hysteresis=args.hysteresis,
                     sole_layer=None if args.sole_layer == "none" else args.sole_layer,
                     damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                     include_ap=not args.no_ap, record_poses=bool(args.gif),
@@ -98,6 +100,11 @@ def run(args) -> int:
               f"{ros['arc_length_m'] * 1e3:.0f} mm, RMS residual {ros['rms_residual_m'] * 1e3:.2f} mm; "
               f"window {w['start_time_s']:.2f}-{w['end_time_s']:.2f} s ({w['points']} points)")
     print(f"  rocker effect shown: {m['rocker_effect']['shown']}")
+    if result.hysteresis > 0.0:
+        en = result.energy
+        print(f"  joints' energy return {100 * en['energy_return']:.1f} % (hysteresis {result.hysteresis:g}: "
+              f"stored {en['stored_J']:.3f} J, friction {en['friction_loss_J']:.3f} J, "
+              f"dampers {en['damping_loss_J']:.4f} J)")
     return 0
 
 
@@ -114,6 +121,7 @@ def _run_many(args, files) -> int:
     for path in files:
         result = replay(args.mode, path, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                         lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,
+                    hysteresis=args.hysteresis,
                         sole_layer=None if args.sole_layer == "none" else args.sole_layer,
                         damping_Nms_per_rad=args.damping, body_weight_N=args.body_weight,
                         include_ap=not args.no_ap, progress=show_progress(args))

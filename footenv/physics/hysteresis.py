@@ -18,12 +18,19 @@ a loss fraction 2T·(2M − 3T)/(M² − T²) ≈ 4·T/M for T ≪ M. So
     T_j = (h / 4) · M_j,ref,
 
 with M_j,ref the bending moment at joint j under the reference load: ``REFERENCE_LOAD_N``
-(800 N, about the body weight of the bench tests and the stance, §3.2) pressed vertically
-through the pylon's load point onto the flat ground, which carries it at the lowest sole point
-of each lamina (heel and forefoot), split between the two by the lever rule. M_j,ref is
-k_j·θ_j,ref, θ_j,ref the joint's small-deflection rotation under that load. At body-weight
-loads a load cycle then loses about h (a little less: 2·(h/4)·(2 − 3h/4)/(1 − h²/16), 9.6 %
-at h = 0.1); at lighter loads a larger share, at heavier ones a smaller.
+(800 N, about the body weight of the bench tests and the stance, §3.2) on the pylon of the foot
+standing flat on the ground, its angle held (the servo pylon), found by linear statics with the
+foot's own joint stiffnesses and the sole nodes the ground touches (:func:`reference_moments`;
+it agrees with the pymunk foot's k_j·q_j standing under 800 N to a few per cent on the joints
+that carry the load). M_j,ref is k_j·θ_j,ref, θ_j,ref the joint's rotation under that load.
+Standing at body weight a slow load cycle then loses about h (the friction alone 2·(h/4)·(2 −
+3h/4)/(1 − h²/16), 9.6 % at h = 0.1); a lighter load loses a larger share, a heavier one, or
+one that bends joints the standing foot hardly bends (the heel end at heel strike, the toe at
+push-off), a smaller: a Coulomb slider's loss fraction falls as 1/amplitude.
+
+The loop needs slow loading: a load applied as a step (faster than the foot's first mode, about
+12 ms) overshoots, and the foot stops anywhere inside the friction band around the frictionless
+equilibrium rather than on the branch's edge, so a bench curve of step loads shows less of the loop.
 
 Residual set: after a full unload a joint may stay stuck where its spring's torque equals the
 friction, |q_j| ≤ T_j/k_j = (h/4)·θ_j,ref, so the foot's residual deflection is at most about
@@ -91,7 +98,7 @@ def _beyond(geometry: FootGeometry) -> list[set[int]]:
 
 
 def reference_moments(geometry: FootGeometry, load_N: float = REFERENCE_LOAD_N) -> np.ndarray:
-    """|M_j,ref| [N·m] per joint (``geometry.joints`` order) of the foot standing flat under
+    """|M_j| [N·m] per joint (``geometry.joints`` order) of the foot standing flat under
     ``load_N``, by linear statics with the foot's own compliance.
 
     The pylon is held in rotation (the servo) and free in translation; the ground pushes up on

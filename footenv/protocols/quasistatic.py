@@ -70,6 +70,15 @@ the drag off instead, as :meth:`FootModel.settle` does by default, costs 0.3–1
 of simulated time per point for this almost undamped chain. Joint damping plays
 no part at rest.
 
+Unloading (``unload``, on by default when ``hysteresis`` is): after the last point the load
+goes back down through the same targets (forces, or travels) in reverse, each a state of rest as
+on the way up, and then off: the plate is withdrawn (or the fixed-point load removed) and the
+foot's residual deflection at rest is the last point (force 0; for the plate, the travel at
+which it would touch the foot again). With the laminate's hysteresis (friction in the joints,
+:mod:`footenv.physics.hysteresis`) the unloading branch lies under the loading one;
+``hysteresis_percent`` is the loop's area over the loading work, 100·(W_load − W_unload)/W_load
+(trapezoids over the recorded points), 0 without unloading.
+
 Outputs: the force–deflection curve (deflection = plate travel along the load
 axis since first contact; for the fixed-point method, the load point's travel
 along it), the secant stiffness F_max/δ_max, tangent stiffnesses at 20 % and
@@ -131,6 +140,10 @@ MAX_DRAG_BIAS = 0.01             # largest λ·dt
 # takes at least move_time_s of simulated time (about 10 ms of wall time for the shipped foot).
 MAX_BENCH_FORCE_N = 5000.0
 MAX_POINTS = 1000
+PLATE_WITHDRAWAL_M = 0.005   # unloaded: the plate this far below first contact, clear of the foot
+MOVE_TIME_S = 0.005              # the plate's (or load's) move to the next point, without hysteresis
+HYSTERESIS_MOVE_TIME_S = 0.05    # ... with it: about four periods of the first mode, eased (see _Bench.ease)
+EASED_STEPS = 20
 
 
 class QuasiStaticError(RuntimeError):
@@ -161,6 +174,10 @@ class QuasiStaticResult:
     unsettled_points: list = field(default_factory=list)  # points recorded above rest_speed_m_s (settle_time_s out)
     settle_time_s: float = 0.0
     rest_speed_m_s: float = 0.0
+    hysteresis: float = 0.0                                # the laminate's loss fraction (FootModel)
+    unloading_force_N: list = field(default_factory=list)      # from the maximum down to 0 (unload)
+    unloading_deflection_m: list = field(default_factory=list)  # the same points; the last is the residual
+    hysteresis_percent: float = 0.0                        # loop area / loading work [%], 0 without unloading
     friction: float = 0.0
     gravity: bool = False
     design: str = ""
@@ -284,12 +301,13 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     stiffness_scale: dict[str, float] | None = None,
                     damping_Nms_per_rad: float | None = None, friction: float = 0.0,
                     gravity: bool = False, force_tolerance: float = 0.005,
-                    max_travel_m: float | None = None, move_time_s: float = 0.005,
+                    max_travel_m: float | None = None, move_time_s: float | None = None,
                     drag_rate_per_s: float | None = None, settle_time_s: float = 3.0,
                     rest_speed_m_s: float = 1e-4, rest_speed_limit_m_s: float = 1e-2,
                     max_corrections: int = 12,
                     physics_step_s: float | None = None, lamina_contact: bool | None = None,
                     iterations: int | None = None, exact_targets: bool = False,
+                    hysteresis: float = 0.0, unload: bool | None = None,
                     progress: bool = False) -> QuasiStaticResult:
     """Run one bench test and return its force–deflection curve.
 
@@ -312,7 +330,10 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     gravity: include the foot's weight (default off: a tared load cell).
     force_tolerance: accepted |F − F_target| / F_target of a recorded point (contact, force loading).
     max_travel_m: plate travel at the last point [m] (displacement loading, required).
-    move_time_s: simulated time over which the plate (or load) moves to the next point.
+    move_time_s: simulated time over which the plate (or load) moves to the next point; default
+        ``MOVE_TIME_S`` (5 ms), or with ``hysteresis`` ``HYSTERESIS_MOVE_TIME_S`` (50 ms) along
+        an eased ramp: a faster move overshoots and the joints' friction stops them anywhere in
+        their band, hiding the loop (:mod:`footenv.physics.hysteresis`).
     drag_rate_per_s: uniform drag λ [1/s] while moving and settling (its bias is compensated);
         default min(600, 0.0099/dt) for the physics step dt, so that λ·dt stays below 0.01.
     settle_time_s: longest simulated time allowed for the foot to come to rest at a point
@@ -339,6 +360,9 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
         the presses' force errors, so it is a smooth function of the model parameters,
         unlike the recorded curve interpolated at the target (used by ``footenv fit``).
         The fixed-point method applies the target itself: its deflections are given.
+    hysteresis: the laminate's loss fraction, friction in every joint (:class:`FootModel`); default 0.
+    unload: go back down after the last point and off (see the module doc); default: when
+        ``hysteresis`` is on.
     progress: show a tqdm progress bar (it appears once the run has taken 1 s).
     """
     spec = _spec(test)
@@ -357,6 +381,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     if exact_targets and loading != "force":
         raise ValueError("exact_targets: only with loading = 'force' (displacement loading has no targets)")
     tol = v.positive("force_tolerance", force_tolerance)
+    if unload is not None and not isinstance(unload, bool):
+        raise ValueError(f"unload = {unload!r}: expected True, False or None")
     if tol >= 0.1:
         raise ValueError(f"force_tolerance = {force_tolerance}: must be < 0.1 (a fraction of the target)")
     if loading == "displacement":
@@ -374,12 +400,15 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     if limit < rest_speed:
         raise ValueError(f"rest_speed_limit_m_s = {rest_speed_limit_m_s}: must be >= rest_speed_m_s "
                          f"({rest_speed_m_s})")
+    if move_time_s is None:
+        move_time_s = HYSTERESIS_MOVE_TIME_S if hysteresis else MOVE_TIME_S
     bench = _Bench(spec, v.positive("move_time_s", move_time_s), v.positive("settle_time_s", settle_time_s),
                    rest_speed, tol, v.positive_int("max_corrections", max_corrections), limit)
     start = time.perf_counter()
     bench.build(design, young_modulus_Pa, damping_Nms_per_rad, stiffness_scale, bool(gravity),
-                physics_step_s, drag, resolve_fidelity(fidelity), iterations)
+                physics_step_s, drag, resolve_fidelity(fidelity), iterations, hysteresis)
     model = bench.model
+    unload = model.hysteresis > 0.0 if unload is None else unload
     warn_long_run(f"{spec.name} ({method})", len(targets) * bench.move_time_s, model.physics_step_s,
                   len(model.bodies), at_least=True)
     fmax = float(targets[-1]) if loading == "force" else 0.0   # displacement: the largest force reached
@@ -391,7 +420,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                                                 for g in bench.intended.stiffness_groups},
                                physics_step_s=model.physics_step_s, drag_rate_per_s=bench.drag,
                                lamina_contact=model.design.lamina_contact, fidelity=model.fidelity.name,
-                               settle_time_s=bench.settle_time_s, rest_speed_m_s=bench.rest_speed_m_s)
+                               settle_time_s=bench.settle_time_s, rest_speed_m_s=bench.rest_speed_m_s,
+                               hysteresis=model.hysteresis)
     steps = range(len(targets))
     if progress:
         from tqdm import tqdm
@@ -400,11 +430,17 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
         bench.run_fixed_point(result, targets, steps)
         if exact_targets:
             result.deflection_at_target_m = list(result.deflection_m)
+        if unload:
+            bench.unload_fixed_point(result, targets)
     elif loading == "force":
         bench.run_force_control(result, targets, steps, friction, exact_targets)
+        if unload:
+            bench.unload_force_control(result, targets)
     else:
         bench.run_displacement(result, float(max_travel_m) * targets, steps, friction)
         result.max_force_N = float(max(result.force_N))
+        if unload:
+            bench.unload_displacement(result, float(max_travel_m) * targets)
     _summarise(result)
     result.simulated_time_s = model.time_s
     result.wall_time_s = time.perf_counter() - start
@@ -492,9 +528,10 @@ class _Bench:
         self.rest_speed_m_s = rest_speed_m_s
         self.tolerance = tolerance
         self.max_corrections = max_corrections
+        self.eased = False       # moves along an eased ramp (with hysteresis; see ease)
 
     def build(self, design, young_modulus_Pa, damping, stiffness_scale, gravity, physics_step_s, drag,
-              fidelity, iterations=None):
+              fidelity, iterations=None, hysteresis=0.0):
         """The model whose rest state under the drag is the intended foot's equilibrium.
 
         The physics step is the intended foot's (or ``physics_step_s``); every joint
@@ -506,6 +543,12 @@ class _Bench:
         foot = dict(fidelity=fidelity, young_modulus_Pa=young_modulus_Pa, damping_Nms_per_rad=damping,
                     pylon="clamped", gravity=gravity, ground=False,
                     iterations=PRESET if iterations is None else iterations)
+        if hysteresis:
+            # its friction torques follow from the moments under the reference load, which a
+            # uniform stiffness factor does not change; pymunk's drag weakens them by the same
+            # e^(-λ·dt) as the springs, a 0.4 % that is left uncompensated
+            foot["hysteresis"] = hysteresis
+        self.eased = bool(hysteresis)
         # the intended foot's settings give the physics step (or check ``physics_step_s``)
         intended = ModelSettings.resolve(design, stiffness_scale=stiffness_scale, physics_step_s=physics_step_s,
                                          **foot)
@@ -576,21 +619,76 @@ class _Bench:
         if not settled:
             result.unsettled_points.append(len(result.force_N) - 1)
 
+    def ease(self, apply, start: float, end: float) -> None:
+        """Step through ``move_time_s`` calling ``apply`` with a value going from ``start`` to
+        ``end`` along a smoothstep (3u² − 2u³, no jump in rate at either end): what it excites
+        of the foot's modes falls as 1/(ω·T)² rather than 1/(ω·T) for a linear ramp."""
+        for r in range(1, EASED_STEPS + 1):
+            u = r / EASED_STEPS
+            apply(start + (end - start) * u * u * (3.0 - 2.0 * u))
+            self.model.step(self.move_time_s / EASED_STEPS)
+
+    def _move_plate(self, offset_m: float) -> None:
+        if self.eased:
+            self.ease(self.model.move_plate, self.plate_offset, offset_m)
+        else:
+            self.model.move_plate(offset_m)
+            self.model.step(self.move_time_s)
+        self.plate_offset = offset_m
+
     def _start_plate(self, result, friction):
         x, y0 = self._lowest_surface()
         self.model.add_plate((0.0, 1.0), y0, friction=friction)
+        self.plate_offset = y0
         self._record(result, 0.0, 0.0 if result.loading == "force" else None, 0.0, x - self.ankle_x, 0)
         return y0
 
     def _press(self, offset_m: float, where: str) -> tuple[float, float]:
         """Move the plate to ``offset_m``, rest, and read the plate force and contact x."""
-        model = self.model
-        model.move_plate(offset_m)
-        model.step(self.move_time_s)
+        self._move_plate(offset_m)
         sensors = self.rest(where)
         if sensors.plate_cop_m is None or sensors.plate_force_N <= 0.0:
             raise QuasiStaticError(f"{where}: the plate does not touch the foot at rest")
         return sensors.plate_force_N, sensors.plate_cop_m[0] - self.ankle_x
+
+    def _reach(self, y0, target, travel, force, k, where, below, above):
+        """Plate travel at which the foot pushes ``target`` [N] within the tolerance, from the
+        point (``travel``, ``force``) with the tangent ``k``; ``below`` / ``above``: the
+        bracket [travel, force] known under / over the target (or None). Returns the travel,
+        force, contact x, corrections and every press (travel, force)."""
+        d = travel + (target - force) / k
+        tried = []
+        last_side = 0
+        for corrections in range(self.max_corrections + 1):
+            f, x = self._press(y0 + d, where)
+            tried.append((d, f))
+            if abs(f - target) <= self.tolerance * target:
+                break
+            side = -1 if f < target else 1
+            if side < 0 and (below is None or d > below[0]):
+                below = [d, f]
+            elif side > 0 and (above is None or d < above[0]):
+                above = [d, f]
+            (da, fa), (db, fb) = (tried[-2] if len(tried) > 1 else (travel, force)), tried[-1]
+            slope = (fb - fa) / (db - da) if db != da else 0.0
+            if not slope > 0.0:
+                slope = k      # a contact change between the two tries: use the last tangent
+            d = db + (target - fb) / slope
+            if above is not None and below is not None:
+                # bracketed (a new part of the sole may meet the plate in between): false
+                # position on the bracket, Illinois-weighted so that an end kept twice in a
+                # row does not stall it
+                if side == last_side:
+                    kept = above if side < 0 else below
+                    kept[1] = target + 0.5 * (kept[1] - target)
+                (d0, f0), (d1, f1) = below, above
+                d = d0 + (d1 - d0) * (target - f0) / (f1 - f0)
+            last_side = side
+        else:
+            raise QuasiStaticError(f"{where}: the plate force {f:.6g} N is not within "
+                                   f"{self.tolerance:.3%} of the target after {self.max_corrections} "
+                                   "corrections")
+        return d, f, x, corrections, tried
 
     def run_force_control(self, result, targets, steps, friction, exact_targets=False):
         y0 = self._start_plate(result, friction)
@@ -601,39 +699,8 @@ class _Bench:
         for i in steps:
             target = float(targets[i])
             where = f"{result.name}: point {i + 1} (target {target:.6g} N)"
-            d = travel + (target - force) / k
-            tried = []
-            below, above = [travel, force], None     # bracket: [travel, force] under / over the target
-            last_side = 0
-            for corrections in range(self.max_corrections + 1):
-                f, x = self._press(y0 + d, where)
-                tried.append((d, f))
-                if abs(f - target) <= self.tolerance * target:
-                    break
-                side = -1 if f < target else 1
-                if side < 0 and d > below[0]:
-                    below = [d, f]
-                elif side > 0 and (above is None or d < above[0]):
-                    above = [d, f]
-                (da, fa), (db, fb) = (tried[-2] if len(tried) > 1 else (travel, force)), tried[-1]
-                slope = (fb - fa) / (db - da) if db != da else 0.0
-                if not slope > 0.0:
-                    slope = k      # a contact change between the two tries: use the last tangent
-                d = db + (target - fb) / slope
-                if above is not None:
-                    # bracketed (a new part of the sole may meet the plate in between): false
-                    # position on the bracket, Illinois-weighted so that an end kept twice in a
-                    # row does not stall it
-                    if side == last_side:
-                        kept = above if side < 0 else below
-                        kept[1] = target + 0.5 * (kept[1] - target)
-                    (d0, f0), (d1, f1) = below, above
-                    d = d0 + (d1 - d0) * (target - f0) / (f1 - f0)
-                last_side = side
-            else:
-                raise QuasiStaticError(f"{where}: the plate force {f:.6g} N is not within "
-                                       f"{self.tolerance:.3%} of the target after {self.max_corrections} "
-                                       "corrections")
+            d, f, x, corrections, tried = self._reach(y0, target, travel, force, k, where,
+                                                      below=[travel, force], above=None)
             if exact_targets:
                 if len(tried) == 1:   # a second press, aimed by the chord from the last point
                     chord = (f - force) / (d - travel)
@@ -644,13 +711,61 @@ class _Bench:
             k = (f - force) / (d - travel)
             travel, force = d, f
             self._record(result, f, target, d, x, corrections)
+        self.y0, self.tangent = y0, k
+
+    def _record_unloading(self, result, force, deflection):
+        result.unloading_force_N.append(float(force))
+        result.unloading_deflection_m.append(float(deflection))
+
+    def _withdraw(self, result, travel, force, k):
+        """The plate eased to where the last unloading point's tangent ``k`` puts zero force, then
+        withdrawn, the foot at rest: its residual deflection is the last unloading point."""
+        for offset in (self.y0 + max(travel - force / k, 0.0), self.y0 - PLATE_WITHDRAWAL_M):
+            self._move_plate(offset)
+            self.rest(f"{result.name}: unloading to 0 N")
+        self._record_unloading(result, 0.0, self._lowest_surface()[1] - self.y0)
+
+    def unload_force_control(self, result, targets):
+        """Back down through the targets below the maximum, each within the tolerance, then off."""
+        travel, force = result.deflection_m[-1], result.force_N[-1]
+        self._record_unloading(result, force, travel)
+        k = self.tangent
+        for i in range(len(targets) - 2, -1, -1):
+            target = float(targets[i])
+            d, f, _, _, _ = self._reach(self.y0, target, travel, force, k, f"{result.name}: unloading "
+                                        f"to {target:.6g} N", below=None, above=[travel, force])
+            k = (force - f) / (travel - d) if travel != d else k
+            travel, force = d, f
+            self._record_unloading(result, f, d)
+        self._withdraw(result, travel, force, k)
+
+    def unload_displacement(self, result, travels):
+        self._record_unloading(result, result.force_N[-1], result.deflection_m[-1])
+        for i in range(len(travels) - 2, -1, -1):
+            d = float(travels[i])
+            f, _ = self._press(self.y0 + d, f"{result.name}: unloading (travel {d * 1e3:.4g} mm)")
+            self._record_unloading(result, f, d)
+        travel, force = result.unloading_deflection_m[-1], result.unloading_force_N[-1]
+        self._withdraw(result, travel, force, force / travel if travel > 0.0 else math.inf)
 
     def run_displacement(self, result, travels, steps, friction):
         y0 = self._start_plate(result, friction)
+        self.y0 = y0
         for i in steps:
             d = float(travels[i])
             f, x = self._press(y0 + d, f"{result.name}: point {i + 1} (travel {d * 1e3:.4g} mm)")
             self._record(result, f, None, d, x, 0)
+
+    def _move_load(self, previous: float, target: float, ramp: int) -> None:
+        """The fixed-point load from ``previous`` to ``target`` [N] over ``move_time_s``."""
+        model, segment, point = self.model, self.segment, tuple(self.point)
+        if self.eased:
+            self.ease(lambda force: model.set_load("bench", segment, point, (0.0, force)), previous, target)
+            return
+        for r in range(1, ramp + 1):   # the load rises linearly over move_time_s
+            force = previous + (target - previous) * r / ramp
+            model.set_load("bench", segment, point, (0.0, force))
+            model.step(self.move_time_s / ramp)
 
     def run_fixed_point(self, result, targets, steps):
         model, segment, point = self.model, self.segment, tuple(self.point)
@@ -660,13 +775,22 @@ class _Bench:
         previous = 0.0
         for i in steps:
             target = float(targets[i])
-            for r in range(1, ramp + 1):   # the load rises linearly over move_time_s
-                force = previous + (target - previous) * r / ramp
-                model.set_load("bench", self.segment, tuple(self.point), (0.0, force))
-                model.step(self.move_time_s / ramp)
+            self._move_load(previous, target, ramp)
             self.rest(f"{result.name}: point {i + 1} (load {target:.6g} N)")
             x, y = model.to_world(segment, point)
             self._record(result, target, target, y - y0, x - self.ankle_x, 0)
+            previous = target
+        self.load_start_y = y0
+
+    def unload_fixed_point(self, result, targets):
+        """The load ramped back down through the targets below the maximum, then to 0."""
+        model, segment, point = self.model, self.segment, tuple(self.point)
+        self._record_unloading(result, result.force_N[-1], result.deflection_m[-1])
+        ramp, previous = 10, float(targets[-1])
+        for target in [float(t) for t in targets[-2::-1]] + [0.0]:
+            self._move_load(previous, target, ramp)
+            self.rest(f"{result.name}: unloading (load {target:.6g} N)")
+            self._record_unloading(result, target, model.to_world(segment, point)[1] - self.load_start_y)
             previous = target
 
 
@@ -681,7 +805,21 @@ def _at_target(tried, target: float) -> float:
     return float(near[0] + (target - near[1]) * (other[0] - near[0]) / (other[1] - near[1]))
 
 
+def loop_percent(force_N, deflection_m, unloading_force_N, unloading_deflection_m) -> float:
+    """The hysteresis loop's area over the loading work [%]: 100·(W_load − W_unload)/W_load,
+    both works by trapezoids over the recorded points (the unloading branch from the
+    maximum down to its last point, the residual deflection)."""
+    load = float(np.trapezoid(force_N, deflection_m))
+    back = -float(np.trapezoid(unloading_force_N, unloading_deflection_m))
+    if not load > 0.0:
+        raise ValueError(f"loading work = {load:.6g} J: the loading branch does no work")
+    return 100.0 * (load - back) / load
+
+
 def _summarise(result: QuasiStaticResult) -> None:
+    if result.unloading_force_N:
+        result.hysteresis_percent = loop_percent(result.force_N, result.deflection_m,
+                                                 result.unloading_force_N, result.unloading_deflection_m)
     f = np.array(result.force_N)
     d = np.array(result.deflection_m)
     fmax = float(f.max())

@@ -75,6 +75,7 @@ class ReplayResult:
     structural_damping_ratio: float = 0.0
     sole_layer: dict | None = None      # the sole layer's parameters (footenv.chain.sole), None without one
     body_weight_source: str = "default"  # "given", the stance file's header, or "default" (80 kg)
+    hysteresis: float = 0.0             # the laminate's loss fraction (footenv.physics.hysteresis)
     time_s: list = field(default_factory=list)
     pylon_angle_rad: list = field(default_factory=list)
     applied_vertical_N: list = field(default_factory=list)
@@ -179,7 +180,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
            inertia_scale: float = 1.0, record_poses: bool = False,
            solver: dict | None = None, stiffness_scale: dict[str, float] | None = None,
            lamina_contact: bool | None = None, structural_damping_ratio: float = 0.0,
-           sole_layer=None, progress: bool = False) -> ReplayResult:
+           sole_layer=None, hysteresis: float = 0.0, progress: bool = False) -> ReplayResult:
     """Replay one stance phase; see the module doc for the two modes.
 
     ``stiffness_scale`` multiplies joint stiffnesses by group (see :class:`FootModel`).
@@ -188,7 +189,9 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     ratio at the first mode (stiffness-proportional joint damping, :mod:`footenv.chain.damping`).
     ``sole_layer``: a compliant, damped layer under the sole (a name of
     :data:`footenv.chain.sole.SOLE_LAYERS`, e.g. ``"shoe"``, or a :class:`footenv.chain.sole.SoleLayer`);
-    default none, the bare foot.
+    default none, the bare foot. ``hysteresis``: the laminate's rate-independent loss, friction
+    in every joint (:mod:`footenv.physics.hysteresis`; 0, the default, is off); its dissipation
+    is in ``energy`` (``friction_loss_J``, ``dissipated_J``).
 
     ``body_weight_N``: the subject's weight the stance's GRF (in body weights) is scaled by;
     default the stance file's own (its ``# body_weight_N:`` header line, as ``footenv stance
@@ -216,7 +219,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
                       pylon="servo" if mode == "contact" else "clamped", ground=(mode == "contact"),
                       physics_step_s=physics_step_s, inertia_scale=inertia_scale,
                       stiffness_scale=stiffness_scale, lamina_contact=lamina_contact,
-                      structural_damping_ratio=structural_damping_ratio, sole_layer=sole_layer, **solver)
+                      structural_damping_ratio=structural_damping_ratio, sole_layer=sole_layer,
+                      hysteresis=hysteresis, **solver)
     task.initialize_episode(model)
     warn_long_run("replay", data.duration_s, model.physics_step_s, len(model.bodies))   # before the run
     n_steps, times = task.n_steps, task.times_s
@@ -224,7 +228,8 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     result = ReplayResult(mode, model.design.name, model.young_modulus_Pa, model.damping, bw,
                           data.synthetic, data.source, float(times[1] - times[0]), model.physics_step_s,
                           model.fidelity.name, model.structural_damping_ratio,
-                          model.sole_layer.to_dict() if model.sole_layer is not None else None, bw_source)
+                          model.sole_layer.to_dict() if model.sole_layer is not None else None, bw_source,
+                          model.hysteresis)
     step = float(times[1] - times[0])      # the control step as run (the stance in whole steps)
     pieces = max(1, int(math.ceil(step / LOAD_STEP_S - 1e-9))) if mode == "prescribed-grf" else 1
     fine = np.linspace(0.0, data.duration_s, n_steps * pieces + 1)
@@ -338,7 +343,8 @@ def _finish(result: ReplayResult, model: FootModel, data: StanceData, heel_x: fl
     times = [0.0, *result.time_s]
     angles = np.vstack([np.zeros(len(model.geometry.joints)), np.array(result.joint_angles_rad)])
     k = [j.stiffness_Nm_per_rad for j in model.geometry.joints]
-    result.energy = energy_return(times, angles, k, model.joint_damping_Nms_per_rad).to_dict()
+    result.energy = energy_return(times, angles, k, model.joint_damping_Nms_per_rad,
+                                  model.joint_friction_Nm).to_dict()
 
 
 def _rocker(result: ReplayResult, data: StanceData) -> dict:
