@@ -24,9 +24,11 @@ _spec.loader.exec_module(golden_outputs)
 RELATIVE_TOLERANCE = 1e-9    # other pymunk / numpy builds: sample values within this
 MAX_REPORTED = 25            # differences listed in a failure message
 # outputs added after the capture (new JSON keys; every value the capture holds stays checked):
-# the bench tests' settling record
+# the bench tests' settling record and unloading branch, the replay's body-weight source and hysteresis
 ADDED_SINCE_CAPTURE = {"quasistatic": ("rest_speed_m_s", "rest_speed_reached_m_s", "settle_time_s",
-                                       "unsettled_points")}
+                                       "unsettled_points", "hysteresis", "unloading_force_N",
+                                       "unloading_deflection_m", "hysteresis_percent"),
+                       "replay": ("body_weight_source", "hysteresis")}
 
 
 @pytest.fixture(scope="module")

@@ -40,6 +40,10 @@ def add_arguments(p) -> None:
     add_shared(p, "design")
     add_shared(p, "fidelity")
     add_shared(p, "lamina_contact")
+    add_shared(p, "hysteresis")
+    p.add_argument("--unload", action="store_true",
+                   help="unload after the last point even without --hysteresis (with it the tests always "
+                        "unload: the JSON's unloading_force_N, unloading_deflection_m, hysteresis_percent)")
     add_progress(p)
     add_shared(p, "json", help="write the curves as JSON")
     add_shared(p, "plot", help="plot force-deflection and contact position (.png, .pdf or .svg)")
@@ -56,7 +60,8 @@ def run(args) -> int:
     methods = ["contact", "fixed-point"] if args.method == "both" else [args.method]
     options = dict(loading=args.loading, points=args.points, friction=args.friction,
                    gravity=args.gravity, design=args.design, fidelity=args.fidelity,
-                   lamina_contact=args.lamina_contact,
+                   lamina_contact=args.lamina_contact, hysteresis=args.hysteresis,
+                   unload=True if args.unload else None,
                    settle_time_s=v.positive("--settle-time-s", args.settle_time_s),
                    rest_speed_limit_m_s=v.positive("--rest-speed-limit", args.rest_speed_limit))
     if args.max_force is not None:
@@ -88,6 +93,10 @@ def run(args) -> int:
               f"{r.secant_stiffness_N_per_m / 1e3:>13.3f}  {r.tangent_stiffness_ratio:>8.3f}  "
               f"{x0:>7.1f} -> {x1:>6.1f}  {r.wall_time_s:>8.2f}")
     for r in results:
+        if r.unloading_force_N:
+            print(f"{r.name:>7}  {r.method:>11}  unloaded: loop {r.hysteresis_percent:.2f} % of the loading work, "
+                  f"residual deflection {r.unloading_deflection_m[-1] * 1e3:.3f} mm (hysteresis {r.hysteresis:g})")
+    for r in results:
         if r.unsettled_points:
             worst = max(r.rest_speed_reached_m_s[i] for i in r.unsettled_points)
             print(f"note: {r.name} ({r.method}): point(s) {', '.join(map(str, r.unsettled_points))} not at rest "
@@ -110,7 +119,11 @@ def plot_curves(path, results) -> None:
         for r in (r for r in results if r.name == name):
             label = f"{r.method} (k90/k20 = {r.tangent_stiffness_ratio:.2f})"
             deflection_mm = [d * 1e3 for d in r.deflection_m]
-            top.plot(deflection_mm, r.force_N, ms=4, label=label, **styles[r.method])
+            line, = top.plot(deflection_mm, r.force_N, ms=4, label=label, **styles[r.method])
+            if r.unloading_force_N:     # the unloading branch, in the loading branch's colour
+                top.plot([d * 1e3 for d in r.unloading_deflection_m], r.unloading_force_N, ms=3,
+                         color=line.get_color(), ls=":", marker=styles[r.method]["marker"], mfc="none",
+                         label=f"{r.method} unloading (loop {r.hysteresis_percent:.1f} %)")
             bottom.plot(r.force_N, [x * 1e3 for x in r.contact_x_m], ms=4, label=r.method,
                         **styles[r.method])
         first = next(r for r in results if r.name == name)
