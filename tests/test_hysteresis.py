@@ -171,3 +171,21 @@ def test_friction_torque_is_a_quarter_of_h_of_the_reference_moment():
     np.testing.assert_allclose(settings.joint_friction_Nm, 0.05 * reference_moments(settings.geometry))
     model = FootModel.from_settings(settings)
     assert [g.max_force for g in model.assembly.sliders] == [t for t in settings.joint_friction_Nm if t > 0]
+
+
+def test_a_copy_with_friction_continues_bit_identically():
+    """The sliders' warm start (a private GearJoint field) goes with the copy (physics.solver_state)."""
+    import copy
+    model = FootModel("variflex", pylon="servo", fidelity=FIDELITY, hysteresis=SUGGESTED)
+    model.place(0.0)
+    for i in range(100):
+        model.set_pylon_force((0.0, -8.0 * (i + 1)))
+        model.step(STEP_S)
+    twin = copy.deepcopy(model)
+    readings = []
+    for m in (model, twin):
+        for i in range(50):
+            m.set_pylon_force((0.0, -800.0 + 8.0 * (i + 1)))
+            s = m.step(STEP_S)
+        readings.append((s.grf_vertical_N, m.joint_angles().tobytes()))
+    assert readings[0] == readings[1]

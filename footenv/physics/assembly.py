@@ -94,7 +94,7 @@ class Assembly:
         self.sliders = ([] if s.joint_friction_Nm is None
                         else add_joint_friction(space, self.springs, s.joint_friction_Nm))
         self._add_sole_layer()
-        self.solver_state = SolverState(space, self.pivots, self.bodies + self.pad_bodies)
+        self.solver_state = SolverState(space, self.pivots, self.bodies + self.pad_bodies, self.sliders)
         self.rest_angles = np.array([sp.rest_angle for sp in self.springs])
         self.stiffness = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
         self._add_servo()

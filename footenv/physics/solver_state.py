@@ -65,6 +65,8 @@ _ANCHOR_A, _ANCHOR_B, _J_ACC = 13, 15, 25
 # cpBody as doubles: 2 function pointers, m, m_inv, i, i_inv, cog, p [8:10], v [10:12], f, a [14],
 # w [15], t, transform [17:23], userData, v_bias [24:26], w_bias [26]
 _MASS, _POSITION, _VELOCITY, _ANGLE, _V_BIAS = 2, 8, 10, 14, 24
+# cpGearJoint as doubles: the constraint [0:13], phase [13], ratio [14], ratio_inv, iSum, bias, jAcc [18]
+_GEAR_PHASE, _GEAR_RATIO, _GEAR_J_ACC = 13, 14, 18
 
 
 def _doubles(joint: pymunk.PivotJoint):
@@ -81,6 +83,13 @@ def set_pivot_impulse(joint: pymunk.PivotJoint, impulse: tuple[float, float]) ->
     """Set the pivot joint's accumulated impulse (restoring a saved state)."""
     d = _doubles(joint)
     d[_J_ACC], d[_J_ACC + 1] = float(impulse[0]), float(impulse[1])
+
+
+def _gear_layout_ok(joint: pymunk.GearJoint) -> bool:
+    """Whether the private offsets agree with the gear joint's public phase, ratio and impulse."""
+    d = _doubles(joint)
+    return (d[_GEAR_PHASE] == joint.phase and d[_GEAR_RATIO] == joint.ratio
+            and math.isclose(abs(d[_GEAR_J_ACC]), joint.impulse, rel_tol=1e-12, abs_tol=1e-300))
 
 
 def _body_doubles(body: pymunk.Body):
@@ -110,9 +119,17 @@ class SolverState:
     """A space's private solver state: warm start kept consistent with the substep
     length, and saved and restored for copies (see the module doc)."""
 
-    def __init__(self, space: pymunk.Space, pivots: list[pymunk.PivotJoint], bodies: list[pymunk.Body]):
+    def __init__(self, space: pymunk.Space, pivots: list[pymunk.PivotJoint], bodies: list[pymunk.Body],
+                 sliders=()):
         self.space = space
         self.pivots = list(pivots)
+        # the joints' friction sliders (GearJoint, footenv.physics.hysteresis) warm-start like pivots
+        self.sliders = list(sliders)
+        if self.sliders and not _gear_layout_ok(self.sliders[0]):
+            warnings.warn(f"pymunk {pymunk.version}: the gear joint's struct layout is not the one footenv "
+                          "knows; the joint friction's warm start is neither rescaled nor copied",
+                          RuntimeWarning, stacklevel=3)
+            self.sliders = []
         self.bodies = [b for b in bodies if b.body_type == pymunk.Body.DYNAMIC]
         try:
             if self.pivots:
@@ -137,6 +154,8 @@ class SolverState:
             d = _doubles(joint)
             d[_J_ACC] *= c
             d[_J_ACC + 1] *= c
+        for joint in self.sliders:
+            _doubles(joint)[_GEAR_J_ACC] *= c
         lib.cpSpaceSetCurrentTimeStep(space._space, dt)
 
     # state for copies: pymunk's own pickling keeps contacts, not the pivots' accumulators
@@ -167,7 +186,10 @@ class SolverState:
         for body in self.bodies:
             e = _body_doubles(body)
             bias.append((e[_V_BIAS], e[_V_BIAS + 1], e[_V_BIAS + 2]))
-        return {"pivot_impulses": [pivot_impulse(j) for j in self.pivots], "bias_velocities": bias}
+        state = {"pivot_impulses": [pivot_impulse(j) for j in self.pivots], "bias_velocities": bias}
+        if self.sliders:
+            state["slider_impulses"] = [_doubles(j)[_GEAR_J_ACC] for j in self.sliders]
+        return state
 
     def restore(self, state: dict) -> None:
         """Put back what :meth:`private_state` returned (on the same model's copy)."""
@@ -177,6 +199,8 @@ class SolverState:
                              f"with {len(self.pivots)} and {len(self.bodies)}")
         for joint, impulse in zip(self.pivots, pivots):
             set_pivot_impulse(joint, impulse)
+        for joint, impulse in zip(self.sliders, state.get("slider_impulses", ())):
+            _doubles(joint)[_GEAR_J_ACC] = float(impulse)
         for body, values in zip(self.bodies, bias):
             e = _body_doubles(body)
             e[_V_BIAS], e[_V_BIAS + 1], e[_V_BIAS + 2] = values
