@@ -53,7 +53,7 @@ import pymunk
 from ..chain.geometry import BASE, FootGeometry
 
 REFERENCE_LOAD_N = 800.0    # §3.2: the bench tests' largest load, about a body weight
-MAX_HYSTERESIS = 0.5        # beyond it the friction locks most joints under body weight
+MAX_HYSTERESIS = 0.5        # T_j = M_j,ref / 8: far beyond a laminate's loss, and 4·T/M no longer ≈ h
 
 
 def check_hysteresis(value) -> float:
@@ -69,14 +69,18 @@ def check_hysteresis(value) -> float:
 
 
 def _sole_nodes(geometry: FootGeometry) -> list[tuple[int, np.ndarray, float]]:
-    """(body, node [m], gap [m]) for every node of the sole segments: the gap is the height of
-    its sole surface (the node less half the segment's thickness) above the lowest one."""
+    """(body, node [m], gap [m]) for every node of the sole segments, once (a node two segments
+    share is on either body with the same lever arms): the gap is the height of its sole surface
+    (the node less half the segment's thickness) above the lowest one."""
     sole = set(geometry.sole) or {seg.name for seg in geometry.segments}
-    nodes = []
+    nodes, seen = [], set()
     for seg in geometry.segments:
         if seg.name in sole:
             for node in (seg.a, seg.b):
-                nodes.append((seg.body, np.array(node, dtype=float), float(node[1]) - seg.thickness_m / 2))
+                key = (round(float(node[0]), 9), round(float(node[1]), 9))
+                if key not in seen:
+                    seen.add(key)
+                    nodes.append((seg.body, np.array(node, dtype=float), float(node[1]) - seg.thickness_m / 2))
     ground = min(y for _, _, y in nodes)
     return [(b, p, y - ground) for b, p, y in nodes]
 
