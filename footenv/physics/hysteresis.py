@@ -114,7 +114,7 @@ def reference_moments(geometry: FootGeometry, load_N: float = REFERENCE_LOAD_N) 
 
     unknowns q, the R_c and the pylon's descent d; nodes are added where they would sink into
     the ground and dropped where the ground would pull, until neither happens. A wall-based
-    design takes the load at its lowest sole point, the base clamped.
+    design (a cantilever) takes the load at its node farthest from the wall.
     """
     joints = geometry.joints
     n = len(joints)
@@ -128,8 +128,9 @@ def reference_moments(geometry: FootGeometry, load_N: float = REFERENCE_LOAD_N) 
 
     rows = np.array([lever(b, p) for b, p, _ in nodes])
     gaps = np.array([g for _, _, g in nodes])
-    if geometry.design.base.kind != "pylon":
-        return np.abs(rows[int(np.argmin(gaps))] * load_N)
+    if geometry.design.base.kind != "pylon":      # a cantilever: the load at the farthest node
+        tip = max(range(len(nodes)), key=lambda c: np.hypot(*(nodes[c][1] - geometry.segments[0].a)))
+        return np.abs(rows[tip] * load_N)
     active = [int(np.argmin(gaps))]
     for _ in range(4 * len(nodes)):
         m = len(active)
