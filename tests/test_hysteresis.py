@@ -139,6 +139,16 @@ def test_bench_test_unloads_and_reports_a_loop_with_positive_area():
     assert abs(deflections[-1]) < 1e-3           # residual set under 1 mm of a 25 mm travel
 
 
+def test_plate_bench_test_unloads_through_the_same_targets_to_a_residual_under_half_a_millimetre():
+    result = run_quasistatic("heel20", fidelity=FIDELITY, points=3, hysteresis=SUGGESTED)
+    targets = result.target_force_N[::-1]
+    assert len(result.unloading_force_N) == len(targets)
+    for got, want in zip(result.unloading_force_N[1:-1], targets[1:-1]):
+        assert got == pytest.approx(want, rel=0.005)      # the bench's force tolerance
+    assert result.unloading_force_N[-1] == 0.0 and 0.0 <= result.unloading_deflection_m[-1] < 0.5e-3
+    assert result.hysteresis_percent > 0.5
+
+
 def test_bench_test_without_hysteresis_does_not_unload():
     data = run_quasistatic("heel20", method="fixed-point", fidelity=FIDELITY, points=3).to_dict()
     assert data["unloading_force_N"] == [] and data["hysteresis_percent"] == 0.0

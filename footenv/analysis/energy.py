@@ -14,10 +14,11 @@ deformations q_j(t_i) sampled at the control steps t_0 < t_1 < … < t_n of a cy
     energy returned  E_out = Σ_i max(−W_i, 0)  given back by the joints while it unloads
     energy return    η = E_out / E_in
 
-so E_in − E_out = U_n − U_0 + Σ D_i + Σ H_i: a foot that ends the cycle as it started
-returns all that it stored less what its dampers and sliders dissipated, and an
-undamped, frictionless one returns 100 %. W_i is summed over the whole foot, so energy handed from one
-joint to another within an interval (heel to keel) is neither stored nor returned.
+so E_in − E_out = U_n − U_0 + Σ D_i + Σ H_i: a foot that ends the cycle as it
+started returns all that it stored less what its dampers and sliders dissipated,
+and an undamped, frictionless one returns 100 %. W_i is summed over the whole
+foot, so energy handed from one joint to another within an interval (heel to
+keel) is neither stored nor returned.
 
 The damping loss is derived from the sampled states, not integrated on the
 physics substeps: D_i is the exact loss of a joint turning at the constant rate

@@ -94,8 +94,9 @@ def run(args) -> int:
               f"{x0:>7.1f} -> {x1:>6.1f}  {r.wall_time_s:>8.2f}")
     for r in results:
         if r.unloading_force_N:
-            print(f"{r.name:>7}  {r.method:>11}  unloaded: loop {r.hysteresis_percent:.2f} % of the loading work, "
-                  f"residual deflection {r.unloading_deflection_m[-1] * 1e3:.3f} mm (hysteresis {r.hysteresis:g})")
+            print(f"{r.name:>7}  {r.method:>11}  unloaded: loop {r.hysteresis_percent:.2f} % of the loading "
+                  f"work, residual deflection {r.unloading_deflection_m[-1] * 1e3:.3f} mm "
+                  f"(hysteresis {r.hysteresis:g})")
     for r in results:
         if r.unsettled_points:
             worst = max(r.rest_speed_reached_m_s[i] for i in r.unsettled_points)
