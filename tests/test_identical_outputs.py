@@ -24,10 +24,12 @@ _spec.loader.exec_module(golden_outputs)
 RELATIVE_TOLERANCE = 1e-9    # other pymunk / numpy builds: sample values within this
 MAX_REPORTED = 25            # differences listed in a failure message
 # outputs added after the capture (new JSON keys; every value the capture holds stays checked):
-# the bench tests' settling record, the replay's body-weight source and its reference-window roll-over fit
+# the bench tests' settling record and unloading branch, the replay's body-weight source, hysteresis and reference-window roll-over fit
 ADDED_SINCE_CAPTURE = {"quasistatic": ("rest_speed_m_s", "rest_speed_reached_m_s", "settle_time_s",
-                                       "unsettled_points"),
-                       "replay": ("body_weight_source", "ros.reference_window", "ros.reference_window_fit")}
+                                       "unsettled_points", "hysteresis", "unloading_force_N",
+                                       "unloading_deflection_m", "hysteresis_percent"),
+                       "replay": ("body_weight_source", "ros.reference_window", "ros.reference_window_fit",
+                                  "hysteresis")}
 
 
 def _added_since_capture(run: str, key: str) -> bool:
