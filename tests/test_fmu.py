@@ -197,6 +197,8 @@ def test_model_description_declares_the_interface(unpacked):
     assert variables["sole_layer"].type == "String" and variables["sole_layer"].start == "none"
     expected["worker_timeout"] = ("parameter", "fixed", "s")
     assert float(variables["worker_timeout"].start) == WORKER_TIMEOUT_DEFAULT_S
+    expected["hysteresis"] = ("parameter", "fixed", None)
+    assert variables["hysteresis"].type == "Real" and float(variables["hysteresis"].start) == 0.0
     assert set(variables) == set(expected)
     for name, (causality, variability, unit) in expected.items():
         var = variables[name]

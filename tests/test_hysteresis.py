@@ -199,3 +199,31 @@ def test_a_copy_with_friction_continues_bit_identically():
             s = m.step(STEP_S)
         readings.append((s.grf_vertical_N, m.joint_angles().tobytes()))
     assert readings[0] == readings[1]
+
+
+def test_the_environment_the_fmu_and_sweeps_take_the_hysteresis():
+    """One parameter on every face: the environment's keyword, the FMU's parameter (refused out
+    of range when set), a sweep parameter (refused out of range in the spec)."""
+    import gymnasium as gym
+    import footenv.envs  # noqa: F401  (registers the environment)
+    from footenv.fmu.slave import FmiError, FootSlave
+    from footenv.fmu.interface import BY_NAME
+    from footenv.sweep.spec import SpecError, spec_from_dict
+    env = gym.make("footenv/FootStance-v0", fidelity="fast", hysteresis=0.1)
+    env.reset(seed=1)
+    assert env.unwrapped.model.settings.hysteresis == 0.1
+    env.close()
+    with pytest.raises(ValueError, match=r"hysteresis = 0.9: must be in \[0, 0.5\]"):
+        gym.make("footenv/FootStance-v0", hysteresis=0.9)
+    var = BY_NAME["hysteresis"]
+    assert var.causality == "parameter" and var.type == "Real"
+    slave = FootSlave("i", fmi_version=2)
+    with pytest.raises(FmiError, match=r"hysteresis = -0.1: must be in \[0, 0.5\]"):
+        slave.set("Real", [var.vr], [-0.1])
+    slave.set("Real", [var.vr], [0.1])
+    assert slave.model_arguments()["hysteresis"] == 0.1
+    cases = spec_from_dict({"parameters": {"hysteresis": [0.0, 0.1]},
+                            "protocols": {"bench": {"tests": ["heel10"], "points": 3}}}).cases()
+    assert [c.parameters["hysteresis"] for c in cases] == [0.0, 0.1]
+    with pytest.raises(SpecError, match="hysteresis"):
+        spec_from_dict({"parameters": {"hysteresis": 2.0}, "protocols": {"bench": {"tests": ["heel10"]}}})

@@ -23,6 +23,7 @@ from gymnasium import spaces
 from ..design.designs import MARKER_NAMES_FOOT, Design, load_design
 from ..chain.fidelity import DEFAULT_FIDELITY, PRESET, Fidelity, resolve as resolve_fidelity
 from ..chain.sole import resolve as resolve_sole_layer
+from ..physics.hysteresis import check_hysteresis
 from ..physics.model import FootModel, Sensors, SimulationDiverged
 from ..protocols import stance_task
 from ..protocols.stance_task import (DEFAULT_BODY_WEIGHT_N, DEFAULT_REWARD_WEIGHTS, StanceTask,
@@ -236,6 +237,7 @@ class FootStanceEnv(gymnasium.Env):
     | ``design``                  | str, Design | ``"variflex"``     | shipped design name, design file path or ``Design`` (needs a pylon and the four markers) |
     | ``fidelity``                | str, Fidelity | ``"standard"``   | fidelity preset (``footenv.chain.fidelity``): ``"thesis"``, ``"standard"``, ``"fast"`` or a ``Fidelity`` of your own |
     | ``sole_layer``              | str or None | ``None``           | compliant, damped layer under the sole (``footenv.chain.sole``): ``None``/``"none"`` (bare foot) or ``"shoe"`` |
+    | ``hysteresis``              | float       | ``0.0``            | laminate loss (``footenv.physics.hysteresis``): share of a slow body-weight cycle the joints' friction dissipates, 0-0.5 |
     | ``young_modulus_Pa``        | float, None | None               | E [Pa]; None = the design's (variflex: 55 GPa) |
     | ``damping_Nms_per_rad``     | float, None | None               | joint damping [N·m·s/rad]; None = the design's (0.01) |
     | ``body_weight_N``           | float, None | None               | body weight [N] scaling the stance's GRF; None = the stance's own (its file's ``# body_weight_N:`` header), else 784.8 (80 kg) |
@@ -312,6 +314,7 @@ class FootStanceEnv(gymnasium.Env):
                  control_step_s: float = 0.01, physics_step_s: float | None = None,
                  physics_step_safety: float | None = DEFAULT_PHYSICS_STEP_SAFETY,
                  inertia_scale: float = DEFAULT_INERTIA_SCALE, sole_layer: str | None = None,
+                 hysteresis: float = 0.0,
                  max_pylon_rate_rad_s: float = DEFAULT_MAX_PYLON_RATE_RAD_S,
                  load_scale_action: bool = False, load_scale_range: tuple[float, float] = (0.5, 1.5),
                  pylon_angle_range_rad: tuple[float, float] = (-0.8, 0.8),
@@ -362,6 +365,7 @@ class FootStanceEnv(gymnasium.Env):
                              "(1 is the stability limit itself)")
         self.inertia_scale = v.positive("inertia_scale", inertia_scale)
         self.sole_layer = resolve_sole_layer(sole_layer)
+        self.hysteresis = check_hysteresis(hysteresis)
         # -- agent interface
         self.max_pylon_rate_rad_s = v.positive("max_pylon_rate_rad_s", max_pylon_rate_rad_s)
         self.load_scale_action = _flag("load_scale_action", load_scale_action)
@@ -466,7 +470,8 @@ class FootStanceEnv(gymnasium.Env):
                           damping_Nms_per_rad=p["damping_Nms_per_rad"], pylon="servo", ground=True,
                           physics_step_s=self.physics_step_s,
                           step_safety=PRESET if self.physics_step_safety is None else self.physics_step_safety,
-                          inertia_scale=self.inertia_scale, sole_layer=self.sole_layer)
+                          inertia_scale=self.inertia_scale, sole_layer=self.sole_layer,
+                          hysteresis=self.hysteresis)
         task = dataclasses.replace(self.task, stance=p["stance"], body_weight_N=p["body_weight_N"])
         task.initialize_episode(model)      # refuses a start outside pylon_angle_range_rad; places the foot
         self.model, self.task = model, task

@@ -162,6 +162,10 @@ def _table() -> tuple[Variable, ...]:
                  f"master). Default {WORKER_TIMEOUT_DEFAULT_S:g} s, several times the longest step the work "
                  f"budget allows; ${WORKER_TIMEOUT_ENV} sets the default when the master does not set "
                  "it. Must be > 0."))
+    rows.append(("hysteresis", "Real", "parameter", None,
+                 "Laminate loss (footenv.physics.hysteresis): the share of a slow body-weight load cycle "
+                 "the joints' friction sliders dissipate, 0 to 0.5; 0 (the default) is the thesis' "
+                 "lossless laminate."))
     return tuple(Variable(name, vr, kind, causality, unit, text)
                  for vr, (name, kind, causality, unit, text) in enumerate(rows, start=1))
 
@@ -180,7 +184,7 @@ def start_values() -> dict[str, float | str | bool]:
               "damping": float(material.damping_Nms_per_rad),
               "physics_step": 0.0, "design": REFERENCE_DESIGN,
               "fidelity": DEFAULT_FIDELITY, "sole_layer": "none",
-              "worker_timeout": WORKER_TIMEOUT_DEFAULT_S}
+              "worker_timeout": WORKER_TIMEOUT_DEFAULT_S, "hysteresis": 0.0}
     return values
 
 

@@ -44,6 +44,7 @@ import pickle
 import struct
 from enum import IntEnum
 
+from footenv.physics.hysteresis import check_hysteresis
 from footenv.physics.model import FootModel, SimulationDiverged
 
 from .interface import BY_VR, MODEL_NAME, TIME, check_worker_timeout, start_values, worker_timeout_default
@@ -165,6 +166,7 @@ class FootSlave:
         arguments = {argument: values[name] if name in self.overridden else None
                      for name, argument in _DESIGN_VALUES.items()}
         arguments.update(pylon="servo", fidelity=values["fidelity"], sole_layer=values["sole_layer"],
+                         hysteresis=values["hysteresis"],
                          physics_step_s=None if values["physics_step"] == 0.0 else values["physics_step"])
         return arguments
 
@@ -176,7 +178,8 @@ class FootSlave:
             described = ", ".join(
                 f"{name} = the design's own" if name in _DESIGN_VALUES and name not in self.overridden
                 else f"{name} = {values[name]!r}"
-                for name in ("design", "young_modulus", "damping", "physics_step", "fidelity", "sole_layer"))
+                for name in ("design", "young_modulus", "damping", "physics_step", "fidelity", "sole_layer",
+                             "hysteresis"))
             raise FmiError(f"{self.function('ExitInitializationMode')}: cannot build the foot model from the parameters "
                            f"{described}: {exc}") from None
         limit = model.stability.stable_step_limit_s
@@ -282,6 +285,11 @@ class FootSlave:
                     raise FmiError(f"{call}: parameter young_modulus = {value!r} Pa: must be > 0")
                 if var.name in ("damping", "physics_step") and value < 0.0:
                     raise FmiError(f"{call}: parameter {var.name} = {value!r} {var.unit}: must be >= 0")
+                if var.name == "hysteresis":
+                    try:
+                        check_hysteresis(value)
+                    except ValueError as exc:
+                        raise FmiError(f"{call}: parameter {exc}; the value was not taken") from None
                 if var.name == "worker_timeout":
                     try:
                         check_worker_timeout(value)

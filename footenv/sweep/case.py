@@ -17,7 +17,7 @@ from ..protocols.quasistatic import run_quasistatic
 from ..protocols.replay import replay
 from .spec import REFERENCE_STANCE, STIFFNESS_GROUPS, Case, SweepSpec
 
-PARAMETER_COLUMNS = ("design", "young_modulus_GPa", "damping_Nms_per_rad", "structural_damping_ratio",
+PARAMETER_COLUMNS = ("design", "young_modulus_GPa", "damping_Nms_per_rad", "structural_damping_ratio", "hysteresis",
                      "keel_stiffness_scale",
                      "heel_stiffness_scale", "junction_stiffness_scale", "thickness_scale",
                      "body_weight_N", "stance", "fidelity")
@@ -58,7 +58,8 @@ def model_options(case: Case) -> dict:
         design = design.with_changes(thickness_scale=p["thickness_scale"])
     scale = {g: p[f"{g}_stiffness_scale"] for g in STIFFNESS_GROUPS if p[f"{g}_stiffness_scale"] is not None}
     return dict(design=design, young_modulus_Pa=p["young_modulus_GPa"] * 1e9,
-                damping_Nms_per_rad=p["damping_Nms_per_rad"], stiffness_scale=scale, fidelity=p["fidelity"])
+                damping_Nms_per_rad=p["damping_Nms_per_rad"], stiffness_scale=scale, fidelity=p["fidelity"],
+                hysteresis=p["hysteresis"])
 
 
 def _peak(values) -> float:

@@ -52,6 +52,7 @@ from ..common.plausibility import YOUNG_MODULUS_REFUSE_PA, check_thickness_scale
 from ..design.designs import available_designs, load_design
 from ..chain.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
 from ..chain.geometry import stiffness_group_names
+from ..physics.hysteresis import check_hysteresis
 from ..protocols.quasistatic import BENCH_TESTS, METHODS as BENCH_METHODS
 from ..protocols.replay import MODES as REPLAY_MODES
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
@@ -67,6 +68,7 @@ NUMERIC_PARAMETERS = {
     "young_modulus_GPa": lambda name, value: _modulus_GPa(name, v.positive(name, value)),
     "damping_Nms_per_rad": v.non_negative,
     "structural_damping_ratio": lambda name, value: _below_one(name, v.non_negative(name, value)),
+    "hysteresis": lambda name, value: check_hysteresis(value),
     "keel_stiffness_scale": v.positive,
     "heel_stiffness_scale": v.positive,
     "junction_stiffness_scale": v.positive,
@@ -511,6 +513,7 @@ def expand_cases(spec: SweepSpec) -> list[Case]:
 def _defaults(design) -> dict:
     return {"young_modulus_GPa": design.material.young_modulus_Pa / 1e9,
             "damping_Nms_per_rad": design.material.damping_Nms_per_rad, "structural_damping_ratio": 0.0,
+            "hysteresis": 0.0,
             "keel_stiffness_scale": 1.0, "heel_stiffness_scale": 1.0, "junction_stiffness_scale": 1.0,
             "thickness_scale": 1.0, "body_weight_N": DEFAULT_BODY_WEIGHT_N,
             "stance": REFERENCE_STANCE, "fidelity": DEFAULT_FIDELITY}
