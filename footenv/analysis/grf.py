@@ -7,6 +7,13 @@ vertical GRF filtered by a 4th-order Butterworth high-pass above 30 Hz, run
 forwards and backwards (zero phase, ``scipy.signal.filtfilt``) over the whole
 record, then its RMS and peak over the loaded samples (applied load above 20 %
 of body weight), in percent of body weight.
+
+With ``subtract_load`` the filtered signal is the GRF minus the applied load: on a
+measured stance the load itself has content above 30 Hz (a force plate's heel-strike
+transient, low-passed at 20 Hz, still passes some), which is the data's and not the
+contact's; the difference keeps only what the simulation adds. The replay's own metric
+(``grf_highpass_*``) filters the GRF alone; the measured-stance benchmark
+(:mod:`footenv.benchmarks.gait`) the difference.
 """
 
 from __future__ import annotations
@@ -34,11 +41,12 @@ class GrfHighpass:
 
 def grf_highpass(time_s, grf_vertical_N, applied_load_N, body_weight_N: float, *,
                  cutoff_hz: float = CUTOFF_HZ, order: int = ORDER,
-                 load_threshold_bw: float = LOAD_THRESHOLD_BW) -> GrfHighpass:
+                 load_threshold_bw: float = LOAD_THRESHOLD_BW, subtract_load: bool = False) -> GrfHighpass:
     """High-pass residual of the vertical GRF during loaded stance (see the module doc).
 
     ``time_s`` must be evenly sampled; ``applied_load_N`` is the load the foot
-    carries (positive down on the foot), which selects the loaded samples.
+    carries (positive down on the foot), which selects the loaded samples and, with
+    ``subtract_load``, is taken from the GRF before filtering.
     """
     from scipy.signal import butter, filtfilt
 
@@ -61,7 +69,7 @@ def grf_highpass(time_s, grf_vertical_N, applied_load_N, body_weight_N: float, *
     b, a = butter(order, cutoff_hz, btype="highpass", fs=fs)
     if f.size <= 3 * max(len(a), len(b)):
         raise ValueError(f"only {f.size} samples: the zero-phase filter needs more than {3 * max(len(a), len(b))}")
-    residual = filtfilt(b, a, f)
+    residual = filtfilt(b, a, f - load if subtract_load else f)
     loaded = load > load_threshold_bw * body_weight_N
     if not loaded.any():
         raise ValueError(f"no sample has an applied load above {load_threshold_bw:g} BW")

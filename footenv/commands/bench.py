@@ -23,6 +23,15 @@ def add_arguments(p) -> None:
     p.add_argument("--peer", choices=PEER_NAMES, default=None,
                    help="also time the same clamped chain in a peer simulator (OpenSim 4.6: "
                         "pip install \".[peer]\"), a 300 N toe step beside each preset")
+    p.add_argument("--stances", metavar="DIR", default=None,
+                   help="also replay every stance CSV of DIR (e.g. from 'footenv stance import --all') and the "
+                        "shipped SYNTHETIC stances at thesis, standard and fast: GRF high-pass residual, "
+                        "gait-band accuracy, energy return, wall time (footenv.benchmarks.gait; default: none, "
+                        "the section is skipped)")
+    p.add_argument("--stances-only", action="store_true",
+                   help="with --stances: only that section, not the preset table")
+    add_shared(p, "sole_layer", help="with --stances: the sole layer of the presets' replays (the reference "
+                                     "stays the bare thesis chain); default none")
     add_shared(p, "json")
     add_shared(p, "plot", help="with --study and/or --scaling: plot them (.png, .pdf or .svg; one file each, "
                                "the scaling plot gets a _scaling suffix when both are asked)")
@@ -30,7 +39,7 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..benchmarks.speed import preset_study, run_bench, scaling_study
+    from ..benchmarks.speed import machine_info, preset_study, run_bench, scaling_study
     out_files = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)})
     if args.plot and not (args.scaling or args.study):
         raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
@@ -40,7 +49,18 @@ def run(args) -> int:
             require_peer(args.peer)                   # before the long part
         except PeerUnavailable as exc:
             raise ValueError(str(exc)) from None
-    out = run_bench(quick=args.quick, presets=args.fidelity, progress=show_progress(args))
+    if args.stances_only and not args.stances:
+        raise ValueError("--stances-only: needs --stances DIR")
+    if args.stances_only and (args.peer or args.study or args.scaling):
+        raise ValueError("--stances-only: --peer, --study and --scaling need the preset table; drop one")
+    if args.stances:
+        from ..stance.stances import stance_files
+        stance_files(args.stances)                    # a bad folder fails before the long part
+    if args.stances_only:
+        out = {"machine": machine_info()}
+    else:
+        out = run_bench(quick=args.quick, presets=args.fidelity, progress=show_progress(args))
+    out["stances"] = _stance_section(args)
     out_files.write_json("--json", out)          # the main table is kept even if a study fails
     if args.peer:
         from ..benchmarks.peer import peer_bench
@@ -67,9 +87,36 @@ def run(args) -> int:
     return 0
 
 
+def _stance_section(args) -> dict:
+    from ..benchmarks.gait import bench_stances
+    bar = None
+    if args.stances and show_progress(args):
+        from tqdm import tqdm
+        bar = tqdm(desc="bench --stances", unit="replay")
+
+    def tick(label: str) -> None:
+        if bar is not None:
+            bar.set_postfix_str(label)
+            bar.update(1)
+    try:
+        return bench_stances(args.stances, sole_layer=None if args.sole_layer == "none" else args.sole_layer,
+                             progress=tick)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def print_tables(out: dict) -> None:
+    from ..benchmarks.gait import print_stance_table
     m = out["machine"]
     print(f"machine: {m['cpu']}, {m['cores']} cores, Python {m['python']}, pymunk {m['pymunk']}")
+    if "presets" in out:
+        print_preset_table(out)
+    if "stances" in out:
+        print_stance_table(out["stances"])
+
+
+def print_preset_table(out: dict) -> None:
     presets = out["presets"]
     names = list(presets)
     rows = [("environment [steps/s]", "env_steps_per_s", "{:.0f}"),
