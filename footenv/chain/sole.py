@@ -45,7 +45,9 @@ so the ``shoe`` uses 3 (pads about 6-7 mm long). On sharper loading the figure
 scatters more with the pads' number (``BENCHMARKS.md``).
 
 Named layers (:data:`SOLE_LAYERS`): ``"none"`` (the bare foot, the thesis' model
-and the default) and ``"shoe"``, a foot shell in a walking shoe: three pads per segment, 15 mm of foam
+and the default), ``"mounts"`` (not pads: the heel's and toe's own capsules on compliant
+mounts, :mod:`footenv.chain.mounts`, at about 1.25× the bare foot's cost per step) and
+``"shoe"``, a foot shell in a walking shoe: three pads per segment, 15 mm of foam
 with E = 1 MPa (a soft EVA/PU midsole and shell; about 4.5 mm compression under
 1.2 body weights on the heel), density 1000 kg/m³ (shell and outsole, about 0.2 kg
 under the shipped foot), η = 0.3 at 20 Hz (EVA and PU foams: 0.1-0.5), G = 0.38·E
@@ -61,6 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import FootGeometry
+from .mounts import MountLayer
 from ..common import validation as v
 
 PAD_ROTARY_INERTIA_SCALE = 100.0
@@ -113,23 +116,25 @@ class SoleLayer:
         return dict(self.__dict__)
 
 
-SOLE_LAYERS: dict[str, SoleLayer | None] = {
+SOLE_LAYERS: dict[str, SoleLayer | MountLayer | None] = {
     "none": None,
     "shoe": SoleLayer("shoe", pads_per_segment=3),
+    "mounts": MountLayer("mounts"),      # the heel's and toe's capsules on compliant mounts (footenv.chain.mounts)
 }
 SOLE_LAYER_NAMES = tuple(SOLE_LAYERS)
 
 
-def resolve(layer) -> SoleLayer | None:
-    """A :class:`SoleLayer` from a name of :data:`SOLE_LAYERS`, a layer, or None (no layer)."""
-    if layer is None or isinstance(layer, SoleLayer):
+def resolve(layer) -> SoleLayer | MountLayer | None:
+    """A :class:`SoleLayer` or :class:`~footenv.chain.mounts.MountLayer` from a name of
+    :data:`SOLE_LAYERS`, a layer, or None (no layer)."""
+    if layer is None or isinstance(layer, (SoleLayer, MountLayer)):
         return layer
     if isinstance(layer, str):
         if layer not in SOLE_LAYERS:
             raise ValueError(f"sole_layer = {layer!r}: unknown; allowed: {', '.join(SOLE_LAYER_NAMES)}")
         return SOLE_LAYERS[layer]
     raise ValueError(f"sole_layer = {layer!r}: expected one of {', '.join(SOLE_LAYER_NAMES)}, "
-                     "a footenv.chain.sole.SoleLayer or None")
+                     "a footenv.chain.sole.SoleLayer, a footenv.chain.mounts.MountLayer or None")
 
 
 @dataclass(frozen=True)

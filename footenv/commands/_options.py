@@ -54,7 +54,9 @@ SHARED: dict[str, SharedOption] = {
     "sole_layer": SharedOption(
         "--sole-layer", dict(choices=SOLE_LAYER_NAMES, default="none",
                              help="compliant, damped layer under the sole: none (default, the bare foot "
-                                  "as in the thesis) or shoe (foot shell and walking shoe; footenv.chain.sole)")),
+                                  "as in the thesis), shoe (foot shell and walking shoe; footenv.chain.sole) "
+                                  "or mounts (the heel's and toe's capsules on damped springs; "
+                                  "footenv.chain.mounts)")),
     "json": SharedOption("--json", dict(metavar="FILE", help="write the results as JSON")),
     "plot": SharedOption("--plot", dict(metavar="PNG", help="write a figure (.png, .pdf or .svg)")),
 }

@@ -13,7 +13,9 @@ nothing outside :mod:`footenv.physics` needs pymunk's objects.
   with each other, never within one lamina.
 * A clamped pylon or a wall base is a kinematic body; a servo pylon is held to a kinematic
   reference body by a stiff, critically damped rotary spring.
-* The sole layer's pads hang on damped springs under their segments (:mod:`footenv.chain.sole`).
+* The sole layer's pads hang on damped springs under their segments (:mod:`footenv.chain.sole`);
+  a mount layer moves the heel's and toe's capsules onto mounts that slide along the segment's
+  normal on a damped spring (:mod:`footenv.chain.mounts`).
 """
 
 from __future__ import annotations
@@ -90,6 +92,7 @@ class Assembly:
             self.springs.append(spring)
             space.add(pivot, spring)
         self._add_sole_layer()
+        self._add_mounts()
         self.solver_state = SolverState(space, self.pivots, self.bodies + self.pad_bodies)
         self.rest_angles = np.array([sp.rest_angle for sp in self.springs])
         self.stiffness = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
@@ -169,6 +172,37 @@ class Assembly:
             self.shapes["sole:" + pad.segment] = shape
             self.pad_bodies.append(pad_body)
             self.pad_frames.append((body, body.world_to_local(pad.centre_m)))
+
+    def _add_mounts(self) -> None:
+        """The mounts of a mount layer (:mod:`footenv.chain.mounts`): each mounted segment's capsule
+        moves onto a body of its own, which a groove joint (along the normal) and a gear joint
+        (ratio 1) keep sliding along the segment's normal, on a damped spring; at the reference
+        configuration, where the capsule was. Its bodies join the pads' (posed, in the momentum)."""
+        s = self.settings
+        for mount in s.mounts:
+            body = self.bodies[mount.body]
+            old = self.shapes[mount.segment]
+            c, n = np.array(mount.centre_m), np.array(mount.normal)
+            cb = np.array(body.position)
+            mount_body = pymunk.Body(mount.mass_kg * s.inertia_scale, mount.moment_kg_m2 * s.inertia_scale)
+            mount_body.position = tuple(c)
+            shape = pymunk.Segment(mount_body, tuple(np.array(body.local_to_world(old.a)) - c),
+                                   tuple(np.array(body.local_to_world(old.b)) - c), old.radius)
+            shape.friction, shape.elasticity = old.friction, old.elasticity
+            shape.collision_type, shape.filter = old.collision_type, old.filter
+            travel = 2.0 * s.sole_layer.thickness_m     # the groove: far beyond the spring's compression
+            groove = pymunk.GrooveJoint(body, mount_body, tuple(c - cb - travel * n), tuple(c - cb + travel * n),
+                                        (0.0, 0.0))
+            gear = pymunk.GearJoint(body, mount_body, 0.0, 1.0)
+            spring = pymunk.DampedSpring(body, mount_body, tuple(c - cb - s.sole_layer.thickness_m * n), (0.0, 0.0),
+                                         s.sole_layer.thickness_m, mount.stiffness_N_per_m, mount.damping_Ns_per_m)
+            for joint in (groove, gear, spring):
+                joint.collide_bodies = False
+            self.space.remove(old)
+            self.space.add(mount_body, shape, groove, gear, spring)
+            self.shapes[mount.segment] = shape        # same name and place in the outline as before
+            self.pad_bodies.append(mount_body)
+            self.pad_frames.append((body, body.world_to_local(tuple(c))))
 
     def _add_servo(self) -> None:
         # A stiff, critically damped rotary spring to a kinematic reference body:

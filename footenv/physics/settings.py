@@ -23,10 +23,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..chain import mounts as mount_layers
 from ..chain import sole as sole_layers
 from ..chain.damping import joint_damping
 from ..chain.fidelity import PRESET, Fidelity, preset_geometry, resolve as resolve_fidelity
 from ..chain.geometry import FootGeometry, build_geometry
+from ..chain.mounts import MountLayer
 from ..chain.sole import SoleLayer
 from ..chain.stability import StabilityEstimate, stability_estimate
 from ..common import validation as v
@@ -67,7 +69,7 @@ class ModelSettings:
     chain_info: dict                 # what preset_geometry did: reduced_joints, rotary_inertia_shift, ...
     joint_damping_Nms_per_rad: np.ndarray   # per joint, geometry.joints order
     stability: StabilityEstimate
-    sole_layer: SoleLayer | None
+    sole_layer: SoleLayer | MountLayer | None
     pads: list                       # the sole layer's pads (footenv.chain.sole.Pad)
     sole_step_limit_s: float         # inf without a sole layer
     physics_step_s: float
@@ -76,6 +78,7 @@ class ModelSettings:
     drag_rate_per_s: float           # the initial uniform drag λ
     divergence_tolerance_m: float
     contact_samples: int | None      # substeps per step whose contacts are read; None = all
+    mounts: tuple = ()               # a MountLayer's mounts (footenv.chain.mounts.Mount)
 
     @classmethod
     def resolve(cls, design: Design | str = "variflex", *, fidelity: str | Fidelity | None = None,
@@ -123,15 +126,19 @@ class ModelSettings:
         joints_b = joint_damping(geometry, ratio, damping, reference=physical)
         stability = stability_estimate(geometry, safety=step_safety, damping_Nms_per_rad=joints_b)
         layer = sole_layers.resolve(sole_layer)
-        pads = sole_layers.pads(geometry, layer) if layer is not None else []
+        pads = sole_layers.pads(geometry, layer) if isinstance(layer, SoleLayer) else []
+        mounts = tuple(mount_layers.mounts(geometry, layer)) if isinstance(layer, MountLayer) else ()
         sole_limit = math.inf
         if pads:
             stiff, damp = sole_layers.step_limits(geometry, pads, inertia_scale)
             sole_limit = min(step_safety * stiff, damp)
+        if mounts:
+            stiff, damp = mount_layers.step_limits(geometry, list(mounts), inertia_scale)
+            sole_limit = min(step_safety * stiff, damp)
         step = (min(stability.default_step_s, sole_limit) if physics_step_s is None
                 else v.positive("physics_step_s", physics_step_s))
         reason = step_reason(stability, sole_limit, damping, len(geometry.segments), physics_step_s is not None)
-        budget.check_physics_step(step, len(geometry.bodies) + len(pads), reason)
+        budget.check_physics_step(step, len(geometry.bodies) + len(pads) + len(mounts), reason)
         iterations = v.positive_int("iterations", iterations)
         drag = check_drag_rate("drag_rate_per_s", drag_rate_per_s)
         ground_friction = v.non_negative("ground_friction", ground_friction)
@@ -146,7 +153,7 @@ class ModelSettings:
                    chain_info=chain_info, joint_damping_Nms_per_rad=joints_b, stability=stability,
                    sole_layer=layer, pads=pads, sole_step_limit_s=sole_limit, physics_step_s=step,
                    step_reason=reason, iterations=iterations, drag_rate_per_s=drag,
-                   divergence_tolerance_m=tolerance, contact_samples=samples)
+                   divergence_tolerance_m=tolerance, contact_samples=samples, mounts=mounts)
 
     @property
     def clamped_base(self) -> bool:

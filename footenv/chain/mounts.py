@@ -1,0 +1,176 @@
+"""Compliant mounts: the heel's and the toe's sole capsules on stiff, damped springs.
+
+The bare foot meets the ground with rigid, inelastic capsules. On a measured walking stance
+(OpenSim's gait2354 trial, right foot) the vertical GRF minus the applied load carries
+0.95 % BW RMS above 30 Hz at ``standard``, 68 % of its mean square at heel strike (COP in
+the rear 30 % of the foot) and 23 % at toe-off (front 30 %): impacts of rigid sole segments
+as the heel rolls on and the toe rolls off. The full sole layer (:mod:`footenv.chain.sole`, ``shoe``)
+removes most of it (0.15 % BW) but costs 4.5-7× per step: 39 pads on four springs each.
+
+The chatter is made where the foot strikes and leaves the ground, so the compliance is put
+there only: the sole segments whose midpoints lie in the rear ``heel_fraction`` or the front
+``toe_fraction`` of the sole (three heel and two toe segments of the shipped foot) get their
+contact capsule on a light body of its own (a *mount*), which
+
+* slides along the segment's ground normal only: a groove joint along the normal and a gear
+  joint (ratio 1) that keeps it at the segment's angle, so it neither shears nor rocks (a
+  rocking pad is the local mode the sole layer had to slow down, PAD_ROTARY_INERTIA_SCALE);
+* is held by one damped spring along that normal, k = E·W·L/t and c = τ·k with
+  τ = η / (2π·f) (Kelvin–Voigt, as the sole layer's): the compression stiffness of a block
+  of foam t thick under the segment's W × L, the foot shell and shoe it stands for;
+* has the mass ``mass_fraction``·ρ·W·L·t, half of that foam block (its lower half moves with
+  the ground contact; a lighter mount stops less momentum rigidly at touch-down, but below
+  about 0.2 its damping limits the physics step).
+
+At rest the mount's capsule is where the segment's was: the sole's geometry, the standing
+pose and every segment without a mount are the bare foot's; under load the heel and toe
+capsules give by the spring's compression (1.4-2.4 mm under 100 N on one segment of the
+shipped foot), while the rest of the sole stays rigid. The spring is in series with the
+lamina; the static deflections of the laminas are unchanged.
+
+Named (``footenv.chain.sole.SOLE_LAYERS``): ``"mounts"``, E = 1 MPa over t = 15 mm, η = 0.3
+at 20 Hz, ρ = 1000 kg/m³, the ``shoe``'s foam (typical values, not sourced: EVA and PU
+midsole foams are quoted at about 1-10 MPa in compression and 0.1-0.5 in loss factor; not
+measurements of a particular shell or shoe); 32 g of mounts in all under the shipped foot.
+Chosen on the measured stance and checked on the synthetic ones (BENCHMARKS.md,
+"Compliant contact"): among E = 0.5, 1, 2 MPa, η = 0.1-0.5, mass fractions 0.2-1 and a
+larger heel zone (35 %), this gave the lowest residual that keeps the ``standard`` step.
+It removes about 60 % of the measured stance's residual (0.95 -> 0.37 % BW RMS at
+``standard``) at about 1.27× the bare foot's cost per step; at ``fast`` its damping shortens
+the physics step from 42 to 28 µs. The target of the issue (0.15 % BW) is not reached; the
+``shoe`` reaches it at 4.5-7× the cost.
+
+Limitations: the mounts' groove and gear joints keep warm-start impulses that
+:mod:`footenv.physics.solver_state` does not rescale or copy, so a copy of a model with mounts
+continues within the solver's tolerance rather than bit-identically, and a change of the
+substep length gives them one substep of warm start at the old length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..common import validation as v
+from .geometry import FootGeometry
+
+
+@dataclass(frozen=True)
+class MountLayer:
+    """Parameters of the compliant mounts (SI units; see the module doc)."""
+
+    name: str = "custom-mounts"
+    modulus_Pa: float = 1.0e6
+    thickness_m: float = 0.015          # the foam thickness the spring stands for; none is added
+    density_kg_m3: float = 1000.0
+    mass_fraction: float = 0.5
+    loss_factor: float = 0.3
+    loss_frequency_Hz: float = 20.0
+    heel_fraction: float = 0.2          # mounts under the rear 20 % of the sole ...
+    toe_fraction: float = 0.15          # ... and the front 15 %
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise ValueError(f"mount_layer.name = {self.name!r}: must be a non-empty string")
+        checked = {
+            "modulus_Pa": v.positive("mount_layer.modulus_Pa", self.modulus_Pa),
+            "thickness_m": v.positive("mount_layer.thickness_m", self.thickness_m),
+            "density_kg_m3": v.positive("mount_layer.density_kg_m3", self.density_kg_m3),
+            "mass_fraction": v.positive("mount_layer.mass_fraction", self.mass_fraction),
+            "loss_factor": v.non_negative("mount_layer.loss_factor", self.loss_factor),
+            "loss_frequency_Hz": v.positive("mount_layer.loss_frequency_Hz", self.loss_frequency_Hz),
+            "heel_fraction": v.non_negative("mount_layer.heel_fraction", self.heel_fraction),
+            "toe_fraction": v.non_negative("mount_layer.toe_fraction", self.toe_fraction),
+        }
+        for key, value in checked.items():        # plain floats: JSON-ready
+            object.__setattr__(self, key, float(value))
+        if self.mass_fraction > 1.0:
+            raise ValueError(f"mount_layer.mass_fraction = {self.mass_fraction}: must be <= 1 (a part of the foam block)")
+        if self.thickness_m > 0.1:
+            raise ValueError(f"mount_layer.thickness_m = {self.thickness_m}: must be <= 0.1 m")
+        if self.loss_factor > 2.0:
+            raise ValueError(f"mount_layer.loss_factor = {self.loss_factor}: must be <= 2")
+        if self.heel_fraction + self.toe_fraction > 1.0:
+            raise ValueError(f"mount_layer.heel_fraction + toe_fraction = {self.heel_fraction + self.toe_fraction:g}: "
+                             "must be <= 1 (the whole sole)")
+        if self.heel_fraction == 0.0 and self.toe_fraction == 0.0:
+            raise ValueError("mount_layer.heel_fraction and toe_fraction are both 0: no segment would get a mount")
+
+    @property
+    def retardation_time_s(self) -> float:
+        """τ = η / (2π·f): each spring's damping is τ times its stiffness."""
+        return self.loss_factor / (2.0 * math.pi * self.loss_frequency_Hz)
+
+    def to_dict(self) -> dict:
+        return {"kind": "mounts", **self.__dict__}
+
+
+@dataclass(frozen=True)
+class Mount:
+    """The mount of one sole segment, at the reference configuration (world coordinates)."""
+
+    segment: str
+    body: int                            # index of the segment's body in the geometry
+    centre_m: tuple[float, float]        # the capsule's midpoint: the mount body's centre
+    normal: tuple[float, float]          # unit ground normal of the segment (pointing to the ground)
+    mass_kg: float
+    moment_kg_m2: float
+    stiffness_N_per_m: float             # E·W·L/t
+    damping_Ns_per_m: float              # τ·k
+
+
+def mounted_segments(geometry: FootGeometry, layer: MountLayer) -> list[str]:
+    """The sole segments that get a mount: midpoints in the rear ``heel_fraction`` or the
+    front ``toe_fraction`` of the sole's extent along x, in the geometry's sole order."""
+    if not geometry.sole:
+        raise ValueError("mount layer: the design has no sole_segments to mount")
+    ends = [x for name in geometry.sole for x in (geometry.segment(name).a[0], geometry.segment(name).b[0])]
+    heel_x, toe_x = min(ends), max(ends)
+    length = toe_x - heel_x
+    out = []
+    for name in geometry.sole:
+        x = geometry.segment(name).midpoint[0]
+        if x <= heel_x + layer.heel_fraction * length or x >= toe_x - layer.toe_fraction * length:
+            out.append(name)
+    return out
+
+
+def mounts(geometry: FootGeometry, layer: MountLayer) -> list[Mount]:
+    """The mounts of ``layer`` under ``geometry``'s heel and toe sole segments (module doc)."""
+    t, tau = layer.thickness_m, layer.retardation_time_s
+    out = []
+    for name in mounted_segments(geometry, layer):
+        seg = geometry.segment(name)
+        a, b = np.asarray(seg.a, float), np.asarray(seg.b, float)
+        u = (b - a) / float(np.linalg.norm(b - a))
+        n = np.array([-u[1], u[0]])
+        if n[1] > 0.0:        # the side facing the ground
+            n = -n
+        area = seg.width_m * seg.length_m
+        k = layer.modulus_Pa * area / t
+        mass = layer.mass_fraction * layer.density_kg_m3 * area * t
+        moment = mass * (seg.length_m**2 + seg.thickness_m**2) / 12.0
+        out.append(Mount(name, seg.body, tuple(0.5 * (a + b)), (float(n[0]), float(n[1])), float(mass),
+                         float(moment), float(k), float(tau * k)))
+    return out
+
+
+def step_limits(geometry: FootGeometry, layer_mounts: list[Mount], density_scale: float = 1.0) -> tuple[float, float]:
+    """(stiffness limit 2/ω, damping limit) [s] of the mounts' springs for pymunk.
+
+    Each mount and its segment's body, joined along the normal, are a pair of masses on the
+    spring: ω² = k·(1/m + 1/M), the masses as simulated (scaled by ``density_scale`` like the
+    segments). The damping limit keeps c·dt·(1/m + 1/M) below ``DAMPING_NUMBER``, as for the
+    joints (:mod:`footenv.chain.stability`)."""
+    from .stability import DAMPING_NUMBER
+
+    omega_max, damping_worst = 0.0, 0.0
+    for mount in layer_mounts:
+        kappa = 1.0 / (mount.mass_kg * density_scale) + 1.0 / geometry.bodies[mount.body].mass_kg
+        omega_max = max(omega_max, math.sqrt(mount.stiffness_N_per_m * kappa))
+        damping_worst = max(damping_worst, mount.damping_Ns_per_m * kappa)
+    stiff = 2.0 / omega_max if omega_max > 0 else math.inf
+    damp = DAMPING_NUMBER / damping_worst if damping_worst > 0 else math.inf
+    return stiff, damp

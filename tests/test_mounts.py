@@ -1,0 +1,126 @@
+"""Compliant mounts of the heel's and toe's sole capsules (footenv.chain.mounts, sole layer "mounts")."""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+import pytest
+
+from footenv.benchmarks.gait import highpass_residual
+from footenv.chain.geometry import build_geometry
+from footenv.chain.mounts import MountLayer, mounted_segments, mounts
+from footenv.chain.sole import SOLE_LAYERS, resolve
+from footenv.design import load_design
+from footenv.model import FootModel
+from footenv.protocols.replay import replay
+
+MOUNTS = SOLE_LAYERS["mounts"]
+
+
+def _mount_springs(model):
+    mount_bodies = {id(b) for b in model.pad_bodies}
+    return [c for c in model.space.constraints if isinstance(c, pymunk.DampedSpring) and id(c.b) in mount_bodies]
+
+
+def test_mounts_sit_under_the_rear_and_front_of_the_sole_only():
+    geo = build_geometry(load_design("variflex"))
+    names = mounted_segments(geo, MOUNTS)
+    xs = [x for n in geo.sole for x in (geo.segment(n).a[0], geo.segment(n).b[0])]
+    heel_x, toe_x = min(xs), max(xs)
+    length = toe_x - heel_x
+    assert names and set(names) < set(geo.sole)
+    for n in geo.sole:
+        x = geo.segment(n).midpoint[0]
+        at_an_end = x <= heel_x + MOUNTS.heel_fraction * length or x >= toe_x - MOUNTS.toe_fraction * length
+        assert (n in names) == at_an_end, n
+
+
+def test_each_mount_is_the_foam_block_under_its_segment():
+    """Spring k = E·W·L/t along the segment's ground normal, damping c = τ·k, mass a fraction of ρ·W·L·t."""
+    geo = build_geometry(load_design("variflex"))
+    layer = MountLayer("t", modulus_Pa=3e6, thickness_m=0.01, density_kg_m3=900.0, mass_fraction=0.4)
+    for m in mounts(geo, layer):
+        seg = geo.segment(m.segment)
+        area = seg.width_m * seg.length_m
+        assert m.stiffness_N_per_m == pytest.approx(3e6 * area / 0.01, rel=1e-12)
+        assert m.damping_Ns_per_m == pytest.approx(layer.retardation_time_s * m.stiffness_N_per_m, rel=1e-12)
+        assert m.mass_kg == pytest.approx(0.4 * 900.0 * area * 0.01, rel=1e-12)
+        u = (np.asarray(seg.b) - np.asarray(seg.a)) / seg.length_m
+        assert abs(np.dot(m.normal, u)) < 1e-12 and m.normal[1] < 0.0      # normal, towards the ground
+
+
+def test_mounts_keep_the_bare_sole_geometry_at_rest():
+    """No thickness is added: placed, every contact capsule is where the bare foot's is."""
+    bare, mounted = FootModel(pylon="servo"), FootModel(pylon="servo", sole_layer="mounts")
+    bare.place(0.1), mounted.place(0.1)
+    a, b = bare.outline(), mounted.outline()
+    assert a.names == b.names
+    np.testing.assert_allclose(b.capsules_m, a.capsules_m, atol=1e-12)
+    np.testing.assert_allclose(b.radii_m, a.radii_m, rtol=0, atol=0)
+    assert len(mounted.pad_bodies) == len(mounted.settings.mounts) > 0
+    assert FootModel().settings.mounts == ()                # the default stays the bare foot
+
+
+@pytest.fixture(scope="module")
+def standing():
+    model = FootModel(pylon="servo", sole_layer="mounts", fidelity="fast")
+    model.place(0.0)
+    load = 700.0
+    model.set_pylon_force((0.0, -load))
+    for _ in range(40):
+        model.step(0.01)
+    model.settle(max_time_s=1.0, speed_tolerance_m_s=1e-4, drag_rate_per_s=50.0)
+    return model, load, model.step(0.01)        # no drag: the momentum-balance reading
+
+
+def test_standing_on_mounts_the_ground_carries_load_and_weight(standing):
+    """Force balance at rest: GRF = pylon load + the weight of foot, pylon and mounts."""
+    model, load, s = standing
+    assert s.grf_vertical_N == pytest.approx(load + model.total_mass_kg * 9.81, rel=2e-3)
+
+
+def test_standing_on_mounts_the_springs_carry_their_share_and_nothing_sinks(standing):
+    """Each mount's spring is compressed by its force / k (a static spring), the mounts carry
+    part of the load, and no contact capsule sinks more than 0.02 mm into the ground."""
+    model, load, s = standing
+    carried = 0.0
+    for spring, mount in zip(_mount_springs(model), model.settings.mounts):
+        pa, pb = spring.a.local_to_world(spring.anchor_a), spring.b.local_to_world(spring.anchor_b)
+        compression = spring.rest_length - (pb - pa).length
+        # the ground only pushes; a mount off the ground hangs by its own weight, m·g/k
+        assert compression > -1.01 * mount.mass_kg * 9.81 / mount.stiffness_N_per_m
+        carried += spring.stiffness * compression
+    assert 0.05 * load < carried < s.grf_vertical_N
+    deepest = min(sh.body.local_to_world(e).y - sh.radius for sh in model.shapes.values() for e in (sh.a, sh.b))
+    assert -2e-5 < deepest < 1e-5
+
+
+def test_mounts_reduce_the_heel_strike_chatter_of_the_synthetic_stance():
+    """SYNTHETIC shipped stance, fast preset: the residual of (GRF − load) above 30 Hz falls
+    at least threefold, while the mean GRF still carries the load and the foot's weight."""
+    bare = replay("contact", fidelity="fast")
+    mounted = replay("contact", fidelity="fast", sole_layer="mounts")
+    b, m = highpass_residual(bare), highpass_residual(mounted)
+    assert m["rms_percent_bw"] < b["rms_percent_bw"] / 3.0
+    assert m["peak_percent_bw"] < b["peak_percent_bw"] / 3.0
+    assert mounted.metrics["grf_vertical_mean_ratio_with_weight"] == pytest.approx(1.0, abs=0.02)
+    assert mounted.sole_layer["kind"] == "mounts" and mounted.sole_layer["name"] == "mounts"
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("modulus_Pa", 0.0, "mount_layer.modulus_Pa"),
+    ("mass_fraction", 1.5, "mount_layer.mass_fraction = 1.5"),
+    ("heel_fraction", 0.9, "heel_fraction \\+ toe_fraction"),
+    ("loss_factor", 3.0, "mount_layer.loss_factor = 3.0"),
+])
+def test_bad_mount_layers_are_refused_naming_the_field(field, value, message):
+    with pytest.raises(ValueError, match=message):
+        MountLayer(**{field: value})
+
+
+def test_mount_layer_resolves_by_name_and_as_itself():
+    assert resolve("mounts") is MOUNTS
+    custom = MountLayer("mine", modulus_Pa=3e6)
+    assert resolve(custom) is custom
+    with pytest.raises(ValueError, match="mounts"):
+        resolve("mount")
