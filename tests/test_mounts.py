@@ -124,3 +124,19 @@ def test_mount_layer_resolves_by_name_and_as_itself():
     assert resolve(custom) is custom
     with pytest.raises(ValueError, match="mounts"):
         resolve("mount")
+
+
+def test_a_copy_of_a_mounted_model_continues_within_the_solver_tolerance():
+    """The mounts' groove and gear joints keep warm starts the copy does not carry
+    (footenv.chain.mounts, limitations): a copy continues within 1e-4 of the load, not bit-identically."""
+    import copy
+    model = FootModel(pylon="servo", sole_layer="mounts", fidelity="fast")
+    model.place(0.2)
+    model.set_pylon_force((0.0, -600.0))
+    for _ in range(10):
+        model.step(0.01)
+    twin = copy.deepcopy(model)
+    for _ in range(10):
+        a, b = model.step(0.01), twin.step(0.01)
+    assert abs(a.grf_vertical_N - b.grf_vertical_N) < 1e-4 * 600.0
+    assert abs(a.ankle_m[1] - b.ankle_m[1]) < 1e-5
