@@ -14,7 +14,8 @@ and preset:
   contact adds, without the content the measured load has of its own;
 * ``grf_rms_percent_bw``, ``deflection_rms_percent``: gait-band accuracy against the
   reference replay (the ``thesis`` chain at the reference solver settings of
-  :mod:`footenv.benchmarks.accuracy`, the reference of the preset table): vertical GRF
+  :mod:`footenv.benchmarks.accuracy`, the reference of the preset table, with the same sole
+  layer: the numerics of a preset, not the layer's effect): vertical GRF
   below 20 Hz, RMS difference in % BW; marker deflection below 20 Hz, RMS difference in %
   of the reference's peak (the worst marker);
 * ``energy``: the replay's energy return of the joints (:mod:`footenv.analysis.energy`);
@@ -90,8 +91,8 @@ def bench_stances(folder=None, *, presets=STANCE_PRESETS, sole_layer=None, inclu
                   reference_fidelity=REFERENCE_FIDELITY, reference_solver=REFERENCE_SOLVER,
                   progress=None) -> dict:
     """The measured-stance section (module doc): ``{"rows": [...], "reference": {...}}``, or
-    ``{"skipped": note}`` without a folder. ``sole_layer`` is the presets' (the reference is
-    the bare thesis chain); ``progress`` is called with a label before each replay."""
+    ``{"skipped": note}`` without a folder. ``sole_layer`` is the presets' and the reference's;
+    ``progress`` is called with a label before each replay."""
     from ..stance.stances import load_stance, stance_files
     if folder is None:
         return {"skipped": SKIPPED_NOTE}
@@ -103,7 +104,8 @@ def bench_stances(folder=None, *, presets=STANCE_PRESETS, sole_layer=None, inclu
     rows, references = [], {}
     for name, stance in stances.items():
         tick(f"{name}: reference")
-        reference = replay("contact", stance, fidelity=reference_fidelity, solver=reference_solver)
+        reference = replay("contact", stance, fidelity=reference_fidelity, solver=reference_solver,
+                           sole_layer=sole_layer)
         references[name] = {"wall_time_s": reference.wall_time_s, "highpass": highpass_residual(reference)}
         for preset in presets:
             tick(f"{name}: {preset}")

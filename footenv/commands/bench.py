@@ -30,8 +30,8 @@ def add_arguments(p) -> None:
                         "the section is skipped)")
     p.add_argument("--stances-only", action="store_true",
                    help="with --stances: only that section, not the preset table")
-    add_shared(p, "sole_layer", help="with --stances: the sole layer of the presets' replays (the reference "
-                                     "stays the bare thesis chain); default none")
+    add_shared(p, "sole_layer", help="with --stances: the sole layer of the replays, the thesis reference's "
+                                     "too; default none")
     add_shared(p, "json")
     add_shared(p, "plot", help="with --study and/or --scaling: plot them (.png, .pdf or .svg; one file each, "
                                "the scaling plot gets a _scaling suffix when both are asked)")
