@@ -22,6 +22,12 @@ contact capsule on a light body of its own (a *mount*), which
   the ground contact; a lighter mount stops less momentum rigidly at touch-down, but below
   about 0.2 its damping limits the physics step).
 
+A mount's moment of inertia is scaled by ``rotary_inertia_scale`` (100, as the pads'): with
+its own, a few grams over 18-22 mm, the gear joint between it and its segment is too stiff a
+pair for the solver's ten iterations, and a mount the foot stood on sank 1.8 mm into the
+ground under 785 N (heel down, +0.3 rad); scaled, every capsule stays within 1 µm of the
+surface. Its rotation follows the segment's, so the scaling changes no static result.
+
 At rest the mount's capsule is where the segment's was: the sole's geometry, the standing
 pose and every segment without a mount are the bare foot's; under load the heel and toe
 capsules give by the spring's compression (1.4-2.4 mm under 100 N on one segment of the
@@ -70,6 +76,7 @@ class MountLayer:
     loss_frequency_Hz: float = 20.0
     heel_fraction: float = 0.2          # mounts under the rear 20 % of the sole ...
     toe_fraction: float = 0.15          # ... and the front 15 %
+    rotary_inertia_scale: float = 100.0   # the mounts' moments of inertia × this (see the module doc)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
@@ -83,6 +90,7 @@ class MountLayer:
             "loss_frequency_Hz": v.positive("mount_layer.loss_frequency_Hz", self.loss_frequency_Hz),
             "heel_fraction": v.non_negative("mount_layer.heel_fraction", self.heel_fraction),
             "toe_fraction": v.non_negative("mount_layer.toe_fraction", self.toe_fraction),
+            "rotary_inertia_scale": v.positive("mount_layer.rotary_inertia_scale", self.rotary_inertia_scale),
         }
         for key, value in checked.items():        # plain floats: JSON-ready
             object.__setattr__(self, key, float(value))
@@ -116,7 +124,7 @@ class Mount:
     centre_m: tuple[float, float]        # the capsule's midpoint: the mount body's centre
     normal: tuple[float, float]          # unit ground normal of the segment (pointing to the ground)
     mass_kg: float
-    moment_kg_m2: float
+    moment_kg_m2: float                  # scaled by the layer's rotary_inertia_scale
     stiffness_N_per_m: float             # E·W·L/t
     damping_Ns_per_m: float              # τ·k
 
@@ -151,7 +159,7 @@ def mounts(geometry: FootGeometry, layer: MountLayer) -> list[Mount]:
         area = seg.width_m * seg.length_m
         k = layer.modulus_Pa * area / t
         mass = layer.mass_fraction * layer.density_kg_m3 * area * t
-        moment = mass * (seg.length_m**2 + seg.thickness_m**2) / 12.0
+        moment = layer.rotary_inertia_scale * mass * (seg.length_m**2 + seg.thickness_m**2) / 12.0
         out.append(Mount(name, seg.body, tuple(0.5 * (a + b)), (float(n[0]), float(n[1])), float(mass),
                          float(moment), float(k), float(tau * k)))
     return out
