@@ -5,7 +5,7 @@ The bare foot meets the ground with rigid, inelastic capsules. On a measured wal
 0.95 % BW RMS above 30 Hz at ``standard``, 68 % of its mean square at heel strike (COP in
 the rear 30 % of the foot) and 23 % at toe-off (front 30 %): impacts of rigid sole segments
 as the heel rolls on and the toe rolls off. The full sole layer (:mod:`footenv.chain.sole`, ``shoe``)
-removes most of it (0.15 % BW) but costs 4.5-7× per step: 39 pads on four springs each.
+removes most of it (0.15 % BW) but costs 5-6× per step: 39 pads on four springs each.
 
 The chatter is made where the foot strikes and leaves the ground, so the compliance is put
 there only: the sole segments whose midpoints lie in the rear ``heel_fraction`` or the front
@@ -38,13 +38,14 @@ Named (``footenv.chain.sole.SOLE_LAYERS``): ``"mounts"``, E = 1 MPa over t = 15 
 at 20 Hz, ρ = 1000 kg/m³, the ``shoe``'s foam (typical values, not sourced: EVA and PU
 midsole foams are quoted at about 1-10 MPa in compression and 0.1-0.5 in loss factor; not
 measurements of a particular shell or shoe); 32 g of mounts in all under the shipped foot.
-Chosen on the measured stance and checked on the synthetic ones (BENCHMARKS.md,
-"Compliant contact"): among E = 0.5, 1, 2 MPa, η = 0.1-0.5, mass fractions 0.2-1 and a
-larger heel zone (35 %), this gave the lowest residual that keeps the ``standard`` step.
-It removes about 60 % of the measured stance's residual (0.95 -> 0.37 % BW RMS at
-``standard``) at about 1.27× the bare foot's cost per step; at ``fast`` its damping shortens
-the physics step from 42 to 28 µs. The target of the issue (0.15 % BW) is not reached; the
-``shoe`` reaches it at 4.5-7× the cost.
+Chosen on the measured stance and checked on the synthetic ones (BENCHMARKS.md, "Compliant
+contact on measured walking"): among E = 0.5, 1, 2 MPa, η = 0.1-0.5, mass fractions 0.2-1, a
+larger heel zone (30 %) and mounts under the whole sole, it is among the smoothest that keep
+the ``standard`` step (E = 2 MPa is smoother there but its damping halves the step). It
+removes about 60 % of the measured stance's residual (0.95 -> 0.39 % BW RMS at ``standard``,
+1.18 -> 0.59 at ``fast``) at 1.2-1.3× the bare foot's cost per step; at ``fast`` its damping
+shortens the physics step from 42 to 28 µs. The issue's target (0.15 % BW) is not reached;
+the ``shoe`` reaches it at 5-6× the cost.
 
 Limitations: the mounts' groove and gear joints keep warm-start impulses that
 :mod:`footenv.physics.solver_state` does not rescale or copy, so a copy of a model with mounts
