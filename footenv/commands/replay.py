@@ -77,8 +77,10 @@ def run(args) -> int:
           f"b = {result.damping_Nms_per_rad:g} N·m·s/rad, {synthetic}")
     if result.sole_layer is not None:
         layer = result.sole_layer
-        print(f"  sole layer {layer['name']}: {layer['thickness_m'] * 1e3:g} mm, E = {layer['modulus_Pa'] / 1e6:g} MPa, "
-              f"loss factor {layer['loss_factor']:g} at {layer['loss_frequency_Hz']:g} Hz")
+        what = ("heel and toe capsules on mounts, springs of" if layer.get("kind") == "mounts" else "")
+        print(f"  sole layer {layer['name']}: {what + ' ' if what else ''}{layer['thickness_m'] * 1e3:g} mm, "
+              f"E = {layer['modulus_Pa'] / 1e6:g} MPa, loss factor {layer['loss_factor']:g} at "
+              f"{layer['loss_frequency_Hz']:g} Hz{' (no thickness added)' if what else ''}")
     print(f"  body weight {result.body_weight_N:.1f} N ({result.body_weight_source})")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")
