@@ -127,7 +127,8 @@ def test_a_one_test_quasistatic_figure_keeps_its_whole_title(tmp_path):
     r = SimpleNamespace(name="heel20", method="fixed-point", tangent_stiffness_ratio=0.9, deflection_m=[0, 0.01],
                         force_N=[0, 400], contact_x_m=[-0.02, -0.03], tilt_deg=20, touch="heel",
                         design="a-long-design-name-k12h9", young_modulus_Pa=55e9, fidelity="standard",
-                        unloading_force_N=[400, 0], unloading_deflection_m=[0.0102, 0.0002])
+                        unloading_force_N=[400, 0], unloading_deflection_m=[0.0102, 0.0002], hysteresis_percent=3.0,
+                        hysteresis=0.1)
     figures = []
     original = plt.close
     plt.close = lambda fig=None: figures.append(fig)
