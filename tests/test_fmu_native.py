@@ -361,6 +361,30 @@ def test_lower_limb_cosimulation_with_fmpy_and_the_c_master(tmp_path):
     assert example.plot(run, tmp_path / "lowerlimb.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
+def test_the_lower_limb_ripple_needs_the_laminate_loss_and_a_compliant_sole(tmp_path):
+    """The whole coupled stance, both masters: the lossless bare foot's GRF ripples by more than
+    10 % of its peak (the pylon-on-foot mode fed by the coupling loop); with the FMU parameters
+    hysteresis = 0.1 and sole_layer = mounts below 5 %, and the C master sets them alike."""
+    pytest.importorskip("fmpy")
+    import importlib.util
+    spec = importlib.util.spec_from_file_location(
+        "lowerlimb_example", Path(__file__).resolve().parents[1] / "examples" / "lowerlimb" / "lowerlimb.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    foot_fmu, body_fmu = example.build_fmus(tmp_path)
+    bare = example.cosimulate_fmpy(foot_fmu, body_fmu)
+    rms, peak = example.ripple(bare)
+    assert rms > 0.10 * peak
+    run = example.cosimulate_fmpy(foot_fmu, body_fmu, hysteresis=0.1, sole_layer="mounts")
+    c_run = example.cosimulate_c(foot_fmu, body_fmu, workdir=tmp_path, hysteresis=0.1, sole_layer="mounts")
+    for name in example.COLUMNS:
+        assert np.array_equal(run[name], c_run[name]), name
+    rms, peak = example.ripple(run)
+    assert rms < 0.05 * peak
+    assert run["leg_force_N"][-1] == 0.0 and run["time_s"][-1] < 0.6       # a whole stance, to take-off
+
+
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 def test_no_memory_error_and_no_leak_in_the_master_under_valgrind(master, fmu, tmp_path):
     """The library in the master's process, checked by valgrind over a run with errors,

@@ -1,8 +1,11 @@
 /* Co-simulation master in C for examples/lowerlimb: FootProsthesis.fmu coupled to
  * StanceBody.fmu, the same fixed-step loop as lowerlimb.py runs with FMPy.
  *
- *   cosim_master FOOT_DIR FOOT_GUID BODY_DIR BODY_GUID DURATION STEP > run.csv
+ *   cosim_master FOOT_DIR FOOT_GUID BODY_DIR BODY_GUID DURATION STEP [HYSTERESIS SOLE_LAYER] > run.csv
  *
+ * HYSTERESIS and SOLE_LAYER, when given, set the foot's parameters of those names
+ * (the laminate's loss fraction and the sole layer: none, shoe or mounts) before it is
+ * initialised; without them the foot keeps its start values.
  * FOOT_DIR and BODY_DIR are the unpacked FMUs. At every communication point t: read the
  * foot's ankle position, give it to the body, read the body's load on the pylon and
  * shank angle (they depend directly on the ankle), give those to the foot, then step
@@ -41,13 +44,14 @@ typedef struct {
     int (*terminate)(Component);
     int (*get_real)(Component, const VR *, size_t, double *);
     int (*set_real)(Component, const VR *, size_t, const double *);
+    int (*set_string)(Component, const VR *, size_t, const char *const *);
     int (*get_bool)(Component, const VR *, size_t, int *);
     int (*do_step)(Component, double, double, int);
 } Unit;
 
 /* FootProsthesis.fmu */
 enum { F_PYLON_ANGLE = 1, F_VERTICAL_LOAD, F_HORIZONTAL_LOAD, F_GRF_VERTICAL, F_GRF_HORIZONTAL, F_COP_X,
-       F_ANKLE_X = 11, F_ANKLE_Y = 12, F_IN_CONTACT = 13 };
+       F_ANKLE_X = 11, F_ANKLE_Y = 12, F_IN_CONTACT = 13, F_SOLE_LAYER = 19, F_HYSTERESIS = 21 };
 /* StanceBody.fmu */
 enum { B_ANKLE_X = 1, B_ANKLE_Y, B_VERTICAL_LOAD, B_HORIZONTAL_LOAD, B_PYLON_ANGLE, B_HIP_X, B_HIP_Y, B_LEG_FORCE,
        B_BODY_MASS = 10 };
@@ -88,6 +92,7 @@ static int load(Unit *u, const char *dir, const char *model, const char *guid, c
     u->terminate = need(u->library, "fmi2Terminate");
     u->get_real = need(u->library, "fmi2GetReal");
     u->set_real = need(u->library, "fmi2SetReal");
+    u->set_string = need(u->library, "fmi2SetString");
     u->get_bool = need(u->library, "fmi2GetBoolean");
     u->do_step = need(u->library, "fmi2DoStep");
     snprintf(uri, sizeof uri, "file://%s/resources", dir); /* an absolute dir gives file:///... */
@@ -106,9 +111,9 @@ static int load(Unit *u, const char *dir, const char *model, const char *guid, c
     } while (0)
 
 int main(int argc, char **argv) {
-    if (argc != 7 || argv[1][0] != '/' || argv[3][0] != '/') {
+    if ((argc != 7 && argc != 9) || argv[1][0] != '/' || argv[3][0] != '/') {
         fprintf(stderr, "usage: cosim_master FOOT_DIR FOOT_GUID BODY_DIR BODY_GUID DURATION STEP "
-                        "(absolute folders)\n");
+                        "[HYSTERESIS SOLE_LAYER] (absolute folders)\n");
         return 2;
     }
     double duration = strtod(argv[5], NULL), h = strtod(argv[6], NULL);
@@ -130,6 +135,13 @@ int main(int argc, char **argv) {
     CHECK(body.setup(body.c, 0, 0.0, 0.0, 0, 0.0));
     CHECK(foot.enter(foot.c));
     CHECK(body.enter(body.c));
+    if (argc == 9) { /* the foot's laminate loss and sole layer */
+        VR hysteresis = F_HYSTERESIS, sole = F_SOLE_LAYER;
+        double loss = strtod(argv[7], NULL);
+        const char *layer = argv[8];
+        CHECK(foot.set_real(foot.c, &hysteresis, 1, &loss));
+        CHECK(foot.set_string(foot.c, &sole, 1, &layer));
+    }
     CHECK(body.get_real(body.c, b_out, 6, bo)); /* the shank angle at heel strike places the foot */
     CHECK(body.get_real(body.c, &mass, 1, &body_mass));
     fi[0] = bo[2];

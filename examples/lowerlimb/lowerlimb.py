@@ -30,7 +30,16 @@ run from an empty environment). They call the same FMUs in the same order, so th
 agree bit for bit. The plot shows the GRF, the leg load, the COP, the shank angle
 and the hip height (mm, degrees, N).
 
+With its default parameters the foot is the thesis' lossless bare chain on a rigid floor,
+and the ripple is about 20 % of the peak GRF (RMS of the GRF minus its 20 Hz low-pass, 5 ms
+steps). The foot's laminate loss and a compliant sole bring it down together, neither alone:
+``--hysteresis 0.1 --sole-layer mounts`` gives about 4 % (and a peak GRF of about 2.1 instead
+of 3 body weights, since the body no longer bounces on a stiff undamped spring); with
+``--sole-layer shoe`` about 1 %, at 5-6 times the cost per step. What remains is the body's own
+spring-mass bounce, which this minimal body (no second leg, no knee) keeps.
+
     python examples/lowerlimb/lowerlimb.py [--duration 0.8] [--step 0.005] [--plot lowerlimb.png]
+                                           [--hysteresis H] [--sole-layer none|shoe|mounts]
 
 Needs a C compiler, FMPy and matplotlib.
 """
@@ -165,11 +174,15 @@ class _Unit:
         shutil.rmtree(self.folder, ignore_errors=True)
 
 
-def cosimulate_fmpy(foot_fmu, body_fmu, duration_s=0.8, step_s=0.005) -> dict:
-    """The coupled run with FMPy (the loop of cosim_master.c); a dict of arrays per COLUMNS."""
+def cosimulate_fmpy(foot_fmu, body_fmu, duration_s=0.8, step_s=0.005, hysteresis=None, sole_layer=None) -> dict:
+    """The coupled run with FMPy (the loop of cosim_master.c); a dict of arrays per COLUMNS.
+    ``hysteresis`` and ``sole_layer`` set the foot's parameters of those names (None: its start value)."""
     foot, body = _Unit(foot_fmu), _Unit(body_fmu)
     rows = []
     try:
+        if hysteresis is not None or sole_layer is not None:
+            foot.set(hysteresis=0.0 if hysteresis is None else hysteresis)
+            foot.fmu.setString([foot.vr["sole_layer"]], ["none" if sole_layer is None else sole_layer])
         body_weight = 9.81 * body.get("body_mass")[0]
         foot.set(pylon_angle=body.get("pylon_angle")[0], vertical_load=0.0, horizontal_load=0.0)
         foot.fmu.exitInitializationMode()
@@ -203,12 +216,14 @@ def _guid(folder: Path) -> str:
     return re.search(r'guid="([^"]+)"', (folder / "modelDescription.xml").read_text()).group(1)
 
 
-def cosimulate_c(foot_fmu, body_fmu, duration_s=0.8, step_s=0.005, workdir=None) -> dict:
+def cosimulate_c(foot_fmu, body_fmu, duration_s=0.8, step_s=0.005, workdir=None, hysteresis=None,
+                 sole_layer=None) -> dict:
     """The coupled run with the C master cosim_master.c, started from an empty environment."""
     from fmpy import read_model_description
 
     expected = {"FootProsthesis": {"pylon_angle": 1, "vertical_load": 2, "horizontal_load": 3, "grf_vertical": 4,
-                                   "grf_horizontal": 5, "cop_x": 6, "ankle_x": 11, "ankle_y": 12, "in_contact": 13},
+                                   "grf_horizontal": 5, "cop_x": 6, "ankle_x": 11, "ankle_y": 12, "in_contact": 13,
+                                   "sole_layer": 19, "hysteresis": 21},
                 "StanceBody": {name: vr for vr, (name, *_) in enumerate(BODY_VARIABLES, start=1)}}
     for path in (foot_fmu, body_fmu):        # the value references compiled into cosim_master.c
         md = read_model_description(str(path))
@@ -224,7 +239,9 @@ def cosimulate_c(foot_fmu, body_fmu, duration_s=0.8, step_s=0.005, workdir=None)
             target = folder / Path(path).stem
             zipfile.ZipFile(path).extractall(target)
             dirs += [str(target), _guid(target)]
-        run = subprocess.run(["env", "-i", str(master), *dirs, repr(duration_s), repr(step_s)],
+        foot_parameters = ([] if hysteresis is None and sole_layer is None else
+                           [repr(0.0 if hysteresis is None else float(hysteresis)), sole_layer or "none"])
+        run = subprocess.run(["env", "-i", str(master), *dirs, repr(duration_s), repr(step_s), *foot_parameters],
                              capture_output=True, text=True, timeout=600)
         if run.returncode != 0:
             raise RuntimeError(f"cosim_master exited with {run.returncode}: {run.stderr}")
@@ -271,6 +288,18 @@ def plot(run, path, reference=None):
     return Path(path)
 
 
+def ripple(run, cutoff_hz: float = 20.0) -> tuple[float, float]:
+    """The GRF's ripple over the loaded stance (leg force above 10 % of the peak GRF): the RMS
+    of the vertical GRF minus its zero-phase low-pass at ``cutoff_hz`` [N], and the peak GRF [N]."""
+    from scipy.signal import butter, filtfilt
+
+    t, grf = run["time_s"], run["grf_vertical_N"]
+    b, a = butter(2, cutoff_hz / (0.5 / float(t[1] - t[0])), "low")
+    loaded = run["leg_force_N"] > 0.1 * grf.max()
+    residual = (grf - filtfilt(b, a, grf))[loaded]
+    return float(np.sqrt(np.mean(residual ** 2))), float(grf.max())
+
+
 def main(argv=None) -> int:
     import argparse
     import time
@@ -279,16 +308,21 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, default=0.8, help="longest run [s] (default 0.8; stops at take-off)")
     parser.add_argument("--step", type=float, default=0.005, help="communication step [s] (default 0.005)")
     parser.add_argument("--plot", default="lowerlimb.png", help="plot file (default lowerlimb.png)")
+    parser.add_argument("--hysteresis", type=float, default=None,
+                        help="the foot FMU's laminate loss (parameter hysteresis, 0-0.5; default its start value, 0)")
+    parser.add_argument("--sole-layer", default=None, choices=("none", "shoe", "mounts"),
+                        help="the foot FMU's sole layer (parameter sole_layer; default its start value, none)")
     args = parser.parse_args(argv)
     if not (args.duration > 0 and 0 < args.step <= args.duration):
         parser.error("--duration and --step must be > 0, with --step <= --duration")
     with tempfile.TemporaryDirectory(prefix="lowerlimb_") as scratch:
         foot_fmu, body_fmu = build_fmus(scratch)
         start = time.perf_counter()
-        run = cosimulate_fmpy(foot_fmu, body_fmu, args.duration, args.step)
+        run = cosimulate_fmpy(foot_fmu, body_fmu, args.duration, args.step, args.hysteresis, args.sole_layer)
         wall_fmpy = time.perf_counter() - start
         start = time.perf_counter()
-        c_run = cosimulate_c(foot_fmu, body_fmu, args.duration, args.step)
+        c_run = cosimulate_c(foot_fmu, body_fmu, args.duration, args.step, hysteresis=args.hysteresis,
+                             sole_layer=args.sole_layer)
         wall_c = time.perf_counter() - start
     same = all(np.array_equal(run[n], c_run[n]) for n in COLUMNS)
     t_end = run["time_s"][-1]
@@ -299,6 +333,10 @@ def main(argv=None) -> int:
           f"COP from {run['cop_x_m'][run['in_contact']].min() * 1e3:.0f} to "
           f"{run['cop_x_m'][run['in_contact']].max() * 1e3:.0f} mm, shank angle "
           f"{np.degrees(run['pylon_angle_rad'][0]):.1f} to {np.degrees(run['pylon_angle_rad'][-1]):.1f} deg")
+    if len(run["time_s"]) > 12:
+        rms, peak = ripple(run)
+        print(f"GRF ripple (GRF minus its 20 Hz low-pass, loaded stance): RMS {rms:.0f} N, "
+              f"{100 * rms / peak:.1f} % of the peak GRF")
     print(f"FMPy and C master runs identical: {same}")
     print(f"plot: {plot(run, args.plot, reference=c_run)}")
     return 0 if same else 1
