@@ -130,17 +130,25 @@ def test_mount_layer_resolves_by_name_and_as_itself():
         resolve("mount")
 
 
-def test_a_copy_of_a_mounted_model_continues_within_the_solver_tolerance():
-    """The mounts' groove and gear joints keep warm starts the copy does not carry
-    (footenv.chain.mounts, limitations): a copy continues within 1e-4 of the load, not bit-identically."""
+@pytest.mark.parametrize("hysteresis", [0.0, 0.1])
+def test_a_copy_of_a_mounted_model_continues_bit_identically(hysteresis):
+    """The mounts' groove and gear joints' warm starts travel with the copy (solver_state), with
+    the joints' friction sliders too: deepcopy and pickle continue bit for bit while the foot rolls."""
     import copy
-    model = FootModel(pylon="servo", sole_layer="mounts", fidelity="fast")
+    import pickle
+    model = FootModel(pylon="servo", sole_layer="mounts", fidelity="fast", hysteresis=hysteresis)
     model.place(0.2)
     model.set_pylon_force((0.0, -600.0))
     for _ in range(10):
         model.step(0.01)
-    twin = copy.deepcopy(model)
-    for _ in range(10):
-        a, b = model.step(0.01), twin.step(0.01)
-    assert abs(a.grf_vertical_N - b.grf_vertical_N) < 1e-4 * 600.0
-    assert abs(a.ankle_m[1] - b.ankle_m[1]) < 1e-5
+    twins = [copy.deepcopy(model), pickle.loads(pickle.dumps(model))]
+    for k in range(30):
+        runs = []
+        for m in [model] + twins:
+            m.set_pylon_angle(0.2 - 0.01 * k)
+            runs.append(m.step(0.01))
+        a = runs[0]
+        for b in runs[1:]:
+            assert (b.grf_vertical_N, b.grf_horizontal_N, b.cop_x_m, b.ankle_m) == \
+                (a.grf_vertical_N, a.grf_horizontal_N, a.cop_x_m, a.ankle_m), k
+    assert a.in_contact and a.grf_vertical_N > 500.0

@@ -44,13 +44,12 @@ larger heel zone (30 %) and mounts under the whole sole, it is among the smoothe
 the ``standard`` step (E = 2 MPa is smoother there but its damping halves the step). It
 removes about 60 % of the measured stance's residual (0.95 -> 0.39 % BW RMS at ``standard``,
 1.18 -> 0.59 at ``fast``) at 1.2-1.3× the bare foot's cost per step; at ``fast`` its damping
-shortens the physics step from 42 to 28 µs. The issue's target (0.15 % BW) is not reached;
+shortens the physics step from 42 to 28 µs. The walking target of 0.15 % BW is not reached;
 the ``shoe`` reaches it at 5-6× the cost.
 
-Limitations: the mounts' groove and gear joints keep warm-start impulses that
-:mod:`footenv.physics.solver_state` does not rescale or copy, so a copy of a model with mounts
-continues within the solver's tolerance rather than bit-identically, and a change of the
-substep length gives them one substep of warm start at the old length.
+The mounts' groove and gear joints keep warm-start impulses; :mod:`footenv.physics.solver_state`
+rescales them when the substep length changes and carries them into copies, so a copy of a model
+with mounts continues bit-identically (tested).
 """
 
 from __future__ import annotations

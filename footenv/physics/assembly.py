@@ -97,7 +97,8 @@ class Assembly:
                         else add_joint_friction(space, self.springs, s.joint_friction_Nm))
         self._add_sole_layer()
         self._add_mounts()
-        self.solver_state = SolverState(space, self.pivots, self.bodies + self.pad_bodies, self.sliders)
+        self.solver_state = SolverState(space, self.pivots, self.bodies + self.pad_bodies,
+                                        self.sliders + self.mount_gears, self.mount_grooves)
         self.rest_angles = np.array([sp.rest_angle for sp in self.springs])
         self.stiffness = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
         self._add_servo()
@@ -183,6 +184,7 @@ class Assembly:
         (ratio 1) keep sliding along the segment's normal, on a damped spring; at the reference
         configuration, where the capsule was. Its bodies join the pads' (posed, in the momentum)."""
         s = self.settings
+        self.mount_grooves, self.mount_gears = [], []     # their warm starts: SolverState
         for mount in s.mounts:
             body = self.bodies[mount.body]
             old = self.shapes[mount.segment]
@@ -204,6 +206,8 @@ class Assembly:
                 joint.collide_bodies = False
             self.space.remove(old)
             self.space.add(mount_body, shape, groove, gear, spring)
+            self.mount_grooves.append(groove)
+            self.mount_gears.append(gear)
             self.shapes[mount.segment] = shape        # same name and place in the outline as before
             self.pad_bodies.append(mount_body)
             self.pad_frames.append((body, body.world_to_local(tuple(c))))

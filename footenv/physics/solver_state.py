@@ -67,6 +67,9 @@ _ANCHOR_A, _ANCHOR_B, _J_ACC = 13, 15, 25
 _MASS, _POSITION, _VELOCITY, _ANGLE, _V_BIAS = 2, 8, 10, 14, 24
 # cpGearJoint as doubles: the constraint [0:13], phase [13], ratio [14], ratio_inv, iSum, bias, jAcc [18]
 _GEAR_PHASE, _GEAR_RATIO, _GEAR_J_ACC = 13, 14, 18
+# cpGrooveJoint as doubles: the constraint [0:13], grv_n [13:15], grv_a [15:17], grv_b [17:19],
+# anchorB [19:21], grv_tn, clamp, r1, r2, k (2x2), jAcc [32:34], bias
+_GROOVE_A, _GROOVE_B, _GROOVE_ANCHOR_B, _GROOVE_J_ACC = 15, 17, 19, 32
 
 
 def _doubles(joint: pymunk.PivotJoint):
@@ -90,6 +93,16 @@ def _gear_layout_ok(joint: pymunk.GearJoint) -> bool:
     d = _doubles(joint)
     return (d[_GEAR_PHASE] == joint.phase and d[_GEAR_RATIO] == joint.ratio
             and math.isclose(abs(d[_GEAR_J_ACC]), joint.impulse, rel_tol=1e-12, abs_tol=1e-300))
+
+
+def _groove_layout_ok(joint: pymunk.GrooveJoint) -> bool:
+    """Whether the private offsets agree with the groove joint's public groove, anchor and impulse."""
+    d = _doubles(joint)
+    a, b, anchor = joint.groove_a, joint.groove_b, joint.anchor_b
+    return ((d[_GROOVE_A], d[_GROOVE_A + 1], d[_GROOVE_B], d[_GROOVE_B + 1], d[_GROOVE_ANCHOR_B],
+             d[_GROOVE_ANCHOR_B + 1]) == (a.x, a.y, b.x, b.y, anchor.x, anchor.y)
+            and math.isclose(math.hypot(d[_GROOVE_J_ACC], d[_GROOVE_J_ACC + 1]), joint.impulse,
+                             rel_tol=1e-12, abs_tol=1e-300))
 
 
 def _body_doubles(body: pymunk.Body):
@@ -120,9 +133,16 @@ class SolverState:
     length, and saved and restored for copies (see the module doc)."""
 
     def __init__(self, space: pymunk.Space, pivots: list[pymunk.PivotJoint], bodies: list[pymunk.Body],
-                 sliders=()):
+                 sliders=(), grooves=()):
         self.space = space
         self.pivots = list(pivots)
+        # the sole mounts' groove joints (footenv.chain.mounts) warm-start like pivots too
+        self.grooves = list(grooves)
+        if self.grooves and not _groove_layout_ok(self.grooves[0]):
+            warnings.warn(f"pymunk {pymunk.version}: the groove joint's struct layout is not the one footenv "
+                          "knows; the mounts' warm start is neither rescaled nor copied",
+                          RuntimeWarning, stacklevel=3)
+            self.grooves = []
         # the joints' friction sliders (GearJoint, footenv.physics.hysteresis) warm-start like pivots
         self.sliders = list(sliders)
         if self.sliders and not _gear_layout_ok(self.sliders[0]):
@@ -156,6 +176,10 @@ class SolverState:
             d[_J_ACC + 1] *= c
         for joint in self.sliders:
             _doubles(joint)[_GEAR_J_ACC] *= c
+        for joint in self.grooves:
+            d = _doubles(joint)
+            d[_GROOVE_J_ACC] *= c
+            d[_GROOVE_J_ACC + 1] *= c
         lib.cpSpaceSetCurrentTimeStep(space._space, dt)
 
     # state for copies: pymunk's own pickling keeps contacts, not the pivots' accumulators
@@ -189,6 +213,9 @@ class SolverState:
         state = {"pivot_impulses": [pivot_impulse(j) for j in self.pivots], "bias_velocities": bias}
         if self.sliders:
             state["slider_impulses"] = [_doubles(j)[_GEAR_J_ACC] for j in self.sliders]
+        if self.grooves:
+            state["groove_impulses"] = [(_doubles(j)[_GROOVE_J_ACC], _doubles(j)[_GROOVE_J_ACC + 1])
+                                        for j in self.grooves]
         return state
 
     def restore(self, state: dict) -> None:
@@ -201,6 +228,9 @@ class SolverState:
             set_pivot_impulse(joint, impulse)
         for joint, impulse in zip(self.sliders, state.get("slider_impulses", ())):
             _doubles(joint)[_GEAR_J_ACC] = float(impulse)
+        for joint, (jx, jy) in zip(self.grooves, state.get("groove_impulses", ())):
+            d = _doubles(joint)
+            d[_GROOVE_J_ACC], d[_GROOVE_J_ACC + 1] = float(jx), float(jy)
         for body, values in zip(self.bodies, bias):
             e = _body_doubles(body)
             e[_V_BIAS], e[_V_BIAS + 1], e[_V_BIAS + 2] = values
