@@ -234,3 +234,21 @@ def test_the_reference_window_is_the_same_for_every_foot_on_a_stance():
             assert fit["radius_m"] == pytest.approx(r.ros["radius_m"], rel=1e-9)
     # the refit uses the run's own points: moving the window changes the radius
     assert stiff.ros["reference_window_fit"]["radius_m"] != pytest.approx(stiff.ros["radius_m"], rel=1e-3)
+
+
+def test_a_folder_of_one_stance_still_gives_the_folder_form(tmp_path):
+    """``--data DIR`` always answers in the folder form (``stances``, ``summary``, ``files``),
+    whatever the folder holds, so scripts over folders read one layout."""
+    import dataclasses
+    import json
+    from footenv.cli import main
+    from footenv.stance import load_stance, save_stance
+    folder = tmp_path / "one"
+    folder.mkdir()
+    save_stance(dataclasses.replace(load_stance(), synthetic=False, source="a", body_weight_N=700.0),
+                folder / "a.csv")
+    out = tmp_path / "r.json"
+    assert main(["replay", "--data", str(folder), "--fidelity", "fast", "--quiet", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert set(data) == {"stances", "summary", "files"} and len(data["stances"]) == 1
+    assert data["stances"][0]["body_weight_N"] == 700.0

@@ -44,8 +44,9 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..stance.stances import stance_files
     files = stance_files(args.data) if args.data else [None]
-    if len(files) > 1:
-        return _run_many(args, files)
+    given = [] if not args.data else [args.data] if isinstance(args.data, (str, Path)) else list(args.data)
+    if len(files) > 1 or len(given) > 1 or any(Path(p).is_dir() for p in given):
+        return _run_many(args, files)     # a folder or several --data: one line per stance and a summary
     args.data = files[0]
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
                    "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
@@ -132,7 +133,7 @@ def _run_many(args, files) -> int:
     out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files}, quiet=quiet(args))
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     rows, results = [], []
-    print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity}, "
+    print(f"replaying {len(files)} stance{'s' if len(files) != 1 else ''} ({args.mode}, {args.design}, fidelity {args.fidelity}, "
           f"{_lamina_contact_text(args, {})})")
     for path in files:
         result = replay(args.mode, path, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
@@ -163,7 +164,7 @@ def _run_many(args, files) -> int:
                for key in ("duration_s", "peak_grf_vertical_bw", "grf_highpass_rms_percent_bw", "ros_radius_m",
                            "wall_time_s")}
     hp, radius = summary["grf_highpass_rms_percent_bw"], summary["ros_radius_m"]
-    print(f"summary of {len(rows)} stances: GRF above 30 Hz median {hp['median']:.3f} % BW RMS "
+    print(f"summary of {len(rows)} stance{'s' if len(rows) != 1 else ''}: GRF above 30 Hz median {hp['median']:.3f} % BW RMS "
           f"({hp['min']:.3f}..{hp['max']:.3f}); roll-over radius median {radius['median'] * 100:.1f} cm "
           f"({radius['min'] * 100:.1f}..{radius['max'] * 100:.1f})")
     out.write_json("--json", {"stances": results, "summary": summary, "files": [str(f) for f in files]})
