@@ -32,6 +32,9 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..benchmarks.speed import preset_study, run_bench, scaling_study
     out_files = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)}, quiet=quiet(args))
+    repeated = sorted({f for f in args.fidelity if args.fidelity.count(f) > 1})
+    if repeated:
+        raise ValueError(f"--fidelity {' '.join(args.fidelity)}: each preset once (repeated: {', '.join(repeated)})")
     if args.plot and not (args.scaling or args.study):
         raise ValueError("--plot: needs --study or --scaling (the plot is of a study)")
     if args.peer:

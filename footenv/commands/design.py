@@ -32,6 +32,9 @@ def _counts(items) -> dict[str, int]:
         name, sep, value = item.partition("=")
         if not sep or not name:
             raise ValueError(f"--segments {item!r}: expected LAMINA=N, e.g. keel=12")
+        if name in out:
+            raise ValueError(f"--segments: lamina {name!r} given twice ({name}={out[name]} and {item}); "
+                             "give each lamina once")
         try:
             out[name] = int(value)
         except ValueError:

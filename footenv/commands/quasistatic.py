@@ -11,6 +11,9 @@ from ._options import add_progress, add_shared, gpa_to_pa, quiet, show_progress
 METHOD_CHOICES = ("contact", "fixed-point", "both")
 
 
+MAX_SETTLE_TIME_S = 60.0    # per point: 3e6 substeps at the default preset's step, minutes of wall time
+
+
 def add_arguments(p) -> None:
     p.add_argument("--test", choices=[*BENCH_TESTS, "all"], default="all",
                    help="bench test (default: all four)")
@@ -48,17 +51,24 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
-                   "--csv": (args.csv, None)}, inputs={"--design": args.design},
+                   "--csv": (args.csv, (".csv",))}, inputs={"--design": args.design},
                   quiet=quiet(args))
     if args.csv and args.method == "both":
         raise ValueError("--csv: the curves CSV holds one curve per test; give --method contact or "
                          "--method fixed-point")
+    friction = v.non_negative("--friction", args.friction)
+    if args.method == "fixed-point" and friction != 0.0:
+        raise ValueError(f"--friction {friction:g}: only the contact method has a plate; give --method contact")
+    settle_time_s = v.positive("--settle-time-s", args.settle_time_s)
+    if settle_time_s > MAX_SETTLE_TIME_S:
+        raise ValueError(f"--settle-time-s {settle_time_s:g}: at most {MAX_SETTLE_TIME_S:g} s of simulated time "
+                         "per point (a loaded foot comes to rest within about a second)")
     tests = list(BENCH_TESTS) if args.test == "all" else [args.test]
     methods = ["contact", "fixed-point"] if args.method == "both" else [args.method]
-    options = dict(loading=args.loading, points=args.points, friction=args.friction,
+    options = dict(loading=args.loading, points=args.points, friction=friction,
                    gravity=args.gravity, design=args.design, fidelity=args.fidelity,
                    lamina_contact=args.lamina_contact,
-                   settle_time_s=v.positive("--settle-time-s", args.settle_time_s),
+                   settle_time_s=settle_time_s,
                    rest_speed_limit_m_s=v.positive("--rest-speed-limit", args.rest_speed_limit))
     if args.max_force is not None:
         options["max_force_N"] = args.max_force

@@ -50,6 +50,9 @@ def run(args) -> int:
                    "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
                    "--mot .xml": (None if args.mot is None else str(Path(args.mot).with_suffix(".xml")), (".xml",))},
                   inputs={"--data": args.data, "--design": args.design}, quiet=quiet(args))   # before the run
+    if args.mot is not None:
+        from ..stance.opensim import check_body_name
+        check_body_name(args.mot_body)
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = replay(args.mode, args.data, design=args.design, fidelity=args.fidelity, young_modulus_Pa=e,
                     lamina_contact=args.lamina_contact, structural_damping_ratio=args.structural_damping,

@@ -72,7 +72,9 @@ def run(args) -> int:
     out = None
     if args.stance_command == "import" and not args.all:
         from ..common.outputs import Outputs
-        out = Outputs({"--out": (args.out, None)}, inputs={"FILE": args.file},   # before any reading
+        out = Outputs({"--out": (args.out, (".csv",))},                          # before any reading
+                      inputs={"FILE": args.file, "--grf": args.grf, "--external-loads": args.external_loads,
+                              "--ik": ik},
                       announce=False)     # _summary says what was written
     trial = read_trial(args.file, args.grf, args.external_loads)
     if args.stance_command == "list":

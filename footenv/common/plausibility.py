@@ -47,6 +47,7 @@ import numpy as np
 STANCE_DURATION_RANGE_S = (0.2, 5.0)
 STANCE_MS_HINT_S = 100.0
 COP_PERCENT_FLOOR = 1.0
+STANCE_PEAK_FLOOR_BW = 0.1      # a walking stance peaks near 1 BW; below 0.1 BW it never loads the foot
 MAX_TURN_DEG = 135.0
 PYLON_POINT_DISTANCE_M = 0.05
 YOUNG_MODULUS_WARN_PA = (1e9, 1e12)
@@ -74,13 +75,20 @@ def _warn(message: str) -> None:
 
 # ------------------------------------------------------------------ stance
 def check_stance(stance, where: str = "stance") -> None:
-    """Refuse a stance with a COP given as a fraction, or an implausible duration."""
+    """Refuse a stance with a COP given as a fraction, a vertical GRF that never loads the foot,
+    or an implausible duration."""
     cop_percent = 100.0 * np.asarray(stance.cop_fraction)
     if cop_percent.size and float(np.max(cop_percent)) <= COP_PERCENT_FLOOR:
         raise ValueError(
             f"{where}: cop_percent_foot never exceeds {COP_PERCENT_FLOOR:g} % "
             f"(largest {float(np.max(cop_percent)):.3g}): this looks like a 0-1 fraction of the foot "
             "length in the percent column; multiply it by 100 (0 = heel end, 100 = toe end)")
+    vertical = np.asarray(stance.grf_vertical_bw)
+    if vertical.size and float(np.max(vertical)) < STANCE_PEAK_FLOOR_BW:
+        raise ValueError(
+            f"{where}: grf_vertical_bw peaks at {float(np.max(vertical)):.3g} BW, below "
+            f"{STANCE_PEAK_FLOOR_BW:g} BW: the stance never loads the foot (a walking stance peaks near "
+            "1 BW; the column is a fraction of body weight)")
     duration = float(stance.duration_s)
     low, high = STANCE_DURATION_RANGE_S
     if not low <= duration <= high:
@@ -89,6 +97,16 @@ def check_stance(stance, where: str = "stance") -> None:
             hint = f"; the time column looks like milliseconds (as seconds: {duration / 1e3:.3g} s)"
         raise ValueError(f"{where}: the stance lasts {duration:.6g} s; a walking stance lasts "
                          f"{low:g}-{high:g} s (plausibility check){hint}")
+
+
+CURVE_DEFLECTION_LIMIT_M = 0.2    # a bench-test deflection; a foot 0.2 m deep cannot deflect more
+
+
+def check_curve_deflection(where: str, deflection_m: float) -> None:
+    """Refuse a bench-curve deflection beyond 0.2 m (millimetres written in the metres column)."""
+    if abs(deflection_m) > CURVE_DEFLECTION_LIMIT_M:
+        raise ValueError(f"{where}: {deflection_m:g} m is beyond {CURVE_DEFLECTION_LIMIT_M:g} m, more than a "
+                         f"foot deflects; deflections are in metres (read as millimetres it is {deflection_m * 1e-3:g} m)")
 
 
 # ------------------------------------------------------------------ design

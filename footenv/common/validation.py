@@ -113,3 +113,16 @@ def input_file(what: str, path) -> Path:
     if not p.is_file():
         raise ValueError(f"{what} {p}: is not a regular file")
     return p
+
+
+def read_text_file(what: str, path) -> str:
+    """The UTF-8 text of an input file (a byte-order mark is dropped); a file that is not
+    UTF-8 text (binary, UTF-16, Latin-1) is refused naming it, ``what`` it should be and
+    the first byte that does not decode."""
+    p = Path(path)
+    data = p.read_bytes()
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{p}: not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+                         f"expected {what}") from None

@@ -55,6 +55,7 @@ from pathlib import Path
 from typing import Any
 
 from ..common import validation as v
+from ..common.validation import read_text_file
 from .contact import LAMINA_FRICTION_DEFAULT
 from ..common.cost import describe_wall_time, wall_time_estimate_s
 from ..common.plausibility import check_design, check_thickness_scale
@@ -270,6 +271,9 @@ def load_design(name_or_path: str | Path = "variflex") -> Design:
         raise ValueError(f"design = {name_or_path!r}: expected a design name or a file path")
     text_name = str(name_or_path)
     shipped = available_designs()
+    if not text_name.strip():
+        raise ValueError(f"design = {text_name!r}: empty; give a design name ({', '.join(shipped)}) "
+                         "or a .json design file")
     if text_name in shipped:
         ref = resources.files("footenv") / "data" / "designs" / f"{text_name}.json"
         return _parse_text(ref.read_text(encoding="utf-8"), source=f"shipped design {text_name!r}")
@@ -280,7 +284,7 @@ def load_design(name_or_path: str | Path = "variflex") -> Design:
     if path.suffix == ".json" and path.exists() and not path.is_file():
         raise ValueError(f"design = {text_name!r}: is not a regular file")
     if path.suffix == ".json" and path.is_file():
-        return _parse_text(path.read_text(encoding="utf-8"), source=str(path))
+        return _parse_text(read_text_file("a design JSON file (footenv-design/1)", path), source=str(path))
     raise ValueError(f"design = {text_name!r}: unknown design; available: {', '.join(shipped)} "
                      "(or the path of a .json design file)")
 

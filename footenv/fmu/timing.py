@@ -15,6 +15,9 @@ import time
 from pathlib import Path
 
 
+MAX_DO_STEPS = 3000     # steps × repeats of one benchmark: about a minute of 10 ms doSteps near real time
+
+
 def _stance_inputs(n_steps: int, step_s: float):
     from footenv.protocols.stance_task import DEFAULT_BODY_WEIGHT_N, pylon_load_N
     from footenv.stance.stances import load_stance
@@ -32,6 +35,11 @@ def measure(steps: int = 60, step_s: float = 0.01, repeats: int = 3, fidelity: s
     """Medians in ms (see module doc); ``real_time_factor`` = wall time / simulated time
     of the FMU's doSteps (< 1 is faster than real time). ``fidelity``: the FMU's fidelity
     parameter (None: its start value, the model's default)."""
+    from footenv.common import validation as v
+    steps, repeats = v.positive_int("steps", steps), v.positive_int("repeats", repeats)
+    if steps * repeats > MAX_DO_STEPS:
+        raise ValueError(f"steps = {steps}, repeats = {repeats}: {steps * repeats:,} doSteps, above the cap of "
+                         f"{MAX_DO_STEPS:,} per benchmark (each a 10 ms step, about 10 ms of wall time or more)")
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
 

@@ -102,6 +102,10 @@ from ..chain.geometry import stiffness_group_names
 from .quasistatic import (BENCH_TESTS, QuasiStaticResult, run_quasistatic, static_fixed_point_deflection,
                           with_lamina_contact)
 from ..common import validation as v
+from ..common.validation import read_text_file
+from ..common.plausibility import check_curve_deflection
+
+MAX_ITERATIONS = 1000     # least-squares iterations of a fit: beyond it, a fit that has not converged never will
 
 COLUMNS = ("test", "force_N", "deflection_m")
 FIT_METHODS = ("fixed-point", "contact")
@@ -253,7 +257,7 @@ def load_curves(path: str | Path) -> list[Curve]:
     in order of first appearance, each with the file's settings lines (``# key=value``
     before the header; None without them). Errors name the file, line and column."""
     path = v.input_file("curves file", path)
-    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    lines = read_text_file("a curves CSV (test,force_N,deflection_m)", path).splitlines(keepends=True)
     comments = 0
     while comments < len(lines) and lines[comments].lstrip().startswith("#"):
         comments += 1
@@ -279,6 +283,7 @@ def load_curves(path: str | Path) -> list[Curve]:
             raise ValueError(f"{path}: line {line}, column 'force_N': {force:g} is negative; "
                              "forces along the load axis must be >= 0")
         deflection = _number(path, line, "deflection_m", row["deflection_m"])
+        check_curve_deflection(f"{path}: line {line}, column 'deflection_m'", deflection)
         rows.setdefault(test, []).append((force, deflection))
     if not rows:
         raise ValueError(f"{path}: no data rows after the header")
@@ -434,6 +439,9 @@ def fit_stiffness(curves, *, parameters=None, initial: dict[str, float] | None =
                              f"allowed: {', '.join(groups)}")
         start_scale[g] = v.positive(f"initial[{g!r}]", val)
     max_iterations = v.positive_int("max_iterations", max_iterations)
+    if max_iterations > MAX_ITERATIONS:
+        raise ValueError(f"max_iterations = {max_iterations}: at most {MAX_ITERATIONS} (each iteration simulates "
+                         "every curve once per parameter; the default 100 converges on the thesis' curves)")
     xatol = XATOL[method] if xatol is None else v.positive("xatol", xatol)
     fatol = v.positive("fatol", fatol)
     if not isinstance(bounds, (tuple, list)) or len(bounds) != 2:

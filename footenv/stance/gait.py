@@ -61,6 +61,7 @@ from pathlib import Path
 import numpy as np
 
 from .stances import HEADER_BODY_WEIGHT_RANGE_N, MIN_SAMPLES, StanceData, save_stance
+from ..common.outputs import atomic_target, check_output
 
 MARKER_CUTOFF_HZ = 6.0
 FORCE_CUTOFF_HZ = 20.0
@@ -494,6 +495,21 @@ def _normal_force(plate: Plate, rate_hz: float, cutoff_hz: float) -> np.ndarray:
     return np.abs(force @ plate.normal)
 
 
+MAX_THRESHOLD_N = HEADER_BODY_WEIGHT_RANGE_N[1]    # above the heaviest subject's weight no stance is found
+
+
+def _check_threshold(threshold_N) -> float:
+    """The load threshold of a stance: a finite force in 0 < N <= 3000 (a subject's weight)."""
+    try:
+        value = float(threshold_N)
+    except (TypeError, ValueError):
+        value = math.nan
+    if isinstance(threshold_N, (bool, str)) or not 0.0 < value <= MAX_THRESHOLD_N:
+        raise GaitDataError(f"threshold {threshold_N!r} N: expected a force above 0 and at most "
+                            f"{MAX_THRESHOLD_N:g} N (default {LOAD_THRESHOLD_N:g} N)")
+    return value
+
+
 def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
                  force_cutoff_hz: float = FORCE_CUTOFF_HZ, plate: int | None = None,
                  side: str | None = None) -> list[Stance]:
@@ -504,6 +520,7 @@ def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
     """
     if not trial.plates:
         raise GaitDataError(f"{trial.source}: no force plate in the recording")
+    _check_threshold(threshold_N)
     numbers = range(1, len(trial.plates) + 1) if plate is None else [_check_plate(trial, plate)]
     t = trial.analog_time_s
     found = []
@@ -960,7 +977,9 @@ def import_all(source, out_dir, *, stem: str | None = None, **options) -> list[t
             refused.append(f"stance {st.index}: {exc}")
             continue
         path = out_dir / f"{stem}{'_' + side if side else ''}_s{st.index}.csv"
-        write_imported(imported, path)
+        check_output("--out", path, (".csv",))        # a FIFO or a read-only file of that name
+        with atomic_target(path) as tmp:
+            write_imported(imported, tmp)
         written.append((path, imported))
     if not written:
         raise GaitDataError("no stance could be imported: " + "; ".join(refused))

@@ -302,6 +302,13 @@ def shank_angle_from_ik(path, side: str = "r") -> tuple[np.ndarray, np.ndarray, 
     angle = sum(table.column(n) for n in names)
     if table.in_degrees:
         angle = np.radians(angle)
+    else:
+        for n in names:
+            largest = float(np.nanmax(np.abs(table.column(n)))) if np.isfinite(table.column(n)).any() else 0.0
+            if largest > 2.0 * math.pi:
+                raise GaitDataError(f"{path}: column {n!r} reaches {largest:.4g}, more than a turn in radians, "
+                                    "but the header says inDegrees=no; are the angles in degrees "
+                                    "(inDegrees=yes)?")
     unit = "degrees" if table.in_degrees else "radians"
     return table.data[:, 0].copy(), angle, f"{' + '.join(names)} from {path} ({unit})"
 
@@ -336,6 +343,10 @@ def sides_from_markers(trial: GaitTrial, heel: str, toe: str, side: str) -> tupl
     the other foot. Returns (sides, how) per force set.
     """
     other = "l" if side == "r" else "r"
+    for label in (heel, toe):
+        if label in trial.markers and not np.isfinite(trial.markers[label]).any():
+            raise GaitDataError(f"{trial.source}: marker {label} has no sample (every frame empty or NaN); "
+                                "the heel and toe markers must be recorded during the stance")
     distances = [_distance_to_foot(trial, k, heel, toe) for k in range(len(trial.plates))]
     nearest = int(np.nanargmin(distances)) if np.any(np.isfinite(distances)) else None
     if nearest is None or not distances[nearest] <= FOOT_MATCH_M:
@@ -368,7 +379,7 @@ def _distance_to_foot(trial: GaitTrial, k: int, heel: str, toe: str) -> float:
     ab = b - a
     u = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
     d = np.linalg.norm(p - (a + u[:, None] * ab), axis=1)
-    return float(np.nanmedian(d))
+    return float(np.nanmedian(d)) if np.isfinite(d).any() else math.nan
 
 
 def write_grf_mot(path, time_s, force_N, point_m, torque_Nm=None, *, prefix: str = "",
@@ -399,8 +410,20 @@ def write_grf_mot(path, time_s, force_N, point_m, torque_Nm=None, *, prefix: str
     return path
 
 
+_BODY_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
+
+
+def check_body_name(body) -> str:
+    """An OpenSim body name for an ExternalLoads file: a letter, then letters, digits or '_'."""
+    if not isinstance(body, str) or not _BODY_NAME.match(body):
+        raise ValueError(f"body = {body!r}: expected an OpenSim body name (a letter, then letters, digits or "
+                         "'_'), e.g. calcn_r or calcn_l")
+    return body
+
+
 def write_external_loads(path, datafile: str, *, body: str = "calcn_r", prefix: str = "") -> Path:
     """An ExternalLoads ``.xml`` that applies the force set ``prefix`` of ``datafile`` to ``body``."""
+    body = check_body_name(body)
     path = Path(path)
     path.write_text(f"""<?xml version="1.0" encoding="UTF-8" ?>
 <OpenSimDocument Version="40000">

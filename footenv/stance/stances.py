@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.plausibility import check_stance
+from ..common.validation import read_text_file
 
 MIN_SAMPLES = 10
 REFERENCE_RESOURCE = "data/stance_reference.csv"
@@ -522,7 +523,7 @@ def load_stance(path=None) -> StanceData:
         text = resources.files("footenv").joinpath(REFERENCE_RESOURCE).read_text(encoding="utf-8")
         return _stance_from_text(text, _REFERENCE_LABEL, f"{_REFERENCE_LABEL} (embedded reference)")
     path = Path(path)
-    text = path.read_text(encoding="utf-8")
+    text = read_text_file("a stance CSV (" + ",".join(COLUMN_NAMES) + ")", path)
     stance = _stance_from_text(text, str(path), str(path))
     check_stance(stance, str(path))   # unit mistakes (COP fraction, milliseconds) that pass the format
     return stance

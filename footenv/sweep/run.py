@@ -61,6 +61,9 @@ def _stop_on_signals():
             signal.signal(s, h)
 
 
+MAX_LOCAL_WORKERS = 256     # a process pool beyond it exhausts memory and process limits before it helps
+
+
 def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: int | None = None,
               ray_address: str | None = None, retry_failed: bool = False, progress: bool = True,
               flush_every_s: float = 10.0) -> SweepRun:
@@ -80,6 +83,9 @@ def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: i
         raise ValueError("--ray-address: only with --executor ray")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"--workers {workers!r}: expected an integer >= 1")
+    if executor == "local" and workers is not None and workers > MAX_LOCAL_WORKERS:
+        raise ValueError(f"--workers {workers}: at most {MAX_LOCAL_WORKERS} processes on this machine "
+                         f"(it has {default_workers()} core(s); more workers than cores only share them)")
     _check_outputs_apart(spec, out)
     cases = spec.cases()
     columns = spec_columns(spec)

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common import validation as v
+from ..common.validation import read_text_file
 from ..common.plausibility import YOUNG_MODULUS_REFUSE_PA, check_thickness_scale
 from ..design.designs import available_designs, load_design
 from ..chain.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
@@ -152,9 +153,13 @@ class Case:
 def load_spec(path) -> SweepSpec:
     """Read and validate a ``.json`` or ``.toml`` sweep spec."""
     p = Path(path)
+    if p.is_dir():
+        raise SpecError(f"spec {path}: is a directory; give a sweep spec file (.json or .toml)")
+    if p.exists() and not p.is_file():
+        raise SpecError(f"spec {path}: is not a regular file; give a sweep spec file (.json or .toml)")
     if not p.is_file():
         raise SpecError(f"spec {path}: no such file")
-    text = p.read_text(encoding="utf-8")
+    text = read_text_file("a sweep spec (.json or .toml)", p)
     if p.suffix.lower() == ".toml":
         try:
             import tomllib

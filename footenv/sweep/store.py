@@ -35,6 +35,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from ..common.outputs import atomic_target
+from ..common.validation import read_text_file
 
 FORMATS = (".csv", ".parquet")
 METADATA_KEY = "footenv_sweep"
@@ -234,12 +235,15 @@ def read_journal(path: Path) -> list[dict]:
 def read_table(path) -> tuple[list[dict], dict]:
     """Rows (typed) and metadata of a sweep output, CSV or parquet (the journal not included)."""
     p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{path}: is a directory; give the results table of footenv sweep run (.csv or .parquet)")
+    if p.exists() and not p.is_file():
+        raise ValueError(f"{path}: is not a regular file; give the results table of footenv sweep run")
     if not p.is_file():
         raise ValueError(f"{path}: no such results file")
     fmt = output_format(p)
     if fmt == ".csv":
-        with open(p, encoding="utf-8", newline="") as fh:
-            rows = _csv_rows(path, fh.read())
+        rows = _csv_rows(path, read_text_file("a sweep results table (CSV)", p))
         meta = json.loads(meta_path(p).read_text(encoding="utf-8")) if meta_path(p).exists() else {}
         return rows, meta
     _pyarrow(str(path))
