@@ -349,7 +349,7 @@ class FootStanceEnv(gymnasium.Env):
             "body_weight_range_N": _body_weight_range("body_weight_range_N", body_weight_range_N),
         }
         # -- simulation settings (fixed for the env's life)
-        self.control_step_s = v.positive("control_step_s", control_step_s)
+        self.control_step_s = stance_task.check_control_step(control_step_s)
         if self.control_step_s < MIN_CONTROL_STEP_S:
             raise ValueError(f"control_step_s = {control_step_s!r}: must be >= {MIN_CONTROL_STEP_S:g} s "
                              f"(a 1 s stance would be {1.0 / self.control_step_s:.3g} steps per episode)")
@@ -377,15 +377,14 @@ class FootStanceEnv(gymnasium.Env):
             healthy_reward=healthy_reward, cop_tracking_weight=cop_tracking_weight,
             grf_tracking_weight=grf_tracking_weight, ctrl_cost_weight=ctrl_cost_weight,
             grf_smoothness_weight=grf_smoothness_weight,
-            pylon_angle_range_rad=_range("pylon_angle_range_rad", pylon_angle_range_rad, positive=False),
+            pylon_angle_range_rad=_angle_range("pylon_angle_range_rad", pylon_angle_range_rad),
             liftoff_load_threshold_bw=v.non_negative("liftoff_load_threshold_bw", liftoff_load_threshold_bw))
         self.normalize_observation = _flag("normalize_observation", normalize_observation)
         # -- rendering
         if render_mode is not None:
             v.choice("render_mode", render_mode, self.metadata["render_modes"])
         self.render_mode = render_mode
-        self.width = v.positive_int("width", width, minimum=16)
-        self.height = v.positive_int("height", height, minimum=16)
+        self.width, self.height = _frame_size("width", width), _frame_size("height", height)
         self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.control_step_s))}
         self._renderer = None
 
@@ -709,6 +708,24 @@ def _range(name: str, value, positive: bool) -> tuple[float, float]:
     lo, hi = check(f"{name}[0]", value[0]), check(f"{name}[1]", value[1])
     if lo > hi:
         raise ValueError(f"{name} = {value!r}: low must be <= high")
+    return lo, hi
+
+
+MAX_FRAME_PX = 4096     # a frame side; 4096 x 4096 RGB is 48 MB
+
+
+def _frame_size(name: str, value) -> int:
+    size = v.positive_int(name, value, minimum=16)
+    if size > MAX_FRAME_PX:
+        raise ValueError(f"{name} = {value!r}: at most {MAX_FRAME_PX} px")
+    return size
+
+
+def _angle_range(name: str, value) -> tuple[float, float]:
+    """A pylon-angle range within ±π/2 rad (a stance CSV's limits: radians, not degrees)."""
+    lo, hi = _range(name, value, positive=False)
+    if max(abs(lo), abs(hi)) > math.pi / 2:
+        raise ValueError(f"{name} = {value!r}: expected angles within ±1.5708 rad (radians, not degrees)")
     return lo, hi
 
 

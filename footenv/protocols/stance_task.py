@@ -91,6 +91,18 @@ def cop_in_foot_frame(model: FootModel, cop_x_m: float | None) -> float | None:
     return float(model.to_design("base", (cop_x_m, model.ground_height_m))[0])
 
 
+MAX_CONTROL_STEP_S = 0.1    # 10 Hz: a 1 s stance in 10 steps; longer steps leave a stance of one or two samples
+
+
+def check_control_step(control_step_s) -> float:
+    """A control step [s] > 0 and at most 0.1 s."""
+    step = v.positive("control_step_s", control_step_s)
+    if step > MAX_CONTROL_STEP_S:
+        raise ValueError(f"control_step_s = {control_step_s!r}: at most {MAX_CONTROL_STEP_S:g} s (10 Hz); a "
+                         f"walking stance of 0.2-5 s would be {0.2 / step:.3g}-{5.0 / step:.3g} steps")
+    return step
+
+
 @dataclass(frozen=True)
 class FootFrame:
     """The undeformed sole in the foot frame: its heel-end and toe-end x [m]."""
@@ -161,7 +173,7 @@ class StanceTask:
         self.stance = stance_data(self.stance)
         self.body_weight_N = validate_body_weight(self.body_weight_N)
         self.include_ap_load = bool(self.include_ap_load)
-        self.control_step_s = v.positive("control_step_s", self.control_step_s)
+        self.control_step_s = check_control_step(self.control_step_s)
         self.healthy_reward = v.finite("healthy_reward", self.healthy_reward)
         for name in ("cop_tracking_weight", "grf_tracking_weight", "ctrl_cost_weight", "grf_smoothness_weight"):
             setattr(self, name, v.non_negative(name, getattr(self, name)))

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.plausibility import check_stance
-from ..common.validation import read_text_file
+from ..common.validation import input_file, read_text_file
 
 MIN_SAMPLES = 10
 REFERENCE_RESOURCE = "data/stance_reference.csv"
@@ -475,7 +475,12 @@ def _body_weight_comment(comments: list[str], where: str) -> tuple[float | None,
     if len(found) > 1:
         raise ValueError(f"{where}: {len(found)} '{BODY_WEIGHT_KEY}:' header lines; one is allowed")
     try:
-        weight = validate_body_weight(float(found[0]["value"]))
+        number = float(found[0]["value"])
+    except ValueError:
+        raise ValueError(f"{where}: header '{BODY_WEIGHT_KEY}: {found[0]['value']}': not a number; expected "
+                         f"the body weight in newtons, e.g. '# {BODY_WEIGHT_KEY}: 784.8'") from None
+    try:
+        weight = validate_body_weight(number)
     except ValueError as exc:
         raise ValueError(f"{where}: header '{BODY_WEIGHT_KEY}: {found[0]['value']}': {exc}") from None
     low, high = HEADER_BODY_WEIGHT_RANGE_N
@@ -523,6 +528,8 @@ def load_stance(path=None) -> StanceData:
         text = resources.files("footenv").joinpath(REFERENCE_RESOURCE).read_text(encoding="utf-8")
         return _stance_from_text(text, _REFERENCE_LABEL, f"{_REFERENCE_LABEL} (embedded reference)")
     path = Path(path)
+    if path.exists():
+        input_file("stance file", path)     # a folder or a FIFO (whose read would block) named as such
     text = read_text_file("a stance CSV (" + ",".join(COLUMN_NAMES) + ")", path)
     stance = _stance_from_text(text, str(path), str(path))
     check_stance(stance, str(path))   # unit mistakes (COP fraction, milliseconds) that pass the format
