@@ -353,6 +353,34 @@ def test_reuse_reset_options_warn_for_a_body_weight_in_kilograms():
     assert env.body_weight_N == 78.0
 
 
+def _fifo(tmp_path, name="pipe.csv"):
+    os.mkfifo(tmp_path / name)
+    return str(tmp_path / name)
+
+
+API_FAULTS = {
+    # name -> (call given a tmp_path, expected ValueError text); refused before any work, never a hang
+    "load_stance of a FIFO (a read would block)": (lambda d: load_stance(_fifo(d)),
+                                                   r"stance file .*pipe.csv: is not a regular file"),
+    "environment with a FIFO stance": (lambda d: FootStanceEnv(stance=_fifo(d)), r"is not a regular file"),
+    "load_design('')": (lambda d: load_design(""), r"design = '': empty; give a design name"),
+    "replay at a 10 s control step": (lambda d: replay("contact", control_step_s=10.0),
+                                      r"control_step_s = 10.0: at most 0.1 s \(10 Hz\)"),
+    "environment at a 100 s control step": (lambda d: FootStanceEnv(control_step_s=100.0), r"at most 0.1 s"),
+    "pylon-angle range in degrees": (lambda d: FootStanceEnv(pylon_angle_range_rad=(-10.0, 10.0)),
+                                     r"pylon_angle_range_rad = \(-10.0, 10.0\): expected angles within ±1.5708 rad"),
+    "frame of 1e9 px": (lambda d: FootStanceEnv(render_mode="rgb_array", height=10 ** 9),
+                        r"height = 1000000000: at most 4096 px"),
+}
+
+
+@pytest.mark.parametrize("case", API_FAULTS)
+def test_cli_the_library_refuses_what_the_command_line_refuses(tmp_path, case):
+    call, match = API_FAULTS[case]
+    with pytest.raises(ValueError, match=match):
+        call(tmp_path)
+
+
 # ------------------------------------------------------- reuse after divergence
 def test_reuse_env_reset_after_divergence_is_a_fresh_episode():
     env, fresh = FootStanceEnv(), FootStanceEnv()
@@ -393,12 +421,23 @@ def files(tmp_path):
     big["laminas"][0]["segments"] = 1000            # a 1016-segment foot (keel 1000, heel 16)
     big["laminas"][1]["segments"] = 16
     (tmp_path / "big.json").write_text(json.dumps(big), encoding="utf-8")
+    (tmp_path / "binary.csv").write_bytes(bytes(range(256)) * 4)
+    (tmp_path / "binary.json").write_bytes(bytes(range(256)) * 4)
+    unloaded = load_stance()
+    (tmp_path / "unloaded.csv").write_text(stance_to_csv_text(StanceData(
+        unloaded.time_s, unloaded.pylon_angle_rad, 0.0 * unloaded.grf_vertical_bw, 0.0 * unloaded.grf_ap_bw,
+        unloaded.cop_fraction)), encoding="utf-8")
+    (tmp_path / "curves_mm.csv").write_text("test,force_N,deflection_m\nheel10,0.0,0.0\nheel10,100.0,1.0\n",
+                                            encoding="utf-8")
     os.mkfifo(tmp_path / "pipe.json")
+    os.mkfifo(tmp_path / "pipe.csv")
     os.symlink(tmp_path / "pipe.json", tmp_path / "pipelink.json")
     return {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
                                         folder=tmp_path / "folder", link=tmp_path / "link.json",
                                         hard=tmp_path / "hard.json", big=tmp_path / "big.json",
                                         fifo=tmp_path / "pipe.json", fifolink=tmp_path / "pipelink.json",
+                                        fifocsv=tmp_path / "pipe.csv", binary=tmp_path / "binary.csv", binaryjson=tmp_path / "binary.json",
+                                        unloaded=tmp_path / "unloaded.csv", curves_mm=tmp_path / "curves_mm.csv",
                                         dir=tmp_path).items()}
 
 
@@ -445,12 +484,38 @@ CLI_FAULTS = {
     "--json is a symlink to a FIFO": ("beam --json {fifolink}", r"is a FIFO \(named pipe\) \(through the "
                                                                 r"symlink to .*pipe.json\)"),
     "fmu build --out a FIFO": ("fmu build --out {fifo}", r"--out .*pipe.json: is a FIFO"),
-    "stance import --out a FIFO": ("stance import {curves} --out {fifo}", r"is a FIFO"),
+    "stance import --out a FIFO": ("stance import {curves} --out {fifocsv}", r"is a FIFO"),
     # inputs that are folders, said so
     "stance import a folder": ("stance import {folder} --out {dir}/s.csv", r"FILE .*folder: is a directory"),
     "stance list a folder": ("stance list {folder}", r"is a directory"),
     "fit --curves a folder": ("fit --curves {folder}", r"curves file .*folder: is a directory"),
     "--design a folder": ("replay --design {folder}", r"design = .*folder': is a directory"),
+    # files that are not UTF-8 text, named with what they should be
+    "stance file not UTF-8": ("replay --data {binary}", r"binary.csv: not UTF-8 text \(byte 0x80 at offset 128\); "
+                                                        r"expected a stance CSV \(time_s,"),
+    "design file not UTF-8": ("design validate {binaryjson}", r"binary.json: not UTF-8 text .*expected a design JSON"),
+    "curves file not UTF-8": ("fit --curves {binary}", r"binary.csv: not UTF-8 text .*expected a curves CSV"),
+    # numbers in the wrong unit or out of any use
+    "stance that never loads the foot": ("replay --data {unloaded}", r"grf_vertical_bw peaks at 0 BW, below 0.1 BW: "
+                                                                     r"the stance never loads the foot"),
+    "curve deflections in mm": ("fit --curves {curves_mm}", r"line 3, column 'deflection_m': 1 m is beyond 0.2 m"),
+    "fit --max-iterations 1e9": ("fit --curves {curves} --max-iterations 1000000000",
+                                 r"max_iterations = 1000000000: at most 1000"),
+    "quasistatic --friction nan": ("quasistatic --friction nan", r"--friction = nan: expected a finite number"),
+    "quasistatic --friction -1": ("quasistatic --friction -1", r"--friction = -1.0: must be >= 0"),
+    "friction with the fixed point": ("quasistatic --method fixed-point --friction 0.5",
+                                      r"--friction 0.5: only the contact method has a plate"),
+    "quasistatic --settle-time-s 1e9": ("quasistatic --settle-time-s 1e9", r"--settle-time-s 1e\+09: at most 60 s"),
+    "fmu bench --steps 1e9": ("fmu bench --steps 1000000000", r"3,000,000,000 doSteps, above the cap of 3,000"),
+    "replay --mot-body not a body name": ("replay --mot {dir}/a.mot --mot-body calcn<r",
+                                          r"body = 'calcn<r': expected an OpenSim body name"),
+    # repeated or malformed lists
+    "design segment keel given twice": ("design segment variflex --segments keel=10 keel=12 --out {dir}/k.json",
+                                        r"lamina 'keel' given twice \(keel=10 and keel=12\)"),
+    "bench --fidelity fast fast": ("bench --quick --fidelity fast fast", r"each preset once \(repeated: fast\)"),
+    # outputs with the wrong suffix for their format
+    "quasistatic --csv not .csv": ("quasistatic --csv {dir}/c.json", r"--csv .*c.json: expected a file ending in .csv"),
+    "stance import --out not .csv": ("stance import {curves} --out {dir}/s.json", r"expected a file ending in .csv"),
 }
 
 

@@ -354,3 +354,56 @@ def test_replay_writes_an_opensim_force_set_that_reads_back(tmp_path):
     assert t.getNumRows() == len(result["time_s"])
     vy = t.getDependentColumn("ground_force_vy").to_numpy()
     np.testing.assert_allclose(vy, result["grf_vertical_N"], rtol=1e-12)
+
+
+def _ik_degrees_marked_radians(rec, folder):
+    path = write_ik_mot(rec, folder / "ik.mot")
+    path.write_text(path.read_text(encoding="utf-8").replace("inDegrees=yes", "inDegrees=no"), encoding="utf-8")
+    return ["--ik", str(path), "--markers", "heel=R.Heel,toe=R.Toe.Tip"]
+
+
+def _out_link_to_grf(rec, folder):
+    import os
+    os.symlink(folder / "walk_grf.mot", folder / "link.csv")
+    return ["--markers", ROLE_TEXT, "--out", str(folder / "link.csv")]
+
+
+OPENSIM_CLI_FAULTS = {
+    # name -> (import or list, extra argv from (recording, folder), gaps in the .trc, expected error text);
+    # one line, exit 2, every file as it was
+    "--out is the --grf file (a .csv symlink to it)": ("import", _out_link_to_grf, None,
+                                                       r"--out .*link.csv: is the input --grf .*walk_grf.mot"),
+    "--out without .csv": ("import", lambda r, d: ["--markers", ROLE_TEXT, "--out", str(d / "s.json")], None,
+                           r"--out .*s.json: expected a file ending in .csv"),
+    "--threshold nan": ("list", lambda r, d: ["--threshold", "nan"], None,
+                        r"threshold nan N: expected a force above 0 and at most 3000 N"),
+    "--threshold -20": ("list", lambda r, d: ["--threshold", "-20"], None, r"threshold -20.0 N: expected"),
+    "--threshold 1e9 (no stance could pass it)": ("list", lambda r, d: ["--threshold", "1e9"], None,
+                                                  r"at most 3000 N"),
+    "IK in degrees marked inDegrees=no": ("import", _ik_degrees_marked_radians, None,
+                                          r"ik.mot: column 'hip_flexion_r' reaches 34.38, more than a turn in radians, "
+                                          r"but the header says inDegrees=no"),
+    "heel marker empty in every frame": ("import", lambda r, d: ["--markers", ROLE_TEXT], {"heel": slice(None)},
+                                         r"marker R.Heel has no sample \(every frame empty or NaN\)"),
+}
+
+
+@pytest.mark.parametrize("case", OPENSIM_CLI_FAULTS)
+def test_bad_opensim_inputs_are_one_line_and_exit_2_on_the_command_line(tmp_path, capsys, case):
+    import os
+    import re
+    from footenv import cli
+    action, extra, gaps, match = OPENSIM_CLI_FAULTS[case]
+    rec = recording()
+    trc = write_trc(rec, tmp_path / "walk.trc", gaps=gaps)
+    mot = write_grf_mot(rec, tmp_path / "walk_grf.mot", prefixes=("", "1_"))
+    argv = ["stance", action, str(trc), "--grf", str(mot)] + extra(rec, tmp_path)
+    if action == "import":
+        argv += ["--body-weight", str(BW_N)] + ([] if "--out" in argv else ["--out", str(tmp_path / "s.csv")])
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()}
+    rc = cli.main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("footenv stance: error: "), err
+    assert re.search(match, err[0]), err[0]
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
+    assert not os.path.exists(tmp_path / "s.csv")

@@ -360,6 +360,7 @@ def test_a_sweep_over_a_measured_stance_takes_its_body_weight_unless_the_spec_se
 GRID_SPEC = {"parameters": {"young_modulus_GPa": [55, 75]}, "protocols": BENCH_ONLY}
 NOT_A_TABLE = "a,b\n1,2\n"
 FIFO = None                  # a named pipe: never opened, never replaced
+FOLDER = ()                  # an empty folder
 VARIFLEX = load_design("variflex").to_dict()
 REFERENCE_STANCE = stance_to_csv_text(load_stance())
 SWEEP_FAULTS = {
@@ -430,6 +431,18 @@ SWEEP_FAULTS = {
                           r"--workers = 0: must be an integer >= 1"),
     "bench --workers 1 1": ({"s.json": GRID_SPEC}, "sweep bench {dir}/s.json --workers 1 1",
                             r"--workers 1 1: each count once"),
+    "run --workers 100000": ({"s.json": GRID_SPEC}, "sweep run {dir}/s.json --out {dir}/r.csv --workers 100000",
+                             r"--workers 100000: at most 256 processes on this machine"),
+    "spec is a FIFO": ({"s.json": FIFO}, "sweep run {dir}/s.json --out {dir}/r.csv",
+                       r"spec .*s.json: is not a regular file"),
+    "spec is a folder": ({"s.json": FOLDER}, "sweep run {dir}/s.json --out {dir}/r.csv",
+                         r"spec .*s.json: is a directory"),
+    "spec not UTF-8": ({"s.json": bytes(range(256))}, "sweep run {dir}/s.json --out {dir}/r.csv",
+                       r"s.json: not UTF-8 text \(byte 0x80 at offset 128\); expected a sweep spec"),
+    "plot a table that is not UTF-8": ({"r.csv": bytes(range(256))}, "sweep plot {dir}/r.csv --out {dir}/o.png",
+                                       r"r.csv: not UTF-8 text .*expected a sweep results table"),
+    "plot a FIFO": ({"r.csv": FIFO}, "sweep plot {dir}/r.csv --out {dir}/o.png", r"r.csv: is not a regular file"),
+    "plot a folder": ({"r.csv": FOLDER}, "sweep plot {dir}/r.csv --out {dir}/o.png", r"r.csv: is a directory"),
     "bench --executors local local": ({"s.json": GRID_SPEC},
                                       "sweep bench {dir}/s.json --executors local local",
                                       r"--executors local local: each executor once"),
@@ -440,6 +453,10 @@ def _write_files(folder, files):
     for name, content in files.items():
         if content is FIFO:
             os.mkfifo(folder / name)
+        elif content is FOLDER:
+            (folder / name).mkdir()
+        elif isinstance(content, bytes):
+            (folder / name).write_bytes(content)
         else:
             (folder / name).write_text(content if isinstance(content, str) else json.dumps(content),
                                        newline="")
