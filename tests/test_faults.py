@@ -369,6 +369,8 @@ API_FAULTS = {
     "environment at a 100 s control step": (lambda d: FootStanceEnv(control_step_s=100.0), r"at most 0.1 s"),
     "pylon-angle range in degrees": (lambda d: FootStanceEnv(pylon_angle_range_rad=(-10.0, 10.0)),
                                      r"pylon_angle_range_rad = \(-10.0, 10.0\): expected angles within ±1.5708 rad"),
+    "replay solver settings not a dict": (lambda d: replay("contact", solver="fast"),
+                                          r"solver = 'fast': expected a dict of numerical settings"),
     "frame of 1e9 px": (lambda d: FootStanceEnv(render_mode="rgb_array", height=10 ** 9),
                         r"height = 1000000000: at most 4096 px"),
 }

@@ -198,6 +198,9 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
     ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
     """
+    if solver is not None and not isinstance(solver, dict):
+        raise ValueError(f"solver = {solver!r}: expected a dict of numerical settings "
+                         f"(any of {', '.join(sorted(SOLVER_OPTIONS))}) or None")
     solver = dict(solver or {})
     unknown = set(solver) - SOLVER_OPTIONS
     if unknown:
