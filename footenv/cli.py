@@ -32,9 +32,17 @@ COMMANDS = {
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser whose refusal is one line, ``footenv <cmd>: error: …`` (no usage block;
+    ``--help`` shows the usage)."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``footenv`` parser with every sub-command of :data:`COMMANDS`."""
-    parser = argparse.ArgumentParser(prog="footenv", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="footenv", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"footenv {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in COMMANDS.items():
@@ -122,7 +130,10 @@ def main(argv=None) -> int:
     warnings print ``footenv <cmd>: warning: ...``; Ctrl-C returns 130; anything
     else is a bug and keeps its traceback."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:                    # named by the command they were given to
+        (_subparser(args.command) if args.command else parser).error(
+            f"unrecognized arguments: {' '.join(extra)}")
     if not args.command:
         parser.print_help()
         return 2

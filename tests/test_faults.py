@@ -514,6 +514,8 @@ CLI_FAULTS = {
     # repeated or malformed lists
     "design segment keel given twice": ("design segment variflex --segments keel=10 keel=12 --out {dir}/k.json",
                                         r"lamina 'keel' given twice \(keel=10 and keel=12\)"),
+    "sweep bench --workers 100000": ("sweep bench {design} --executors local --workers 100000",
+                                     r"--workers 100000: at most 256 processes of the local pool"),
     "bench --fidelity fast fast": ("bench --quick --fidelity fast fast", r"each preset once \(repeated: fast\)"),
     # outputs with the wrong suffix for their format
     "quasistatic --csv not .csv": ("quasistatic --csv {dir}/c.json", r"--csv .*c.json: expected a file ending in .csv"),
@@ -614,11 +616,24 @@ def test_cli_an_unexpected_exception_keeps_its_traceback(monkeypatch):
         cli.main(["beam"])
 
 
-def test_cli_a_bad_option_value_is_argparse_s_one_line(capsys):
+ARGPARSE_FAULTS = {
+    # argv -> the one line (no usage block), named by the command
+    "replay --body-weight heavy": r"^footenv replay: error: argument --body-weight: invalid float value: 'heavy' "
+                                  r"\(see footenv replay --help\)$",
+    "design list banana": r"^footenv design: error: unrecognized arguments: banana",
+    "replay --bogus 1": r"^footenv replay: error: unrecognized arguments: --bogus 1",
+    "stance import": r"^footenv stance import: error: the following arguments are required: FILE, --out",
+    "frobnicate": r"^footenv: error: argument COMMAND: invalid choice: 'frobnicate'",
+}
+
+
+@pytest.mark.parametrize("argv", ARGPARSE_FAULTS)
+def test_cli_a_bad_option_value_is_argparse_s_one_line(capsys, argv):
     with pytest.raises(SystemExit) as exit_info:
-        cli.main(["replay", "--body-weight", "heavy"])
+        cli.main(argv.split())
     err = capsys.readouterr().err.strip().splitlines()
-    assert exit_info.value.code == 2 and err[-1].startswith("footenv replay: error: argument --body-weight")
+    assert exit_info.value.code == 2 and len(err) == 1, err
+    assert re.search(ARGPARSE_FAULTS[argv], err[0]), err[0]
 
 
 # ------------------------------------------------------------- output files

@@ -20,7 +20,7 @@ import time
 
 from ..benchmarks.speed import machine_info
 from ..common import validation as v
-from .executors import EXECUTORS, run_local, run_ray
+from .executors import EXECUTORS, MAX_LOCAL_WORKERS, default_workers, run_local, run_ray
 from .spec import SweepSpec, load_spec
 
 
@@ -58,6 +58,9 @@ def check_bench_arguments(workers, executors) -> tuple[list[int], list[str]]:
             raise ValueError(f"--executors {name!r}: unknown; allowed: {', '.join(EXECUTORS)}")
     if len(set(executors)) != len(executors):
         raise ValueError(f"--executors {' '.join(executors)}: each executor once")
+    if "local" in executors and max(counts) > MAX_LOCAL_WORKERS:
+        raise ValueError(f"--workers {max(counts)}: at most {MAX_LOCAL_WORKERS} processes of the local pool "
+                         f"(this machine has {default_workers()} core(s))")
     if "ray" in executors:
         try:
             import ray  # noqa: F401

@@ -86,6 +86,9 @@ def _watch_sweep(sweep_pid: int, start_time: str | None, parent_pid: int, every_
         time.sleep(every_s)
 
 
+MAX_LOCAL_WORKERS = 256     # a process pool beyond it exhausts memory and process limits before it helps
+
+
 def default_workers() -> int:
     """The cores this process may run on."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)

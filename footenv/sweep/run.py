@@ -11,7 +11,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from .case import spec_columns
-from .executors import EXECUTORS, WorkerLost, default_workers, run_local, run_ray
+from .executors import EXECUTORS, MAX_LOCAL_WORKERS, WorkerLost, default_workers, run_local, run_ray
 from .spec import SweepSpec, load_spec
 from .store import ResultsStore, journal_path, meta_path, software_versions
 
@@ -59,9 +59,6 @@ def _stop_on_signals():
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-
-
-MAX_LOCAL_WORKERS = 256     # a process pool beyond it exhausts memory and process limits before it helps
 
 
 def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: int | None = None,
