@@ -242,6 +242,9 @@ def _resolve_design(name: str, base_dir: str) -> str:
     if name in available_designs():
         return name
     path = Path(name) if Path(name).is_absolute() else Path(base_dir) / name
+    if path.exists() and not path.is_file():
+        raise SpecError(f"designs: {name!r}: {path} is {'a directory' if path.is_dir() else 'not a regular file'}; "
+                        f"give a shipped design ({', '.join(available_designs())}) or a design JSON file")
     if not path.is_file():
         raise SpecError(f"designs: {name!r} is neither a shipped design ({', '.join(available_designs())}) "
                         f"nor a file (looked for {path})")
@@ -363,6 +366,9 @@ def _text(where: str, name: str, value, base_dir: str) -> str:
         if value == REFERENCE_STANCE:
             return value
         path = Path(value) if Path(value).is_absolute() else Path(base_dir) / value
+        if path.exists() and not path.is_file():
+            raise SpecError(f"{where} = {value!r}: {path} is {'a directory' if path.is_dir() else 'not a regular file'}; "
+                            f"give a stance CSV, or '{REFERENCE_STANCE}' for the embedded reference")
         if not path.is_file():
             raise SpecError(f"{where} = {value!r}: no such stance file (looked for {path}); "
                             f"or {REFERENCE_STANCE!r} for the embedded reference")
