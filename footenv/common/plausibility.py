@@ -153,10 +153,40 @@ def _distance_to_segment(q, a, b) -> float:
     return float(np.linalg.norm(a + t * ab - q))
 
 
+DESIGN_BOX_M = 2.0                 # every point of a design within 2 m of its origin (the beam is 1 m long)
+LAMINA_THICKNESS_LIMIT_M = 0.5     # the shipped laminas are 2.7-9.7 mm thick, the test beam 100 mm (400 at scale 4)
+LAMINA_WIDTH_LIMIT_M = 0.5         # the shipped laminas are 35-66 mm wide, the test beam 100 mm
+
+
+def check_design_sizes(design, where: str) -> None:
+    """Refuse coordinates, thicknesses and widths no foot (nor the test beam) can have:
+    millimetres in a metres field, or an overflow, before any geometry is built from them."""
+    def refuse(field, value, limit, what):
+        raise ValueError(f"{where}: {field} = {value:g} m: {what} {limit:g} m, more than any foot; "
+                         "lengths are in metres (not millimetres)")
+    for i, lam in enumerate(design.laminas):
+        for k, point in enumerate(lam.polyline_m):
+            for x in point:
+                if abs(x) > DESIGN_BOX_M:
+                    refuse(f"laminas[{lam.name}].polyline_m[{k}]", x, DESIGN_BOX_M, "beyond")
+        for k, h in enumerate(lam.thickness_m):
+            if h > LAMINA_THICKNESS_LIMIT_M:
+                refuse(f"laminas[{lam.name}].thickness_m[{k}]", h, LAMINA_THICKNESS_LIMIT_M, "above")
+        for k, b in enumerate(lam.width_m):
+            if b > LAMINA_WIDTH_LIMIT_M:
+                refuse(f"laminas[{lam.name}].width_m[{k}]", b, LAMINA_WIDTH_LIMIT_M, "above")
+    if design.base.kind == "pylon":
+        for key in ("axis_bottom_m", "axis_top_m"):      # the ankle and load point: near the axis (below)
+            for x in getattr(design.base, key):
+                if abs(x) > DESIGN_BOX_M:
+                    refuse(f"base.{key}", x, DESIGN_BOX_M, "beyond")
+
+
 def check_design(design, where: str | None = None) -> None:
-    """Refuse broken geometry (crossing or doubling-back mid-lines, an ankle or load
-    point off the pylon, duplicate sole segments); check the modulus."""
+    """Refuse broken geometry (sizes no foot has, crossing or doubling-back mid-lines, an
+    ankle or load point off the pylon, duplicate sole segments); check the modulus."""
     where = where or design.source or f"design {design.name!r}"
+    check_design_sizes(design, where)
     for lam in design.laminas:
         check_polyline(f"{where}: laminas[{lam.name}].polyline_m", lam.polyline_m)
     seen = set()
