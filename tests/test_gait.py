@@ -285,6 +285,9 @@ def test_written_csv_loads_as_measured_stance_with_provenance(tmp_path):
     ("truncated file", r"truncated C3D file: its header announces 300 frames, the file holds \d+ complete"),
     ("NaN rows in a gait table", r"column 'plate1_fx_N' has 20 NaN or infinite value\(s\), the first at "
                                  r"time_s = 1.2; force-plate and time columns must be complete"),
+    ("gait table with a column twice", r"column\(s\) \['KNEE_x_mm'\] appear more than once"),
+    ("gait table time in ms", r"time_s steps of 1 s \(1 Hz\); .*is time_s in milliseconds\?"),
+    ("gait table not UTF-8", r"a.csv: not UTF-8 text \(byte 0xff at offset 0\); expected a gait table"),
 ])
 def test_bad_recordings_are_refused_with_a_clear_message(tmp_path, case, pattern):
     rec = make_recording(noise=False)
@@ -325,9 +328,21 @@ def test_bad_recordings_are_refused_with_a_clear_message(tmp_path, case, pattern
         for i in range(first, first + 20):         # whole rows lost: every value NaN but the time
             lines[i] = lines[i].split(",")[0] + ",nan" * (lines[i].count(","))
         path.write_text("\n".join(lines) + "\n")
+    elif case.startswith("gait table"):
+        path = write_table(rec, tmp_path / "a.csv")
+        lines = path.read_text().splitlines()
+        h = next(i for i, line in enumerate(lines) if line.startswith("time_s"))
+        if case == "gait table with a column twice":
+            lines = lines[:h] + [lines[h] + ",KNEE_x_mm"] + [r + "," + r.split(",")[1] for r in lines[h + 1:]]
+        elif case == "gait table time in ms":
+            lines = lines[:h + 1] + [",".join([repr(float(r.split(",")[0]) * 1e3)] + r.split(",")[1:])
+                                     for r in lines[h + 1:]]
+        path.write_text("\n".join(lines) + "\n")
+        if case == "gait table not UTF-8":
+            path.write_bytes(path.read_text().encode("utf-16"))
     else:
         path = bad_c3d(rec, tmp_path / "a.c3d", case)
-    with pytest.raises(GaitDataError, match=pattern):
+    with pytest.raises((GaitDataError, ValueError), match=pattern):
         import_stance(path, **kwargs)
 
 

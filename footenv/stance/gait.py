@@ -62,6 +62,7 @@ import numpy as np
 
 from .stances import HEADER_BODY_WEIGHT_RANGE_N, MIN_SAMPLES, StanceData, save_stance
 from ..common.outputs import atomic_target, check_output
+from ..common.validation import read_text_file
 
 MARKER_CUTOFF_HZ = 6.0
 FORCE_CUTOFF_HZ = 20.0
@@ -378,12 +379,16 @@ _MARKER_COLUMN = re.compile(r"^(?P<name>.+)_(?P<axis>[xyz])_(?P<unit>[A-Za-z]+)$
 _PLATE_COLUMN = re.compile(r"^plate(?P<k>\d+)_(?P<q>[fm])(?P<axis>[xyz])_(?P<unit>[A-Za-z.*]+)$")
 
 
+MIN_TABLE_RATE_HZ = 10.0     # markers and force plates sample at 50-2000 Hz; below 10 Hz the time is not in s
+
+
 def read_table(path) -> GaitTrial:
     """A gait table (``footenv-gait-table/1``, see the module doc)."""
     path = Path(path)
     where = str(path)
     meta, rows, header = {}, [], None
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+    text = read_text_file(f"a gait table ({TABLE_FORMAT}) or a stance recording", path)
+    for number, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
         if not stripped:
             continue
@@ -394,6 +399,9 @@ def read_table(path) -> GaitTrial:
             continue
         if header is None:
             header = [h.strip() for h in stripped.split(",")]
+            repeated = sorted({h for h in header if header.count(h) > 1})
+            if repeated:
+                raise GaitDataError(f"{where}: column(s) {repeated} appear more than once; each column once")
             continue
         fields = stripped.split(",")
         if len(fields) != len(header):
@@ -420,6 +428,9 @@ def read_table(path) -> GaitTrial:
     if np.any(steps <= 0) or np.ptp(steps) > 1e-6 * max(1.0, float(np.mean(steps))) + 1e-9:
         raise GaitDataError(f"{where}: time_s must increase in equal steps (one sampling rate)")
     rate = 1.0 / float(np.mean(steps))
+    if rate < MIN_TABLE_RATE_HZ:
+        raise GaitDataError(f"{where}: time_s steps of {1.0 / rate:g} s ({rate:g} Hz); a gait recording samples at "
+                            f"{MIN_TABLE_RATE_HZ:g} Hz or more: is time_s in milliseconds?")
     markers: dict = {}
     plates: dict = {}
     for j, name in enumerate(header):
