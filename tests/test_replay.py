@@ -234,3 +234,13 @@ def test_the_reference_window_is_the_same_for_every_foot_on_a_stance():
             assert fit["radius_m"] == pytest.approx(r.ros["radius_m"], rel=1e-9)
     # the refit uses the run's own points: moving the window changes the radius
     assert stiff.ros["reference_window_fit"]["radius_m"] != pytest.approx(stiff.ros["radius_m"], rel=1e-3)
+
+
+def test_a_sample_without_a_cop_outside_the_reference_window_leaves_the_fit_on_that_window():
+    """At 24 GPa the foot has no COP in one sample of the stance (outside the reference
+    window 0.22-1.02 s); the reference-window fit takes the window's 81 samples, so ``ros``
+    gives a radius instead of refusing the modulus (it was "cop_x_m must be finite")."""
+    r = replay("contact", young_modulus_Pa=24e9, fidelity="fast")
+    assert any(c is None for c in r.cop_m)
+    assert "ros_note" not in r.metrics
+    assert r.ros["reference_window_fit"]["radius_m"] > 0.0

@@ -307,11 +307,13 @@ def _on_reference_window(result: ReplayResult, model: FootModel, ankle, angle, a
     window = rollover_window(result.time_s, result.cop_reference_m, applied / result.body_weight_N,
                              foot_length_m=foot_length_m)
     cop = np.array([np.nan if c is None else c for c in result.cop_m], dtype=float)
-    x, y = hansen_transform(cop, model.ground_height_m, ankle[:, 0], ankle[:, 1], angle)
     sl = slice(window.start, window.end + 1)
-    ok = np.isfinite(x[sl]) & np.isfinite(y[sl])
+    ok = np.isfinite(cop[sl])          # samples of the window where the simulated foot has a COP
     t = np.asarray(result.time_s, dtype=float)[sl][ok]
-    points = np.column_stack([x[sl][ok], y[sl][ok]])
+    if t.size >= 3:
+        x, y = hansen_transform(cop[sl][ok], model.ground_height_m, ankle[sl, 0][ok], ankle[sl, 1][ok],
+                                np.asarray(angle)[sl][ok])
+        points = np.column_stack([x, y])
     if t.size < 3:
         raise ValueError(f"the reference window ({window.start_time_s:.3f}-{window.end_time_s:.3f} s) holds "
                          f"{t.size} samples with a simulated COP: a roll-over fit needs at least 3")
