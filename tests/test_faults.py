@@ -526,6 +526,10 @@ CLI_FAULTS = {
                                      r"--workers 100000: at most 256 processes of the local pool"),
     "bench --fidelity fast fast": ("bench --quick --fidelity fast fast", r"each preset once \(repeated: fast\)"),
     # outputs with the wrong suffix for their format
+    "--json is the --design, several stances": ("replay --data {dir} --design {design} --json {design}",
+                                                r"--json .*foot.json: is the input --design"),
+    "--json is one of several stances": ("replay --data {dir} --json {stance}",
+                                         r"--json .*stance.csv: is the input --data file \d+ "),
     "quasistatic --csv not .csv": ("quasistatic --csv {dir}/c.json", r"--csv .*c.json: expected a file ending in .csv"),
     "stance import --out not .csv": ("stance import {curves} --out {dir}/s.json", r"expected a file ending in .csv"),
 }

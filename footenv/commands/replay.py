@@ -123,7 +123,9 @@ def _run_many(args, files) -> int:
     import statistics
     if args.plot or args.gif:
         raise ValueError("--plot and --gif draw one stance; give one --data file, or drop them")
-    out = Outputs({"--json": (args.json, None)}, inputs={f"--data {f}": f for f in files}, quiet=quiet(args))
+    out = Outputs({"--json": (args.json, None)}, inputs={"--design": args.design,
+                                                          **{f"--data file {i + 1}": f for i, f in enumerate(files)}},
+                  quiet=quiet(args))
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     rows, results = [], []
     print(f"replaying {len(files)} stances ({args.mode}, {args.design}, fidelity {args.fidelity}, "
