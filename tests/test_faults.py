@@ -442,7 +442,9 @@ def files(tmp_path):
     os.mkfifo(tmp_path / "pipe.json")
     os.mkfifo(tmp_path / "pipe.csv")
     os.symlink(tmp_path / "pipe.json", tmp_path / "pipelink.json")
-    return {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
+    from footenv.commands._options import design_input, stance_input
+    shipped = dict(shipped_design=design_input("variflex"), shipped_stance=stance_input(None))
+    return shipped | {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
                                         folder=tmp_path / "folder", link=tmp_path / "link.json",
                                         hard=tmp_path / "hard.json", big=tmp_path / "big.json",
                                         fifo=tmp_path / "pipe.json", fifolink=tmp_path / "pipelink.json",
@@ -530,6 +532,10 @@ CLI_FAULTS = {
                                                 r"--json .*foot.json: is the input --design"),
     "--json is one of several stances": ("replay --data {dir} --json {stance}",
                                          r"--json .*stance.csv: is the input --data file \d+ "),
+    "--out over the shipped design": ("design segment variflex --segments keel=10 --out {shipped_design}",
+                                      r"variflex.json: is the input DESIGN"),
+    "--json over the embedded reference stance": ("replay --json {shipped_stance}",
+                                                  r"stance_reference.csv: is the input --data"),
     "quasistatic --csv not .csv": ("quasistatic --csv {dir}/c.json", r"--csv .*c.json: expected a file ending in .csv"),
     "stance import --out not .csv": ("stance import {curves} --out {dir}/s.json", r"expected a file ending in .csv"),
 }

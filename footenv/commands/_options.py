@@ -103,3 +103,22 @@ def gpa_to_pa(flag: str, value):
         return [gpa_to_pa(flag, x) for x in value]
     from ..common import validation as v
     return v.positive(flag, value) * 1e9
+
+
+def design_input(design):
+    """The file a ``--design`` reads: a shipped design's JSON in the package for its name, else
+    the path given (so that no output replaces a shipped design)."""
+    from ..design.designs import available_designs
+    if isinstance(design, str) and design in available_designs():
+        from importlib import resources
+        return str(resources.files("footenv") / "data" / "designs" / f"{design}.json")
+    return design
+
+
+def stance_input(data):
+    """The file a ``--data`` reads: the embedded reference stance in the package when none is given."""
+    if data is None:
+        from importlib import resources
+        from ..stance.stances import REFERENCE_RESOURCE
+        return str(resources.files("footenv").joinpath(REFERENCE_RESOURCE))
+    return data

@@ -6,6 +6,8 @@ import json
 import textwrap
 import warnings
 
+from ._options import design_input
+
 LIST_WIDTH = 100        # characters per line of ``design list``
 
 
@@ -60,7 +62,7 @@ def run(args) -> int:
     if args.design_command == "segment":
         from ..common.outputs import Outputs
         from ..common.plausibility import ImplausibleInputWarning
-        out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": args.design},
+        out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": design_input(args.design)},
                       announce=False)    # the line below says what was written
         new = resegmented(design, _counts(args.segments))
         with out.target("--out") as tmp:

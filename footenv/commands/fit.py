@@ -13,7 +13,7 @@ from ..protocols.fit import FIT_METHODS, fit_stiffness, load_curves
 from ..common import validation as v
 from ..common.outputs import Outputs
 from ..chain.fidelity import DEFAULT_FIDELITY
-from ._options import SHARED, add_progress, add_shared, gpa_to_pa, quiet, show_progress
+from ._options import SHARED, add_progress, add_shared, design_input, gpa_to_pa, quiet, show_progress
 
 AT_BOUND_EXIT = 3      # --fail-at-bound: a fitted factor sits at a search bound
 
@@ -61,7 +61,7 @@ def parse_initial(items) -> dict[str, float]:
 
 
 def run(args) -> int:
-    out = Outputs({"--json": (args.json, None)}, inputs={"--curves": args.curves, "--design": args.design},
+    out = Outputs({"--json": (args.json, None)}, inputs={"--curves": args.curves, "--design": design_input(args.design)},
                   quiet=quiet(args))
     curves = load_curves(args.curves)
     young = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)

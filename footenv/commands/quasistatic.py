@@ -6,7 +6,7 @@ from __future__ import annotations
 from ..protocols.quasistatic import BENCH_TESTS, LOADINGS, run_quasistatic
 from ..common import validation as v
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
-from ._options import add_progress, add_shared, gpa_to_pa, quiet, show_progress
+from ._options import add_progress, add_shared, design_input, gpa_to_pa, quiet, show_progress
 
 METHOD_CHOICES = ("contact", "fixed-point", "both")
 
@@ -51,7 +51,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
-                   "--csv": (args.csv, (".csv",))}, inputs={"--design": args.design},
+                   "--csv": (args.csv, (".csv",))}, inputs={"--design": design_input(args.design)},
                   quiet=quiet(args))
     if args.csv and args.method == "both":
         raise ValueError("--csv: the curves CSV holds one curve per test; give --method contact or "

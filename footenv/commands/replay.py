@@ -7,7 +7,7 @@ from pathlib import Path
 from ..protocols.replay import MODES, replay
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
-from ._options import add_progress, add_shared, gpa_to_pa, quiet, show_progress
+from ._options import add_progress, add_shared, design_input, gpa_to_pa, quiet, show_progress, stance_input
 
 
 def add_arguments(p) -> None:
@@ -49,7 +49,7 @@ def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
                    "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
                    "--mot .xml": (None if args.mot is None else str(Path(args.mot).with_suffix(".xml")), (".xml",))},
-                  inputs={"--data": args.data, "--design": args.design}, quiet=quiet(args))   # before the run
+                  inputs={"--data": stance_input(args.data), "--design": design_input(args.design)}, quiet=quiet(args))   # before the run
     if args.mot is not None:
         from ..stance.opensim import check_body_name
         check_body_name(args.mot_body)
@@ -123,7 +123,7 @@ def _run_many(args, files) -> int:
     import statistics
     if args.plot or args.gif:
         raise ValueError("--plot and --gif draw one stance; give one --data file, or drop them")
-    out = Outputs({"--json": (args.json, None)}, inputs={"--design": args.design,
+    out = Outputs({"--json": (args.json, None)}, inputs={"--design": design_input(args.design),
                                                           **{f"--data file {i + 1}": f for i, f in enumerate(files)}},
                   quiet=quiet(args))
     e = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)

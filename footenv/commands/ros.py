@@ -11,7 +11,7 @@ from __future__ import annotations
 from ..protocols.replay import MODES, radius_trend, ros_vs_modulus
 from ..protocols.stance_task import DEFAULT_BODY_WEIGHT_N
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
-from ._options import add_progress, add_shared, gpa_to_pa, quiet, show_progress
+from ._options import add_progress, add_shared, design_input, gpa_to_pa, quiet, show_progress, stance_input
 
 
 def add_arguments(p) -> None:
@@ -31,7 +31,7 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)},
-                  inputs={"--data": args.data, "--design": args.design}, quiet=quiet(args))
+                  inputs={"--data": stance_input(args.data), "--design": design_input(args.design)}, quiet=quiet(args))
     points = ros_vs_modulus(gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa), args.mode,
                             args.data, design=args.design, fidelity=args.fidelity,
                             body_weight_N=args.body_weight,
