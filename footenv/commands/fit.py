@@ -61,8 +61,8 @@ def parse_initial(items) -> dict[str, float]:
 
 
 def run(args) -> int:
-    out = Outputs({"--json": (args.json, None)}, inputs={"--curves": args.curves, "--design": design_input(args.design)},
-                  quiet=quiet(args))
+    out = Outputs({"--json": (args.json, None)},
+                  inputs={"--curves": args.curves, "--design": design_input(args.design)}, quiet=quiet(args))
     curves = load_curves(args.curves)
     young = gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa)
     result = fit_stiffness(curves, parameters=args.parameters, initial=parse_initial(args.initial),

@@ -62,11 +62,6 @@ def _bench(args) -> int:
     out = Outputs({"--json": (args.json, None)})
     if args.steps < 1 or args.repeats < 1:
         raise ValueError(f"--steps {args.steps} and --repeats {args.repeats}: both must be >= 1")
-    from footenv.fmu.timing import MAX_DO_STEPS
-    if args.steps * args.repeats > MAX_DO_STEPS:
-        raise ValueError(f"--steps {args.steps} and --repeats {args.repeats}: {args.steps * args.repeats:,} doSteps, "
-                         f"above the cap of {MAX_DO_STEPS:,} per benchmark (each a 10 ms step, about 10 ms of wall "
-                         "time or more)")
     r = measure(steps=args.steps, repeats=args.repeats, fidelity=args.fidelity)
     print(f"fidelity {r['fidelity']}: median over {r['repeats']} repeats of {r['steps']} steps of "
           f"{r['step_s'] * 1e3:g} ms")

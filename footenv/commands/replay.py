@@ -49,7 +49,8 @@ def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES),
                    "--gif": (args.gif, (".gif",)), "--mot": (args.mot, (".mot", ".sto")),
                    "--mot .xml": (None if args.mot is None else str(Path(args.mot).with_suffix(".xml")), (".xml",))},
-                  inputs={"--data": stance_input(args.data), "--design": design_input(args.design)}, quiet=quiet(args))   # before the run
+                  inputs={"--data": stance_input(args.data), "--design": design_input(args.design)},
+                  quiet=quiet(args))   # before the run
     if args.mot is not None:
         from ..stance.opensim import check_body_name
         check_body_name(args.mot_body)

@@ -31,7 +31,8 @@ def add_arguments(p) -> None:
 
 def run(args) -> int:
     out = Outputs({"--json": (args.json, None), "--plot": (args.plot, FIGURE_SUFFIXES)},
-                  inputs={"--data": stance_input(args.data), "--design": design_input(args.design)}, quiet=quiet(args))
+                  inputs={"--data": stance_input(args.data), "--design": design_input(args.design)},
+                  quiet=quiet(args))
     points = ros_vs_modulus(gpa_to_pa("--young-modulus-gpa", args.young_modulus_gpa), args.mode,
                             args.data, design=args.design, fidelity=args.fidelity,
                             body_weight_N=args.body_weight,

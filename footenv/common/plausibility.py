@@ -106,7 +106,8 @@ def check_curve_deflection(where: str, deflection_m: float) -> None:
     """Refuse a bench-curve deflection beyond 0.2 m (millimetres written in the metres column)."""
     if abs(deflection_m) > CURVE_DEFLECTION_LIMIT_M:
         raise ValueError(f"{where}: {deflection_m:g} m is beyond {CURVE_DEFLECTION_LIMIT_M:g} m, more than a "
-                         f"foot deflects; deflections are in metres (read as millimetres it is {deflection_m * 1e-3:g} m)")
+                         "foot deflects; deflections are in metres "
+                         f"(read as millimetres it is {deflection_m * 1e-3:g} m)")
 
 
 # ------------------------------------------------------------------ design

@@ -367,8 +367,9 @@ def _text(where: str, name: str, value, base_dir: str) -> str:
             return value
         path = Path(value) if Path(value).is_absolute() else Path(base_dir) / value
         if path.exists() and not path.is_file():
-            raise SpecError(f"{where} = {value!r}: {path} is {'a directory' if path.is_dir() else 'not a regular file'}; "
-                            f"give a stance CSV, or '{REFERENCE_STANCE}' for the embedded reference")
+            kind = "a directory" if path.is_dir() else "not a regular file"
+            raise SpecError(f"{where} = {value!r}: {path} is {kind}; give a stance CSV, or "
+                            f"'{REFERENCE_STANCE}' for the embedded reference")
         if not path.is_file():
             raise SpecError(f"{where} = {value!r}: no such stance file (looked for {path}); "
                             f"or {REFERENCE_STANCE!r} for the embedded reference")
