@@ -241,6 +241,14 @@ DESIGNS = {
                                 r"cannot be valid"),
     "Young's modulus as a string": (lambda r: r["material"].__setitem__("young_modulus_Pa", "55e9"),
                                     r"not a string"),
+    "keel point at 1e300 m (an overflow)": (lambda r: r["laminas"][0]["polyline_m"].__setitem__(1, [1e300, 1e300]),
+                                            r"laminas\[keel\].polyline_m\[1\] = 1e\+300 m: beyond 2 m"),
+    "keel 1e300 m thick (a hang)": (lambda r: r["laminas"][0].__setitem__("thickness_m", 1e300),
+                                    r"laminas\[keel\].thickness_m\[0\] = 1e\+300 m: above 0.5 m"),
+    "keel 66 m wide (mm as m)": (lambda r: r["laminas"][0].__setitem__("width_m", 66.0),
+                                 r"laminas\[keel\].width_m\[0\] = 66 m: above 0.5 m, .*metres \(not millimetres\)"),
+    "pylon top at 400 m (mm as m)": (lambda r: r["base"].__setitem__("axis_top_m", [-0.012, 400.0]),
+                                     r"base.axis_top_m = 400 m: beyond 2 m"),
     "laminas 11 times too thick": (lambda r: [lam.__setitem__("thickness_m", [11 * h for h in lam["thickness_m"]])
                                               for lam in r["laminas"]],
                                    r"junction: no heel placement keeps the clearance .* too thick for their bends"),
@@ -353,6 +361,36 @@ def test_reuse_reset_options_warn_for_a_body_weight_in_kilograms():
     assert env.body_weight_N == 78.0
 
 
+def _fifo(tmp_path, name="pipe.csv"):
+    os.mkfifo(tmp_path / name)
+    return str(tmp_path / name)
+
+
+API_FAULTS = {
+    # name -> (call given a tmp_path, expected ValueError text); refused before any work, never a hang
+    "load_stance of a FIFO (a read would block)": (lambda d: load_stance(_fifo(d)),
+                                                   r"stance file .*pipe.csv: is not a regular file"),
+    "environment with a FIFO stance": (lambda d: FootStanceEnv(stance=_fifo(d)), r"is not a regular file"),
+    "load_design('')": (lambda d: load_design(""), r"design = '': empty; give a design name"),
+    "replay at a 10 s control step": (lambda d: replay("contact", control_step_s=10.0),
+                                      r"control_step_s = 10.0: at most 0.1 s \(10 Hz\)"),
+    "environment at a 100 s control step": (lambda d: FootStanceEnv(control_step_s=100.0), r"at most 0.1 s"),
+    "pylon-angle range in degrees": (lambda d: FootStanceEnv(pylon_angle_range_rad=(-10.0, 10.0)),
+                                     r"pylon_angle_range_rad = \(-10.0, 10.0\): expected angles within ±1.5708 rad"),
+    "replay solver settings not a dict": (lambda d: replay("contact", solver="fast"),
+                                          r"solver = 'fast': expected a dict of numerical settings"),
+    "frame of 1e9 px": (lambda d: FootStanceEnv(render_mode="rgb_array", height=10 ** 9),
+                        r"height = 1000000000: at most 4096 px"),
+}
+
+
+@pytest.mark.parametrize("case", API_FAULTS)
+def test_cli_the_library_refuses_what_the_command_line_refuses(tmp_path, case):
+    call, match = API_FAULTS[case]
+    with pytest.raises(ValueError, match=match):
+        call(tmp_path)
+
+
 # ------------------------------------------------------- reuse after divergence
 def test_reuse_env_reset_after_divergence_is_a_fresh_episode():
     env, fresh = FootStanceEnv(), FootStanceEnv()
@@ -393,12 +431,25 @@ def files(tmp_path):
     big["laminas"][0]["segments"] = 1000            # a 1016-segment foot (keel 1000, heel 16)
     big["laminas"][1]["segments"] = 16
     (tmp_path / "big.json").write_text(json.dumps(big), encoding="utf-8")
+    (tmp_path / "binary.csv").write_bytes(bytes(range(256)) * 4)
+    (tmp_path / "binary.json").write_bytes(bytes(range(256)) * 4)
+    unloaded = load_stance()
+    (tmp_path / "unloaded.csv").write_text(stance_to_csv_text(StanceData(
+        unloaded.time_s, unloaded.pylon_angle_rad, 0.0 * unloaded.grf_vertical_bw, 0.0 * unloaded.grf_ap_bw,
+        unloaded.cop_fraction)), encoding="utf-8")
+    (tmp_path / "curves_mm.csv").write_text("test,force_N,deflection_m\nheel10,0.0,0.0\nheel10,100.0,1.0\n",
+                                            encoding="utf-8")
     os.mkfifo(tmp_path / "pipe.json")
+    os.mkfifo(tmp_path / "pipe.csv")
     os.symlink(tmp_path / "pipe.json", tmp_path / "pipelink.json")
-    return {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
+    from footenv.commands._options import design_input, stance_input
+    shipped = dict(shipped_design=design_input("variflex"), shipped_stance=stance_input(None))
+    return shipped | {k: str(v) for k, v in dict(stance=stance, design=design, curves=curves, broken=broken,
                                         folder=tmp_path / "folder", link=tmp_path / "link.json",
                                         hard=tmp_path / "hard.json", big=tmp_path / "big.json",
                                         fifo=tmp_path / "pipe.json", fifolink=tmp_path / "pipelink.json",
+                                        fifocsv=tmp_path / "pipe.csv", binary=tmp_path / "binary.csv", binaryjson=tmp_path / "binary.json",
+                                        unloaded=tmp_path / "unloaded.csv", curves_mm=tmp_path / "curves_mm.csv",
                                         dir=tmp_path).items()}
 
 
@@ -445,12 +496,48 @@ CLI_FAULTS = {
     "--json is a symlink to a FIFO": ("beam --json {fifolink}", r"is a FIFO \(named pipe\) \(through the "
                                                                 r"symlink to .*pipe.json\)"),
     "fmu build --out a FIFO": ("fmu build --out {fifo}", r"--out .*pipe.json: is a FIFO"),
-    "stance import --out a FIFO": ("stance import {curves} --out {fifo}", r"is a FIFO"),
+    "stance import --out a FIFO": ("stance import {curves} --out {fifocsv}", r"is a FIFO"),
     # inputs that are folders, said so
     "stance import a folder": ("stance import {folder} --out {dir}/s.csv", r"FILE .*folder: is a directory"),
     "stance list a folder": ("stance list {folder}", r"is a directory"),
     "fit --curves a folder": ("fit --curves {folder}", r"curves file .*folder: is a directory"),
     "--design a folder": ("replay --design {folder}", r"design = .*folder': is a directory"),
+    # files that are not UTF-8 text, named with what they should be
+    "stance file not UTF-8": ("replay --data {binary}", r"binary.csv: not UTF-8 text \(byte 0x80 at offset 128\); "
+                                                        r"expected a stance CSV \(time_s,"),
+    "design file not UTF-8": ("design validate {binaryjson}", r"binary.json: not UTF-8 text .*expected a design JSON"),
+    "curves file not UTF-8": ("fit --curves {binary}", r"binary.csv: not UTF-8 text .*expected a curves CSV"),
+    # numbers in the wrong unit or out of any use
+    "stance that never loads the foot": ("replay --data {unloaded}", r"grf_vertical_bw peaks at 0 BW, below 0.1 BW: "
+                                                                     r"the stance never loads the foot"),
+    "curve deflections in mm": ("fit --curves {curves_mm}", r"line 3, column 'deflection_m': 1 m is beyond 0.2 m"),
+    "fit --max-iterations 1e9": ("fit --curves {curves} --max-iterations 1000000000",
+                                 r"max_iterations = 1000000000: at most 1000"),
+    "quasistatic --friction nan": ("quasistatic --friction nan", r"--friction = nan: expected a finite number"),
+    "quasistatic --friction -1": ("quasistatic --friction -1", r"--friction = -1.0: must be >= 0"),
+    "friction with the fixed point": ("quasistatic --method fixed-point --friction 0.5",
+                                      r"--friction 0.5: only the contact method has a plate"),
+    "quasistatic --settle-time-s 1e9": ("quasistatic --settle-time-s 1e9", r"--settle-time-s 1e\+09: at most 60 s"),
+    "fmu bench --steps 1e9": ("fmu bench --steps 1000000000", r"3,000,000,000 doSteps, above the cap of 3,000"),
+    "replay --mot-body not a body name": ("replay --mot {dir}/a.mot --mot-body calcn<r",
+                                          r"body = 'calcn<r': expected an OpenSim body name"),
+    # repeated or malformed lists
+    "design segment keel given twice": ("design segment variflex --segments keel=10 keel=12 --out {dir}/k.json",
+                                        r"lamina 'keel' given twice \(keel=10 and keel=12\)"),
+    "sweep bench --workers 100000": ("sweep bench {design} --executors local --workers 100000",
+                                     r"--workers 100000: at most 256 processes of the local pool"),
+    "bench --fidelity fast fast": ("bench --quick --fidelity fast fast", r"each preset once \(repeated: fast\)"),
+    # outputs with the wrong suffix for their format
+    "--json is the --design, several stances": ("replay --data {dir} --design {design} --json {design}",
+                                                r"--json .*foot.json: is the input --design"),
+    "--json is one of several stances": ("replay --data {dir} --json {stance}",
+                                         r"--json .*stance.csv: is the input --data file \d+ "),
+    "--out over the shipped design": ("design segment variflex --segments keel=10 --out {shipped_design}",
+                                      r"variflex.json: is the input DESIGN"),
+    "--json over the embedded reference stance": ("replay --json {shipped_stance}",
+                                                  r"stance_reference.csv: is the input --data"),
+    "quasistatic --csv not .csv": ("quasistatic --csv {dir}/c.json", r"--csv .*c.json: expected a file ending in .csv"),
+    "stance import --out not .csv": ("stance import {curves} --out {dir}/s.json", r"expected a file ending in .csv"),
 }
 
 
@@ -547,11 +634,24 @@ def test_cli_an_unexpected_exception_keeps_its_traceback(monkeypatch):
         cli.main(["beam"])
 
 
-def test_cli_a_bad_option_value_is_argparse_s_one_line(capsys):
+ARGPARSE_FAULTS = {
+    # argv -> the one line (no usage block), named by the command
+    "replay --body-weight heavy": r"^footenv replay: error: argument --body-weight: invalid float value: 'heavy' "
+                                  r"\(see footenv replay --help\)$",
+    "design list banana": r"^footenv design: error: unrecognized arguments: banana",
+    "replay --bogus 1": r"^footenv replay: error: unrecognized arguments: --bogus 1",
+    "stance import": r"^footenv stance import: error: the following arguments are required: FILE, --out",
+    "frobnicate": r"^footenv: error: argument COMMAND: invalid choice: 'frobnicate'",
+}
+
+
+@pytest.mark.parametrize("argv", ARGPARSE_FAULTS)
+def test_cli_a_bad_option_value_is_argparse_s_one_line(capsys, argv):
     with pytest.raises(SystemExit) as exit_info:
-        cli.main(["replay", "--body-weight", "heavy"])
+        cli.main(argv.split())
     err = capsys.readouterr().err.strip().splitlines()
-    assert exit_info.value.code == 2 and err[-1].startswith("footenv replay: error: argument --body-weight")
+    assert exit_info.value.code == 2 and len(err) == 1, err
+    assert re.search(ARGPARSE_FAULTS[argv], err[0]), err[0]
 
 
 # ------------------------------------------------------------- output files

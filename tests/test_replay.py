@@ -252,3 +252,13 @@ def test_a_folder_of_one_stance_still_gives_the_folder_form(tmp_path):
     data = json.loads(out.read_text())
     assert set(data) == {"stances", "summary", "files"} and len(data["stances"]) == 1
     assert data["stances"][0]["body_weight_N"] == 700.0
+
+
+def test_a_sample_without_a_cop_outside_the_reference_window_leaves_the_fit_on_that_window():
+    """At 24 GPa the foot has no COP in one sample of the stance (outside the reference
+    window 0.22-1.02 s); the reference-window fit takes the window's 81 samples, so ``ros``
+    gives a radius instead of refusing the modulus (it was "cop_x_m must be finite")."""
+    r = replay("contact", young_modulus_Pa=24e9, fidelity="fast")
+    assert any(c is None for c in r.cop_m)
+    assert "ros_note" not in r.metrics
+    assert r.ros["reference_window_fit"]["radius_m"] > 0.0

@@ -6,6 +6,8 @@ import json
 import textwrap
 import warnings
 
+from ._options import design_input
+
 LIST_WIDTH = 100        # characters per line of ``design list``
 
 
@@ -32,6 +34,9 @@ def _counts(items) -> dict[str, int]:
         name, sep, value = item.partition("=")
         if not sep or not name:
             raise ValueError(f"--segments {item!r}: expected LAMINA=N, e.g. keel=12")
+        if name in out:
+            raise ValueError(f"--segments: lamina {name!r} given twice ({name}={out[name]} and {item}); "
+                             "give each lamina once")
         try:
             out[name] = int(value)
         except ValueError:
@@ -57,7 +62,7 @@ def run(args) -> int:
     if args.design_command == "segment":
         from ..common.outputs import Outputs
         from ..common.plausibility import ImplausibleInputWarning
-        out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": args.design},
+        out = Outputs({"--out": (args.out, (".json",))}, inputs={"DESIGN": design_input(args.design)},
                       announce=False)    # the line below says what was written
         new = resegmented(design, _counts(args.segments))
         with out.target("--out") as tmp:

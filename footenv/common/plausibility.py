@@ -47,6 +47,7 @@ import numpy as np
 STANCE_DURATION_RANGE_S = (0.2, 5.0)
 STANCE_MS_HINT_S = 100.0
 COP_PERCENT_FLOOR = 1.0
+STANCE_PEAK_FLOOR_BW = 0.1      # a walking stance peaks near 1 BW; below 0.1 BW it never loads the foot
 MAX_TURN_DEG = 135.0
 PYLON_POINT_DISTANCE_M = 0.05
 YOUNG_MODULUS_WARN_PA = (1e9, 1e12)
@@ -74,13 +75,20 @@ def _warn(message: str) -> None:
 
 # ------------------------------------------------------------------ stance
 def check_stance(stance, where: str = "stance") -> None:
-    """Refuse a stance with a COP given as a fraction, or an implausible duration."""
+    """Refuse a stance with a COP given as a fraction, a vertical GRF that never loads the foot,
+    or an implausible duration."""
     cop_percent = 100.0 * np.asarray(stance.cop_fraction)
     if cop_percent.size and float(np.max(cop_percent)) <= COP_PERCENT_FLOOR:
         raise ValueError(
             f"{where}: cop_percent_foot never exceeds {COP_PERCENT_FLOOR:g} % "
             f"(largest {float(np.max(cop_percent)):.3g}): this looks like a 0-1 fraction of the foot "
             "length in the percent column; multiply it by 100 (0 = heel end, 100 = toe end)")
+    vertical = np.asarray(stance.grf_vertical_bw)
+    if vertical.size and float(np.max(vertical)) < STANCE_PEAK_FLOOR_BW:
+        raise ValueError(
+            f"{where}: grf_vertical_bw peaks at {float(np.max(vertical)):.3g} BW, below "
+            f"{STANCE_PEAK_FLOOR_BW:g} BW: the stance never loads the foot (a walking stance peaks near "
+            "1 BW; the column is a fraction of body weight)")
     duration = float(stance.duration_s)
     low, high = STANCE_DURATION_RANGE_S
     if not low <= duration <= high:
@@ -89,6 +97,17 @@ def check_stance(stance, where: str = "stance") -> None:
             hint = f"; the time column looks like milliseconds (as seconds: {duration / 1e3:.3g} s)"
         raise ValueError(f"{where}: the stance lasts {duration:.6g} s; a walking stance lasts "
                          f"{low:g}-{high:g} s (plausibility check){hint}")
+
+
+CURVE_DEFLECTION_LIMIT_M = 0.2    # a bench-test deflection; a foot 0.2 m deep cannot deflect more
+
+
+def check_curve_deflection(where: str, deflection_m: float) -> None:
+    """Refuse a bench-curve deflection beyond 0.2 m (millimetres written in the metres column)."""
+    if abs(deflection_m) > CURVE_DEFLECTION_LIMIT_M:
+        raise ValueError(f"{where}: {deflection_m:g} m is beyond {CURVE_DEFLECTION_LIMIT_M:g} m, more than a "
+                         "foot deflects; deflections are in metres "
+                         f"(read as millimetres it is {deflection_m * 1e-3:g} m)")
 
 
 # ------------------------------------------------------------------ design
@@ -135,10 +154,40 @@ def _distance_to_segment(q, a, b) -> float:
     return float(np.linalg.norm(a + t * ab - q))
 
 
+DESIGN_BOX_M = 2.0                 # every point of a design within 2 m of its origin (the beam is 1 m long)
+LAMINA_THICKNESS_LIMIT_M = 0.5     # the shipped laminas are 2.7-9.7 mm thick, the test beam 100 mm (400 at scale 4)
+LAMINA_WIDTH_LIMIT_M = 0.5         # the shipped laminas are 35-66 mm wide, the test beam 100 mm
+
+
+def check_design_sizes(design, where: str) -> None:
+    """Refuse coordinates, thicknesses and widths no foot (nor the test beam) can have:
+    millimetres in a metres field, or an overflow, before any geometry is built from them."""
+    def refuse(field, value, limit, what):
+        raise ValueError(f"{where}: {field} = {value:g} m: {what} {limit:g} m, more than any foot; "
+                         "lengths are in metres (not millimetres)")
+    for i, lam in enumerate(design.laminas):
+        for k, point in enumerate(lam.polyline_m):
+            for x in point:
+                if abs(x) > DESIGN_BOX_M:
+                    refuse(f"laminas[{lam.name}].polyline_m[{k}]", x, DESIGN_BOX_M, "beyond")
+        for k, h in enumerate(lam.thickness_m):
+            if h > LAMINA_THICKNESS_LIMIT_M:
+                refuse(f"laminas[{lam.name}].thickness_m[{k}]", h, LAMINA_THICKNESS_LIMIT_M, "above")
+        for k, b in enumerate(lam.width_m):
+            if b > LAMINA_WIDTH_LIMIT_M:
+                refuse(f"laminas[{lam.name}].width_m[{k}]", b, LAMINA_WIDTH_LIMIT_M, "above")
+    if design.base.kind == "pylon":
+        for key in ("axis_bottom_m", "axis_top_m"):      # the ankle and load point: near the axis (below)
+            for x in getattr(design.base, key):
+                if abs(x) > DESIGN_BOX_M:
+                    refuse(f"base.{key}", x, DESIGN_BOX_M, "beyond")
+
+
 def check_design(design, where: str | None = None) -> None:
-    """Refuse broken geometry (crossing or doubling-back mid-lines, an ankle or load
-    point off the pylon, duplicate sole segments); check the modulus."""
+    """Refuse broken geometry (sizes no foot has, crossing or doubling-back mid-lines, an
+    ankle or load point off the pylon, duplicate sole segments); check the modulus."""
     where = where or design.source or f"design {design.name!r}"
+    check_design_sizes(design, where)
     for lam in design.laminas:
         check_polyline(f"{where}: laminas[{lam.name}].polyline_m", lam.polyline_m)
     seen = set()

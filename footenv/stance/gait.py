@@ -61,6 +61,8 @@ from pathlib import Path
 import numpy as np
 
 from .stances import HEADER_BODY_WEIGHT_RANGE_N, MIN_SAMPLES, StanceData, save_stance
+from ..common.outputs import atomic_target, check_output
+from ..common.validation import read_text_file
 
 MARKER_CUTOFF_HZ = 6.0
 FORCE_CUTOFF_HZ = 20.0
@@ -377,12 +379,16 @@ _MARKER_COLUMN = re.compile(r"^(?P<name>.+)_(?P<axis>[xyz])_(?P<unit>[A-Za-z]+)$
 _PLATE_COLUMN = re.compile(r"^plate(?P<k>\d+)_(?P<q>[fm])(?P<axis>[xyz])_(?P<unit>[A-Za-z.*]+)$")
 
 
+MIN_TABLE_RATE_HZ = 10.0     # markers and force plates sample at 50-2000 Hz; below 10 Hz the time is not in s
+
+
 def read_table(path) -> GaitTrial:
     """A gait table (``footenv-gait-table/1``, see the module doc)."""
     path = Path(path)
     where = str(path)
     meta, rows, header = {}, [], None
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+    text = read_text_file(f"a gait table ({TABLE_FORMAT}) or a stance recording", path)
+    for number, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
         if not stripped:
             continue
@@ -393,6 +399,9 @@ def read_table(path) -> GaitTrial:
             continue
         if header is None:
             header = [h.strip() for h in stripped.split(",")]
+            repeated = sorted({h for h in header if header.count(h) > 1})
+            if repeated:
+                raise GaitDataError(f"{where}: column(s) {repeated} appear more than once; each column once")
             continue
         fields = stripped.split(",")
         if len(fields) != len(header):
@@ -419,6 +428,9 @@ def read_table(path) -> GaitTrial:
     if np.any(steps <= 0) or np.ptp(steps) > 1e-6 * max(1.0, float(np.mean(steps))) + 1e-9:
         raise GaitDataError(f"{where}: time_s must increase in equal steps (one sampling rate)")
     rate = 1.0 / float(np.mean(steps))
+    if rate < MIN_TABLE_RATE_HZ:
+        raise GaitDataError(f"{where}: time_s steps of {1.0 / rate:g} s ({rate:g} Hz); a gait recording samples at "
+                            f"{MIN_TABLE_RATE_HZ:g} Hz or more: is time_s in milliseconds?")
     markers: dict = {}
     plates: dict = {}
     for j, name in enumerate(header):
@@ -494,6 +506,21 @@ def _normal_force(plate: Plate, rate_hz: float, cutoff_hz: float) -> np.ndarray:
     return np.abs(force @ plate.normal)
 
 
+MAX_THRESHOLD_N = HEADER_BODY_WEIGHT_RANGE_N[1]    # above the heaviest subject's weight no stance is found
+
+
+def _check_threshold(threshold_N) -> float:
+    """The load threshold of a stance: a finite force in 0 < N <= 3000 (a subject's weight)."""
+    try:
+        value = float(threshold_N)
+    except (TypeError, ValueError):
+        value = math.nan
+    if isinstance(threshold_N, (bool, str)) or not 0.0 < value <= MAX_THRESHOLD_N:
+        raise GaitDataError(f"threshold {threshold_N!r} N: expected a force above 0 and at most "
+                            f"{MAX_THRESHOLD_N:g} N (default {LOAD_THRESHOLD_N:g} N)")
+    return value
+
+
 def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
                  force_cutoff_hz: float = FORCE_CUTOFF_HZ, plate: int | None = None,
                  side: str | None = None) -> list[Stance]:
@@ -504,6 +531,7 @@ def find_stances(trial: GaitTrial, threshold_N: float = LOAD_THRESHOLD_N,
     """
     if not trial.plates:
         raise GaitDataError(f"{trial.source}: no force plate in the recording")
+    _check_threshold(threshold_N)
     numbers = range(1, len(trial.plates) + 1) if plate is None else [_check_plate(trial, plate)]
     t = trial.analog_time_s
     found = []
@@ -960,7 +988,9 @@ def import_all(source, out_dir, *, stem: str | None = None, **options) -> list[t
             refused.append(f"stance {st.index}: {exc}")
             continue
         path = out_dir / f"{stem}{'_' + side if side else ''}_s{st.index}.csv"
-        write_imported(imported, path)
+        check_output("--out", path, (".csv",))        # a FIFO or a read-only file of that name
+        with atomic_target(path) as tmp:
+            write_imported(imported, tmp)
         written.append((path, imported))
     if not written:
         raise GaitDataError("no stance could be imported: " + "; ".join(refused))

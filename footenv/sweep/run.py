@@ -11,7 +11,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from .case import spec_columns
-from .executors import EXECUTORS, WorkerLost, default_workers, run_local, run_ray
+from .executors import EXECUTORS, MAX_LOCAL_WORKERS, WorkerLost, default_workers, run_local, run_ray
 from .spec import SweepSpec, load_spec
 from .store import ResultsStore, journal_path, meta_path, software_versions
 
@@ -80,6 +80,9 @@ def run_sweep(spec: SweepSpec | str, out, *, executor: str = "local", workers: i
         raise ValueError("--ray-address: only with --executor ray")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise ValueError(f"--workers {workers!r}: expected an integer >= 1")
+    if executor == "local" and workers is not None and workers > MAX_LOCAL_WORKERS:
+        raise ValueError(f"--workers {workers}: at most {MAX_LOCAL_WORKERS} processes on this machine "
+                         f"(it has {default_workers()} core(s); more workers than cores only share them)")
     _check_outputs_apart(spec, out)
     cases = spec.cases()
     columns = spec_columns(spec)

@@ -48,6 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common import validation as v
+from ..common.validation import read_text_file
 from ..common.plausibility import YOUNG_MODULUS_REFUSE_PA, check_thickness_scale
 from ..design.designs import available_designs, load_design
 from ..chain.fidelity import DEFAULT_FIDELITY, FIDELITY_NAMES
@@ -154,9 +155,13 @@ class Case:
 def load_spec(path) -> SweepSpec:
     """Read and validate a ``.json`` or ``.toml`` sweep spec."""
     p = Path(path)
+    if p.is_dir():
+        raise SpecError(f"spec {path}: is a directory; give a sweep spec file (.json or .toml)")
+    if p.exists() and not p.is_file():
+        raise SpecError(f"spec {path}: is not a regular file; give a sweep spec file (.json or .toml)")
     if not p.is_file():
         raise SpecError(f"spec {path}: no such file")
-    text = p.read_text(encoding="utf-8")
+    text = read_text_file("a sweep spec (.json or .toml)", p)
     if p.suffix.lower() == ".toml":
         try:
             import tomllib
@@ -239,6 +244,9 @@ def _resolve_design(name: str, base_dir: str) -> str:
     if name in available_designs():
         return name
     path = Path(name) if Path(name).is_absolute() else Path(base_dir) / name
+    if path.exists() and not path.is_file():
+        raise SpecError(f"designs: {name!r}: {path} is {'a directory' if path.is_dir() else 'not a regular file'}; "
+                        f"give a shipped design ({', '.join(available_designs())}) or a design JSON file")
     if not path.is_file():
         raise SpecError(f"designs: {name!r} is neither a shipped design ({', '.join(available_designs())}) "
                         f"nor a file (looked for {path})")
@@ -360,6 +368,10 @@ def _text(where: str, name: str, value, base_dir: str) -> str:
         if value == REFERENCE_STANCE:
             return value
         path = Path(value) if Path(value).is_absolute() else Path(base_dir) / value
+        if path.exists() and not path.is_file():
+            kind = "a directory" if path.is_dir() else "not a regular file"
+            raise SpecError(f"{where} = {value!r}: {path} is {kind}; give a stance CSV, or "
+                            f"'{REFERENCE_STANCE}' for the embedded reference")
         if not path.is_file():
             raise SpecError(f"{where} = {value!r}: no such stance file (looked for {path}); "
                             f"or {REFERENCE_STANCE!r} for the embedded reference")
