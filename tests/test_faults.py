@@ -23,6 +23,7 @@ from footenv.physics.budget import MAX_SUBSTEPS_PER_STEP, SlowStepWarning, WorkR
 from footenv.design import design_from_dict, load_design, resegmented
 from footenv.envs.foot_stance import FootStanceEnv
 from footenv.model import FootModel, SimulationDiverged
+from footenv.protocols.quasistatic import run_quasistatic
 from footenv.common.outputs import atomic_target, write_json
 from footenv.common.plausibility import ImplausibleInputWarning
 from footenv.protocols.quasistatic import QuasiStaticError
@@ -381,6 +382,11 @@ API_FAULTS = {
                                           r"solver = 'fast': expected a dict of numerical settings"),
     "frame of 1e9 px": (lambda d: FootStanceEnv(render_mode="rgb_array", height=10 ** 9),
                         r"height = 1000000000: at most 4096 px"),
+    "place at 10 rad (degrees for radians)": (lambda d: FootModel(pylon="servo").place(10.0),
+                                              r"pylon_angle_rad = 10.0: expected an angle within ±1.571 rad .*degrees"),
+    "inertia scale of 1e12": (lambda d: FootModel(inertia_scale=1e12), r"inertia_scale = 1000000000000.0: at most 1000"),
+    "bench settling of 1e9 s in the library": (lambda d: run_quasistatic("heel20", settle_time_s=1e9),
+                                               r"settle_time_s = 1000000000.0: at most 60 s"),
 }
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 
-from ..protocols.quasistatic import BENCH_TESTS, LOADINGS, run_quasistatic
+from ..protocols.quasistatic import BENCH_TESTS, LOADINGS, MAX_SETTLE_TIME_S, run_quasistatic
 from ..common import validation as v
 from ..common.outputs import FIGURE_SUFFIXES, Outputs
 from ._options import add_progress, add_shared, design_input, gpa_to_pa, quiet, show_progress
@@ -11,7 +11,6 @@ from ._options import add_progress, add_shared, design_input, gpa_to_pa, quiet, 
 METHOD_CHOICES = ("contact", "fixed-point", "both")
 
 
-MAX_SETTLE_TIME_S = 60.0    # per point: 3e6 substeps at the default preset's step, minutes of wall time
 
 
 def add_arguments(p) -> None:

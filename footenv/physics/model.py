@@ -104,6 +104,9 @@ def _part(name: str, doc: str = ""):
     return property(lambda self: getattr(self.assembly, name), doc=doc or f"``assembly.{name}`` (pymunk)")
 
 
+# the foot placed at most a quarter turn from upright: beyond it the sole would face away from the ground
+MAX_PLACE_ANGLE_RAD = 0.5 * math.pi
+
 class FootModel:
     """A foot (or beam) design simulated in pymunk.
 
@@ -252,6 +255,9 @@ class FootModel:
         the ground. Resets time, loads' history and the prescribed angle."""
         self._require_pylon("place")
         angle = v.finite("pylon_angle_rad", pylon_angle_rad)
+        if abs(angle) > MAX_PLACE_ANGLE_RAD:
+            raise ValueError(f"pylon_angle_rad = {pylon_angle_rad!r}: expected an angle within ±{MAX_PLACE_ANGLE_RAD:.4g} rad "
+                             "(±90°, the foot on the ground below its ankle); is it in degrees?")
         clearance = v.non_negative("clearance_m", clearance_m)
         if self._diverged:
             self._rebuild()

@@ -38,6 +38,7 @@ from . import budget
 from .hysteresis import friction_torques
 
 PYLON_MODES = ("clamped", "servo", "free")
+MAX_INERTIA_SCALE = 1000.0       # uniform mass scaling: 1000 makes the shipped 0.23 kg foot 230 kg
 # Largest uniform velocity drag λ [1/s]: pymunk's per-substep factor e^(−λ) on its
 # ``Space.damping`` scale, and far above the 600 /s the bench tests settle with
 MAX_DRAG_RATE_PER_S = 700.0
@@ -117,6 +118,9 @@ class ModelSettings:
             raise ValueError(f"pylon = {pylon!r}: design {design.name!r} has a wall base, "
                              "which is always 'clamped'")
         inertia_scale = v.positive("inertia_scale", inertia_scale)
+        if inertia_scale > MAX_INERTIA_SCALE:
+            raise ValueError(f"inertia_scale = {inertia_scale!r}: at most {MAX_INERTIA_SCALE:g} (uniform mass "
+                             "scaling; beyond it the foot weighs more than its load and the gait-band modes are gone)")
         geometry, chain_info = preset_geometry(
             design, preset, young_modulus_Pa=young_modulus_Pa, stiffness_scale=stiffness_scale,
             density_scale=inertia_scale, reduced_joints=reduced_joints,

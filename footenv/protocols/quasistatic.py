@@ -140,6 +140,7 @@ MAX_DRAG_BIAS = 0.01             # largest λ·dt
 # takes at least move_time_s of simulated time (about 10 ms of wall time for the shipped foot).
 MAX_BENCH_FORCE_N = 5000.0
 MAX_POINTS = 1000
+MAX_SETTLE_TIME_S = 60.0    # per point: 3e6 substeps at the default preset's step, minutes of wall time
 PLATE_WITHDRAWAL_M = 0.005   # unloaded: the plate this far below first contact, clear of the foot
 MOVE_TIME_S = 0.005              # the plate's (or load's) move to the next point, without hysteresis
 HYSTERESIS_MOVE_TIME_S = 0.05    # ... with it: about four periods of the first mode, eased (see _Bench.ease)
@@ -402,6 +403,9 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                          f"({rest_speed_m_s})")
     if move_time_s is None:
         move_time_s = HYSTERESIS_MOVE_TIME_S if hysteresis else MOVE_TIME_S
+    if v.positive("settle_time_s", settle_time_s) > MAX_SETTLE_TIME_S:
+        raise ValueError(f"settle_time_s = {settle_time_s!r}: at most {MAX_SETTLE_TIME_S:g} s of simulated time per "
+                         "point (minutes of wall time each)")
     bench = _Bench(spec, v.positive("move_time_s", move_time_s), v.positive("settle_time_s", settle_time_s),
                    rest_speed, tol, v.positive_int("max_corrections", max_corrections), limit)
     start = time.perf_counter()
