@@ -30,7 +30,8 @@ def _smallest_lamina_gaps(model: FootModel, samples: int = 400) -> dict[tuple[st
     return gaps
 
 
-@pytest.mark.parametrize("counts", [None, {"keel": 32, "heel": 18}, {"keel": 8, "heel": 5}])
+@pytest.mark.parametrize("counts", [None, pytest.param({"keel": 32, "heel": 18}, marks=pytest.mark.slow),
+                                    {"keel": 8, "heel": 5}])
 def test_undeformed_foot_has_the_design_clearance_and_no_overlap(counts):
     design = load_design("variflex")
     if counts:

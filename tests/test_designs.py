@@ -55,6 +55,7 @@ def test_every_foot_resegments_and_runs_a_bench_test(name):
     assert np.all(np.diff(result.deflection_m) > 0)          # deflection grows with the load
 
 
+@pytest.mark.slow
 def test_design_command_validates_and_segments(tmp_path):
     out = tmp_path / "low12.json"
     run = subprocess.run([sys.executable, "-m", "footenv", "design", "segment", "lowprofile",

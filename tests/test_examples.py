@@ -2,7 +2,7 @@
 optimises or co-simulates: FOOTENV_EXAMPLE_QUICK=1 or a shorter duration).
 
 Each runs in a subprocess from a temporary folder, bounded in time; about 40 s for all
-of them on 2 cores. train_ppo.py trains only where Stable-Baselines3 (``footenv[rl]``,
+of them on 2 cores, so they are in the ``slow`` set (``python -m pytest -m slow``, run by CI). train_ppo.py trains only where Stable-Baselines3 (``footenv[rl]``,
 PyTorch) is installed; without it the quick run evaluates the baselines and says so.
 """
 
@@ -35,6 +35,7 @@ def test_every_example_script_is_run_here():
     assert scripts == set(RUNS), f"examples not run by this test: {sorted(scripts - set(RUNS))}"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", sorted(RUNS))
 def test_example_runs_and_exits_0(script, tmp_path):
     args, expected = RUNS[script]

@@ -52,6 +52,7 @@ def test_each_pad_is_a_foam_block_of_its_size(per_segment):
         assert depth == pytest.approx(seg.thickness_m / 2 + 0.012, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_standing_foot_pads_carry_the_ground_force():
     """At rest on the shoe, the pads' springs pass the ground force to the laminas:
     spring forces on the pads + their weight = GRF (force balance on the pads), and the
@@ -103,7 +104,7 @@ def test_pads_split_a_segment_without_changing_the_block():
         assert parts[-1].capsule_m[1] == pytest.approx(pad.capsule_m[1])
 
 
-@pytest.mark.parametrize("layer", [None, "shoe"])
+@pytest.mark.parametrize("layer", [None, pytest.param("shoe", marks=pytest.mark.slow)])
 def test_momentum_balance_grf_equals_every_substep_contact_reading(layer):
     model = FootModel(pylon="servo", contact_samples=None, sole_layer=layer)
     model.place(0.1)

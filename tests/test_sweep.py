@@ -224,7 +224,7 @@ def _wait_rows(out, n, proc, timeout=120.0):
     raise AssertionError("no rows appeared")
 
 
-@pytest.mark.parametrize("how", ["kill a worker", "Ctrl-C"])
+@pytest.mark.parametrize("how", [pytest.param("kill a worker", marks=pytest.mark.slow), "Ctrl-C"])
 def test_interrupted_run_keeps_rows_and_resumes(tmp_path, how):
     """Killing a worker (SIGKILL) or Ctrl-C (SIGINT) stops the sweep with every finished
     row kept; the same command then runs only the rest, and the table equals an
