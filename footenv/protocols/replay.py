@@ -170,7 +170,7 @@ def stance_body_weight(data: StanceData, body_weight_N: float | None = None) -> 
     if data.body_weight_N is not None:
         return check_body_weight(data.body_weight_N), (
             f"the stance's own ({data.body_weight_source})" if data.body_weight_source else "the stance's own")
-    return DEFAULT_BODY_WEIGHT_N, f"default ({DEFAULT_BODY_WEIGHT_N:.2f} N, 80 kg)"
+    return DEFAULT_BODY_WEIGHT_N, "default: 80 kg"
 
 
 def replay(mode: str = "contact", stance: StanceData | str | None = None, *, design="variflex",
