@@ -329,17 +329,23 @@ def test_unknown_guid_and_missing_interpreter_fail_with_messages(master, fmu):
     assert "/no/such/python" not in run.stderr
 
 
-def test_lower_limb_cosimulation_with_fmpy_and_the_c_master(tmp_path):
-    """examples/lowerlimb: the foot FMU under the stance-body FMU. The C master (from
-    env -i) and FMPy give the same run; the foot's GRF carries the body's leg load
-    (impulse balance over the run, the foot's own weight included); the body vaults
-    forward over the foot (shank angle falls) while the COP moves toward the toe."""
+def _lowerlimb_example():
+    """examples/lowerlimb/lowerlimb.py as a module (it needs FMPy)."""
     pytest.importorskip("fmpy")
     import importlib.util
     spec = importlib.util.spec_from_file_location(
         "lowerlimb_example", Path(__file__).resolve().parents[1] / "examples" / "lowerlimb" / "lowerlimb.py")
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
+    return example
+
+
+def test_lower_limb_cosimulation_with_fmpy_and_the_c_master(tmp_path):
+    """examples/lowerlimb: the foot FMU under the stance-body FMU. The C master (from
+    env -i) and FMPy give the same run; the foot's GRF carries the body's leg load
+    (impulse balance over the run, the foot's own weight included); the body vaults
+    forward over the foot (shank angle falls) while the COP moves toward the toe."""
+    example = _lowerlimb_example()
     foot_fmu, body_fmu = example.build_fmus(tmp_path)
     from fmpy.validation import validate_fmu
     assert validate_fmu(str(body_fmu)) == []
@@ -366,12 +372,7 @@ def test_the_lower_limb_ripple_needs_the_laminate_loss_and_a_compliant_sole(tmp_
     """The whole coupled stance, both masters: the lossless bare foot's GRF ripples by more than
     10 % of its peak (the pylon-on-foot mode fed by the coupling loop); with the FMU parameters
     hysteresis = 0.1 and sole_layer = mounts below 5 %, and the C master sets them alike."""
-    pytest.importorskip("fmpy")
-    import importlib.util
-    spec = importlib.util.spec_from_file_location(
-        "lowerlimb_example", Path(__file__).resolve().parents[1] / "examples" / "lowerlimb" / "lowerlimb.py")
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
+    example = _lowerlimb_example()
     foot_fmu, body_fmu = example.build_fmus(tmp_path)
     bare = example.cosimulate_fmpy(foot_fmu, body_fmu)
     rms, peak = example.ripple(bare)

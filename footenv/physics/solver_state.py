@@ -128,6 +128,17 @@ def check_layout(joint: pymunk.PivotJoint, body: pymunk.Body | None = None) -> N
                            "not the one footenv knows; cannot keep the solver's private state")
 
 
+def _checked(joints, layout_ok, kind: str, whose: str) -> list:
+    """``joints`` as a list if the private layout of their ``kind`` is the one footenv knows;
+    else a warning and no joints (their warm start then neither rescaled nor copied)."""
+    joints = list(joints)
+    if joints and not layout_ok(joints[0]):
+        warnings.warn(f"pymunk {pymunk.version}: the {kind}'s struct layout is not the one footenv knows; "
+                      f"{whose} warm start is neither rescaled nor copied", RuntimeWarning, stacklevel=4)
+        return []
+    return joints
+
+
 class SolverState:
     """A space's private solver state: warm start kept consistent with the substep
     length, and saved and restored for copies (see the module doc)."""
@@ -136,20 +147,10 @@ class SolverState:
                  sliders=(), grooves=()):
         self.space = space
         self.pivots = list(pivots)
-        # the sole mounts' groove joints (footenv.chain.mounts) warm-start like pivots too
-        self.grooves = list(grooves)
-        if self.grooves and not _groove_layout_ok(self.grooves[0]):
-            warnings.warn(f"pymunk {pymunk.version}: the groove joint's struct layout is not the one footenv "
-                          "knows; the mounts' warm start is neither rescaled nor copied",
-                          RuntimeWarning, stacklevel=3)
-            self.grooves = []
-        # the joints' friction sliders (GearJoint, footenv.physics.hysteresis) warm-start like pivots
-        self.sliders = list(sliders)
-        if self.sliders and not _gear_layout_ok(self.sliders[0]):
-            warnings.warn(f"pymunk {pymunk.version}: the gear joint's struct layout is not the one footenv "
-                          "knows; the joint friction's warm start is neither rescaled nor copied",
-                          RuntimeWarning, stacklevel=3)
-            self.sliders = []
+        # the sole mounts' groove joints (footenv.chain.mounts) and the joints' friction sliders
+        # (GearJoint, footenv.physics.hysteresis) warm-start like pivots too
+        self.grooves = _checked(grooves, _groove_layout_ok, "groove joint", "the mounts'")
+        self.sliders = _checked(sliders, _gear_layout_ok, "gear joint", "the joint friction's")
         self.bodies = [b for b in bodies if b.body_type == pymunk.Body.DYNAMIC]
         try:
             if self.pivots:
@@ -170,16 +171,12 @@ class SolverState:
             for i in range(arbiter.count):
                 contacts[i].jnAcc *= c
                 contacts[i].jtAcc *= c
-        for joint in self.pivots:
-            d = _doubles(joint)
-            d[_J_ACC] *= c
-            d[_J_ACC + 1] *= c
-        for joint in self.sliders:
-            _doubles(joint)[_GEAR_J_ACC] *= c
-        for joint in self.grooves:
-            d = _doubles(joint)
-            d[_GROOVE_J_ACC] *= c
-            d[_GROOVE_J_ACC + 1] *= c
+        for joints, offset, size in ((self.pivots, _J_ACC, 2), (self.sliders, _GEAR_J_ACC, 1),
+                                     (self.grooves, _GROOVE_J_ACC, 2)):
+            for joint in joints:
+                d = _doubles(joint)
+                for i in range(offset, offset + size):
+                    d[i] *= c
         lib.cpSpaceSetCurrentTimeStep(space._space, dt)
 
     # state for copies: pymunk's own pickling keeps contacts, not the pivots' accumulators
