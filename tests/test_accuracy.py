@@ -7,6 +7,8 @@ accuracy away fails here."""
 
 import pytest
 
+from footenv.chain.configurations import CONFIGURATIONS
+
 from footenv.benchmarks.accuracy import REFERENCE_FIDELITY, REFERENCE_SOLVER, replay_accuracy
 from footenv.benchmarks.speed import truncated_stance
 from footenv.chain.fidelity import PRESETS
@@ -50,7 +52,9 @@ def test_the_error_measure_sees_a_coarse_configuration(reference):
 def test_solver_settings_come_from_the_preset(name):
     preset = PRESETS[name]
     model = FootModel("variflex", fidelity=name)
-    assert model.iterations == preset.iterations
+    # the realistic foot (the default) runs its own iterations where it names them
+    assert model.iterations == (CONFIGURATIONS["realistic"].preset_iterations(name) or preset.iterations)
+    assert FootModel("variflex", fidelity=name, configuration="ideal").iterations == preset.iterations
     assert model.contact_samples == preset.contact_samples
     assert model.physics_step_s == pytest.approx(
         min(preset.step_safety * model.stability.stable_step_limit_s, model.stability.damping_step_limit_s,

@@ -150,3 +150,25 @@ def test_the_default_foot_weighs_its_mounts_and_the_ground_carries_them():
     rest = default.settle()
     weight = default.total_mass_kg * default.gravity_m_s2
     assert rest.sensors.grf_vertical_N == pytest.approx(LOAD_N + weight, rel=2e-3)
+
+
+def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_still_matches_the_reference():
+    from footenv.benchmarks.accuracy import REFERENCE_FIDELITY, REFERENCE_SOLVER, replay_accuracy
+    from footenv.benchmarks.speed import truncated_stance
+    from footenv.protocols.replay import replay
+    from footenv.stance import load_stance
+
+    realistic = CONFIGURATIONS["realistic"]
+    assert FootModel("variflex").iterations == realistic.preset_iterations("standard") < 10
+    # given iterations, another preset or a custom foot keep theirs
+    assert FootModel("variflex", iterations=10).iterations == 10
+    assert FootModel("variflex", fidelity="fast").iterations == 10
+    assert FootModel("variflex", hysteresis=0.2).iterations == 10
+    # the preset's accuracy budget (0.5 % BW gait-band GRF, 2 % of the peak deflection) holds
+    # at the fewer iterations, against the reference solver's 40 at a quarter of the step
+    stance = truncated_stance(load_stance(), 0.5)
+    reference = replay("contact", stance, fidelity=REFERENCE_FIDELITY, solver=REFERENCE_SOLVER)
+    result = replay("contact", stance)
+    accuracy = replay_accuracy(result, reference)
+    assert accuracy["grf_rms_percent_bw"] < 0.5
+    assert accuracy["deflection_rms_percent"] < 2.0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from footenv.chain.configurations import CONFIGURATIONS
 from footenv.chain.fidelity import PRESETS
 from footenv.model import MAX_DRAG_RATE_PER_S, PRESET, FootModel, ModelSettings
 from footenv.protocols.quasistatic import _Bench, bench_test
@@ -15,8 +16,11 @@ def test_the_preset_sentinel_and_its_older_spellings_take_the_presets_values(nam
     preset = PRESETS[name]
     for options in ({}, {"step_safety": PRESET, "iterations": PRESET, "contact_samples": PRESET},
                     {"step_safety": None, "iterations": None, "contact_samples": "default"}):
-        model = FootModel(fidelity=name, **options)
+        model = FootModel(fidelity=name, configuration="ideal", **options)
         assert (model.iterations, model.contact_samples) == (preset.iterations, preset.contact_samples)
+        # the realistic foot (the default) takes its configuration's iterations where it names them
+        default = FootModel(fidelity=name, **options)
+        assert default.iterations == (CONFIGURATIONS["realistic"].preset_iterations(name) or preset.iterations)
         assert model.physics_step_s == ModelSettings.resolve(fidelity=name).physics_step_s
     assert FootModel(fidelity=name, contact_samples=None).contact_samples is None   # every substep
 

@@ -18,12 +18,26 @@ configuration a model reports is the one its values match, or ``"custom"``. The 
 configuration applies where there is a sole on the ground: a design without ``sole_segments``
 (the beam checks), a foot with no ground, and the bench tests (whose plate presses the bare
 laminas, as the thesis' Instron tests did) get none; the hysteresis applies everywhere.
+
+Solver iterations: the realistic foot runs ``standard`` with 7 pymunk iterations instead of the
+preset's 10 (``REALISTIC_STANDARD_ITERATIONS``), where it is the foot a model gets (its hysteresis
+and sole layer the configuration's, iterations not given). A foot that dissipates converges in
+fewer: on the measured walking stance its gait-band vertical GRF stays within 0.027 % BW and its
+marker deflections within 0.23 % of the reference solver (40 iterations, a quarter of the step)
+at 7 iterations (0.020 % / 0.14 % at 10), while the lossless foot differs by 1.26 % BW and
+2.2 % at 10. The pivots drift at most 0.31 mm apart on that stance loaded to 2640 N (a third of
+the divergence tolerance; 0.18 mm at 10). Seven iterations bring the default replay of a
+measured stance to 1.13× the ideal foot's instructions at 10 (callgrind; 1.24× at 10 iterations;
+BENCHMARKS.md, "The realistic foot"). ``fast`` keeps 10: its reduced chain's
+pivots drift 0.8 mm of 0.9 mm allowed at 8 iterations under 2000 N. ``thesis`` keeps 10 as the
+thesis' chain.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+REALISTIC_STANDARD_ITERATIONS = 7    # the solver iterations of the realistic foot at ``standard`` (module doc)
 
 @dataclass(frozen=True)
 class Configuration:
@@ -33,11 +47,17 @@ class Configuration:
     hysteresis: float
     sole_layer: str
     summary: str
+    iterations: tuple = ()           # ((preset name, solver iterations), ...): where they differ from the preset's
+
+    def preset_iterations(self, preset_name: str) -> int | None:
+        """The solver iterations this configuration runs at the named preset, or None (the preset's)."""
+        return dict(self.iterations).get(preset_name)
 
 
 CONFIGURATIONS: dict[str, Configuration] = {
     "realistic": Configuration("realistic", 0.1, "mounts",
-                               "laminate hysteresis 0.1 and compliant heel and toe mounts"),
+                               "laminate hysteresis 0.1 and compliant heel and toe mounts",
+                               iterations=(("standard", REALISTIC_STANDARD_ITERATIONS),)),
     "ideal": Configuration("ideal", 0.0, "none", "the thesis' lossless bare foot"),
 }
 CONFIGURATION_NAMES = tuple(CONFIGURATIONS)

@@ -73,7 +73,8 @@ not reached; the ``shoe`` reaches it at 5-6× the cost.
 Cost per simulated second of a measured-stance replay, relative to the bare foot without
 hysteresis (CPU time, median of nine paired, interleaved runs): hysteresis alone 1.13× at
 ``fast`` and 1.21× at ``standard``; with the mounts 1.61× at ``fast`` (2.30× before, at the
-shorter step) and 1.45-1.51× at ``standard`` (as before). The mounts' five bodies and fifteen
+shorter step) and 1.45-1.51× at ``standard`` (as before), all at 10 solver iterations (the
+realistic foot runs ``standard`` at 7: :mod:`footenv.chain.configurations`). The mounts' five bodies and fifteen
 constraints cost 1.42× per step over the chain with hysteresis at ``fast`` (12 bodies and 31
 constraints) and 1.22× at ``standard`` (22 and 61); the target of 1.3× the bare foot is not met.
 

@@ -128,7 +128,9 @@ class FootModel:
         ``rotary_inertia_shift`` default to the preset's (:data:`~footenv.physics.settings.PRESET`;
         ``step_safety`` and ``iterations`` also take None and ``contact_samples`` ``"default"``
         for it). The shipped presets all use step safety 0.5 and 10 iterations, and read 20
-        (thesis), 10 (standard) or 5 (fast) contact samples, chosen with ``footenv bench``.
+        (thesis), 10 (standard) or 5 (fast) contact samples, chosen with ``footenv bench``;
+        the realistic foot (the default configuration) runs ``standard`` with 7 iterations
+        (:mod:`footenv.chain.configurations`).
     reduced_joints: joints kept per lamina, e.g. ``{"keel": 7, "heel": 4}``
         (:mod:`footenv.chain.reduction`); None keeps the design's full chain.
     rotary_inertia_shift: allowed relative shift of the lowest three natural

@@ -26,8 +26,9 @@ import numpy as np
 from ..chain import mounts as mount_layers
 from ..chain import sole as sole_layers
 from ..chain.configurations import CONFIGURED, DEFAULT_CONFIGURATION, configured, matching
+from ..chain.configurations import configuration as configuration_named
 from ..chain.damping import joint_damping
-from ..chain.fidelity import PRESET, Fidelity, preset_geometry, resolve as resolve_fidelity
+from ..chain.fidelity import PRESET, PRESETS, Fidelity, preset_geometry, resolve as resolve_fidelity
 from ..chain.geometry import FootGeometry, build_geometry
 from ..chain.mounts import MountLayer
 from ..chain.sole import SoleLayer
@@ -36,7 +37,7 @@ from ..common import validation as v
 from ..common.plausibility import check_young_modulus
 from ..design.designs import Design, load_design
 from . import budget
-from .hysteresis import friction_torques
+from .hysteresis import check_hysteresis, friction_torques
 
 PYLON_MODES = ("clamped", "servo", "free")
 MAX_INERTIA_SCALE = 1000.0       # uniform mass scaling: 1000 makes the shipped 0.23 kg foot 230 kg
@@ -110,6 +111,7 @@ class ModelSettings:
             design = dataclasses.replace(design, lamina_contact=lamina_contact)
         preset = resolve_fidelity(fidelity)
         step_safety = preset.step_safety if step_safety is PRESET else step_safety
+        iterations_given = iterations is not PRESET
         iterations = preset.iterations if iterations is PRESET else iterations
         contact_samples = preset.contact_samples if contact_samples is PRESET else contact_samples
         if young_modulus_Pa is not None:
@@ -152,6 +154,11 @@ class ModelSettings:
                 else v.positive("physics_step_s", physics_step_s))
         reason = step_reason(stability, sole_limit, damping, len(geometry.segments), physics_step_s is not None)
         budget.check_physics_step(step, len(geometry.bodies) + len(pads) + len(mounts), reason)
+        hysteresis = check_hysteresis(hysteresis)
+        config_name = matching(hysteresis, "none" if layer is None else layer.name, sole=has_sole)
+        if not iterations_given and config_name != "custom" and PRESETS.get(preset.name) == preset:
+            # a named configuration on a named preset: the configuration's iterations, where it has them
+            iterations = configuration_named(config_name).preset_iterations(preset.name) or iterations
         iterations = v.positive_int("iterations", iterations)
         drag = check_drag_rate("drag_rate_per_s", drag_rate_per_s)
         ground_friction = v.non_negative("ground_friction", ground_friction)
@@ -169,7 +176,7 @@ class ModelSettings:
                    step_reason=reason, iterations=iterations, drag_rate_per_s=drag,
                    divergence_tolerance_m=tolerance, contact_samples=samples, mounts=mounts,
                    hysteresis=float(hysteresis), joint_friction_Nm=friction if friction.any() else None,
-                   configuration=matching(hysteresis, "none" if layer is None else layer.name, sole=has_sole))
+                   configuration=config_name)
 
     @property
     def clamped_base(self) -> bool:
