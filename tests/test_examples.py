@@ -27,6 +27,7 @@ RUNS = {
                      else "saved ppo/learning_curve.csv"),
     "cosim_fmpy.py": (["--duration", "0.3", "--plot", "cosim.png"], "co-simulated 0.3 s"),
     "lowerlimb/lowerlimb.py": (["--duration", "0.15", "--plot", "lowerlimb.png"], "plot: lowerlimb.png"),
+    "measured_stance.py": (["--fidelity", "fast", "--plot", "stance.png"], "wrote stance.png"),
 }
 
 

@@ -287,10 +287,12 @@ def wrapped_title(text: str, width_in: float, fontsize: float = 12.0) -> str:
     return "\n".join(textwrap.fill(line, chars) for line in text.splitlines())
 
 
-def plot_grf_highpass(results, labels, path) -> Path:
+def plot_grf_highpass(results, labels, path, *, subtract_load: bool = False) -> Path:
     """Vertical GRF and its high-pass residual above 30 Hz (% BW) for several contact
     replays, e.g. before and after structural damping; RMS and peak over loaded stance
-    (footenv.analysis.grf) in the legend."""
+    (footenv.analysis.grf) in the legend. ``subtract_load`` filters the GRF minus the applied
+    load instead (the chatter the foot adds, without the load's own content: the measured-stance
+    benchmark's residual, :mod:`footenv.benchmarks.gait`)."""
     from .grf import CUTOFF_HZ, ORDER, grf_highpass
     from scipy.signal import butter, filtfilt
     path = _check_target(path, (".png", ".pdf", ".svg"))
@@ -301,16 +303,18 @@ def plot_grf_highpass(results, labels, path) -> Path:
         bw = result.body_weight_N
         pct = _percent_stance(result)
         grf = np.array(result.grf_vertical_N)
-        hp = grf_highpass(result.time_s, grf, -np.array(result.applied_vertical_N), bw)
+        load = -np.array(result.applied_vertical_N)
+        hp = grf_highpass(result.time_s, grf, load, bw, subtract_load=subtract_load)
         b, a = butter(ORDER, CUTOFF_HZ, btype="highpass", fs=hp.sample_rate_hz)
         axes[0].plot(pct, 100 * grf / bw, color=f"C{i}", lw=1.0, label=label)
-        axes[1].plot(pct, 100 * filtfilt(b, a, grf) / bw, color=f"C{i}", lw=1.0,
+        axes[1].plot(pct, 100 * filtfilt(b, a, grf - load if subtract_load else grf) / bw, color=f"C{i}", lw=1.0,
                      label=f"{label}: RMS {hp.rms_percent_bw:.2f} % BW, peak {hp.peak_percent_bw:.2f} % BW")
         synthetic = synthetic or result.synthetic_data
     axes[0].plot(pct, -100 * np.array(results[0].applied_vertical_N) / results[0].body_weight_N, "k--",
                  lw=0.8, label="applied load")
     axes[0].set_ylabel("vertical GRF [% body weight]")
-    axes[1].set_ylabel(f"GRF above {CUTOFF_HZ:g} Hz [% BW]\n(4th-order Butterworth, zero phase)")
+    what = "GRF minus load" if subtract_load else "GRF"
+    axes[1].set_ylabel(f"{what} above {CUTOFF_HZ:g} Hz [% BW]\n(4th-order Butterworth, zero phase)")
     axes[1].set_xlabel("stance [%]")
     for ax in axes:
         ax.grid(alpha=0.3)
