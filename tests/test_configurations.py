@@ -172,3 +172,19 @@ def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_still_matches_
     accuracy = replay_accuracy(result, reference)
     assert accuracy["grf_rms_percent_bw"] < 0.5
     assert accuracy["deflection_rms_percent"] < 2.0
+
+
+@pytest.mark.parametrize("fidelity", ["thesis", "standard", "fast"])
+def test_the_default_foot_carries_a_running_stance_at_every_preset(fidelity):
+    # 2.5 BW in 0.23 s, the pylon turning 0.85 rad: no divergence, the GRF balances the load
+    # and the foot's weight over the stance, and the friction takes a share of the work
+    from footenv.protocols.replay import replay
+    from footenv.stance import synthetic_running_stance
+
+    result = replay("contact", synthetic_running_stance(), fidelity=fidelity)
+    grf = np.asarray(result.grf_vertical_N)
+    assert np.all(np.isfinite(grf))
+    assert grf.max() > 2.3 * result.body_weight_N
+    assert result.metrics["grf_vertical_mean_ratio_with_weight"] == pytest.approx(1.0, abs=0.02)
+    assert result.energy["friction_loss_J"] > 0.0
+    assert 0.8 < result.energy["energy_return"] < 1.0

@@ -7,8 +7,8 @@ import in :mod:`footenv.stance.gait`.
 
 from .stances import (COLUMN_NAMES, COLUMNS, MIN_SAMPLES, REFERENCE_COMMENTS, REFERENCE_RESOURCE,
                       StanceData, load_stance, save_stance, stance_to_csv_text, synthetic_brisk_stance,
-                      synthetic_reference_stance, validate_body_weight, write_reference_stance)
+                      synthetic_reference_stance, synthetic_running_stance, validate_body_weight, write_reference_stance)
 
 __all__ = ["COLUMN_NAMES", "COLUMNS", "MIN_SAMPLES", "REFERENCE_COMMENTS", "REFERENCE_RESOURCE",
            "StanceData", "load_stance", "save_stance", "stance_to_csv_text", "synthetic_brisk_stance",
-           "synthetic_reference_stance", "validate_body_weight", "write_reference_stance"]
+           "synthetic_reference_stance", "synthetic_running_stance", "validate_body_weight", "write_reference_stance"]
