@@ -367,3 +367,15 @@ def test_the_body_weight_travels_in_the_header(tmp_path):
     (tmp_path / "bad.csv").write_text(text, encoding="utf-8")
     with pytest.raises(ValueError, match=r"bad\.csv: header 'body_weight_N: 78'"):
         load_stance(tmp_path / "bad.csv")
+
+
+def test_the_synthetic_running_stance_peaks_at_its_load_and_refuses_bad_sizes():
+    from footenv.stance import synthetic_running_stance
+
+    stance = synthetic_running_stance(peak_bw=2.0)
+    assert stance.synthetic and stance.duration_s == pytest.approx(0.23)
+    assert max(stance.grf_vertical_bw) == pytest.approx(2.0, rel=0.03)
+    assert stance.pylon_angle_rad[0] > 0 > stance.pylon_angle_rad[-1]      # heel first, toe last
+    for bad in ({"n": 3}, {"duration_s": -0.2}, {"peak_bw": float("nan")}, {"peak_bw": 9.0}):
+        with pytest.raises(ValueError, match="n must be|duration_s|peak_bw"):
+            synthetic_running_stance(**bad)
