@@ -16,6 +16,8 @@ Without a stance the shipped SYNTHETIC one is used (and the figure says so).
 from __future__ import annotations
 
 import argparse
+import math
+from pathlib import Path
 
 from footenv.benchmarks.gait import highpass_residual
 from footenv.chain.configurations import CONFIGURATIONS
@@ -30,13 +32,17 @@ def main(argv=None) -> None:
     parser.add_argument("--fidelity", choices=FIDELITY_NAMES, default="standard")
     parser.add_argument("--plot", metavar="F.png", help="write the figure here")
     args = parser.parse_args(argv)
+    if args.plot and Path(args.plot).suffix.lower() not in (".png", ".pdf", ".svg"):
+        parser.error(f"--plot {args.plot}: expected a file ending in .png, .pdf or .svg")
     results, labels = [], []
     for name in ("ideal", "realistic"):
         result = replay("contact", args.stance, fidelity=args.fidelity, configuration=name)
         hp = highpass_residual(result)
+        energy = result.energy.get("energy_return")
+        returned = ("no energy return (the joints stored nothing)" if energy is None or math.isnan(energy)
+                    else f"joints' energy return {100 * energy:.1f} %")
         print(f"{name:9s} ({CONFIGURATIONS[name].summary}): GRF minus load above 30 Hz "
-              f"RMS {hp['rms_percent_bw']:.3f} % BW, peak {hp['peak_percent_bw']:.3f} % BW; "
-              f"joints' energy return {100 * result.energy.get('energy_return', float('nan')):.1f} %")
+              f"RMS {hp['rms_percent_bw']:.3f} % BW, peak {hp['peak_percent_bw']:.3f} % BW; {returned}")
         results.append(result)
         labels.append(f"{name} ({CONFIGURATIONS[name].summary})")
     if args.plot:

@@ -164,6 +164,10 @@ def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_still_matches_
     assert FootModel("variflex", iterations=10).iterations == 10
     assert FootModel("variflex", fidelity="fast").iterations == 10
     assert FootModel("variflex", hysteresis=0.2).iterations == 10
+    # ... and so does the preset's chain or step changed: only the preset's own numerics were checked at 7
+    for changed in ({"reduced_joints": {"keel": 7, "heel": 4}}, {"rotary_inertia_shift": None},
+                    {"step_safety": 0.4}, {"physics_step_s": 1e-5}, {"inertia_scale": 3.0}):
+        assert FootModel("variflex", **changed).iterations == 10, changed
     # the preset's accuracy budget (0.5 % BW gait-band GRF, 2 % of the peak deflection) holds
     # at the fewer iterations, against the reference solver's 40 at a quarter of the step
     stance = truncated_stance(load_stance(), 0.5)
@@ -188,3 +192,12 @@ def test_the_default_foot_carries_a_running_stance_at_every_preset(fidelity):
     assert result.metrics["grf_vertical_mean_ratio_with_weight"] == pytest.approx(1.0, abs=0.02)
     assert result.energy["friction_loss_J"] > 0.0
     assert 0.8 < result.energy["energy_return"] < 1.0
+
+
+def test_the_bench_records_the_iterations_the_default_foot_ran():
+    from footenv.benchmarks.speed import _default_foot_iterations
+    from footenv.chain.fidelity import PRESETS
+
+    for name, preset in PRESETS.items():
+        expected = CONFIGURATIONS[DEFAULT_CONFIGURATION].preset_iterations(name) or preset.iterations
+        assert _default_foot_iterations(name) == expected

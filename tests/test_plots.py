@@ -142,3 +142,9 @@ def test_a_one_test_quasistatic_figure_keeps_its_whole_title(tmp_path):
     assert title.x0 >= 0 and title.x1 <= fig.bbox.width
     assert "a-long-design-name-k12h9" in fig._suptitle.get_text()
     original(fig)
+
+
+def test_the_highpass_figure_refuses_a_non_boolean_subtract_load(tmp_path):
+    from footenv.plots import plot_grf_highpass
+    with pytest.raises(ValueError, match="subtract_load"):
+        plot_grf_highpass([fake_replay()], ["a"], tmp_path / "f.png", subtract_load="no")

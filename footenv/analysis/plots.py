@@ -295,6 +295,8 @@ def plot_grf_highpass(results, labels, path, *, subtract_load: bool = False) -> 
     benchmark's residual, :mod:`footenv.benchmarks.gait`)."""
     from .grf import CUTOFF_HZ, ORDER, grf_highpass
     from scipy.signal import butter, filtfilt
+    if not isinstance(subtract_load, bool):
+        raise ValueError(f"subtract_load = {subtract_load!r}: expected True or False")
     path = _check_target(path, (".png", ".pdf", ".svg"))
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)

@@ -256,6 +256,13 @@ def bench_preset(fidelity: str, references: dict, stances: dict, quick: bool, pr
 SPEED_KEYS = ("env_steps_per_s", "replay_contact_s", "replay_prescribed_grf_s", "quasistatic_max_s", "fmu_step_s")
 
 
+def _default_foot_iterations(preset: str) -> int:
+    """The pymunk iterations of the default foot at ``preset`` (the realistic configuration's own
+    at ``standard``, :mod:`footenv.chain.configurations`)."""
+    from ..physics.settings import ModelSettings
+    return ModelSettings.resolve(fidelity=preset).iterations
+
+
 def run_bench(quick: bool = False, progress: bool = True, presets=FIDELITY_NAMES) -> dict:
     """Every preset's speed and accuracy in one run (see BENCHMARKS.md).
 
@@ -289,6 +296,8 @@ def run_bench(quick: bool = False, progress: bool = True, presets=FIDELITY_NAMES
     for name in presets:
         out_presets[name] = bench_preset(name, references, stances, quick, tick)
         out_presets[name]["settings"] = PRESETS[name].to_dict()
+        # the solver iterations the default foot ran (its configuration's, where it names them)
+        out_presets[name]["settings"]["iterations_run"] = _default_foot_iterations(name)
         out_presets[name]["second_stance"] = ({k: out_presets[name]["detail"]["replay_accuracy"]["brisk"][k]
                                                for k in ("grf_rms_percent_bw", "deflection_rms_percent",
                                                          "cop_rms_percent_foot", "ros_radius_error_percent")}

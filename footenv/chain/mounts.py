@@ -76,7 +76,8 @@ hysteresis (CPU time, median of nine paired, interleaved runs): hysteresis alone
 shorter step) and 1.45-1.51× at ``standard`` (as before), all at 10 solver iterations (the
 realistic foot runs ``standard`` at 7: :mod:`footenv.chain.configurations`). The mounts' five bodies and fifteen
 constraints cost 1.42× per step over the chain with hysteresis at ``fast`` (12 bodies and 31
-constraints) and 1.22× at ``standard`` (22 and 61); the target of 1.3× the bare foot is not met.
+constraints) and 1.22× at ``standard`` (22 and 61); at 10 iterations the target of 1.3× the bare
+foot is not met (at the realistic foot's 7 at ``standard``, 1.13× by instruction count).
 
 The mounts' groove and gear joints keep warm-start impulses; :mod:`footenv.physics.solver_state`
 rescales them when the substep length changes and carries them into copies, so a copy of a model

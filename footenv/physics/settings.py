@@ -110,8 +110,11 @@ class ModelSettings:
                 raise ValueError(f"lamina_contact = {lamina_contact!r}: expected True, False or None")
             design = dataclasses.replace(design, lamina_contact=lamina_contact)
         preset = resolve_fidelity(fidelity)
+        # the configuration's solver iterations apply to the preset's own chain and step only
+        preset_numerics = (iterations is PRESET and step_safety is PRESET and reduced_joints is PRESET
+                           and rotary_inertia_shift is PRESET and physics_step_s is None
+                           and inertia_scale == 1.0 and PRESETS.get(preset.name) == preset)
         step_safety = preset.step_safety if step_safety is PRESET else step_safety
-        iterations_given = iterations is not PRESET
         iterations = preset.iterations if iterations is PRESET else iterations
         contact_samples = preset.contact_samples if contact_samples is PRESET else contact_samples
         if young_modulus_Pa is not None:
@@ -156,8 +159,8 @@ class ModelSettings:
         budget.check_physics_step(step, len(geometry.bodies) + len(pads) + len(mounts), reason)
         hysteresis = check_hysteresis(hysteresis)
         config_name = matching(hysteresis, "none" if layer is None else layer.name, sole=has_sole)
-        if not iterations_given and config_name != "custom" and PRESETS.get(preset.name) == preset:
-            # a named configuration on a named preset: the configuration's iterations, where it has them
+        if preset_numerics and config_name != "custom":
+            # a named configuration on a named preset's chain and step: its iterations, where it has them
             iterations = configuration_named(config_name).preset_iterations(preset.name) or iterations
         iterations = v.positive_int("iterations", iterations)
         drag = check_drag_rate("drag_rate_per_s", drag_rate_per_s)

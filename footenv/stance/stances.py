@@ -24,6 +24,7 @@ published description are not available. Load it with ``load_stance()``.
 from __future__ import annotations
 
 import math
+import numbers
 import re
 import sys
 from dataclasses import dataclass
@@ -315,8 +316,9 @@ def synthetic_brisk_stance(n: int = 100, duration_s: float = 0.75) -> StanceData
 def synthetic_running_stance(n: int = 60, duration_s: float = 0.23, peak_bw: float = 2.5) -> StanceData:
     """A deterministic SYNTHETIC running stance (rear-foot strike), for loads far above walking.
 
-    Not measured data: a single active peak of ``peak_bw`` (default 2.5 BW) near 50 % of a
-    ``duration_s`` (default 0.23 s) stance, an impact peak of about 1.6 BW near 12 %, AP GRF of
+    Not measured data: a single active peak of ``peak_bw`` (default 2.5 BW, at most 5) near 50 %
+    of a ``duration_s`` (default 0.23 s, 0.05-1 s) stance, an impact peak of 0.58 ``peak_bw``
+    (1.44 BW by default) near 13 %, the load passing 1 BW 21 ms after contact, AP GRF of
     -0.3 BW braking near 25 % and +0.3 BW propulsion near 75 %, the COP moving from 10 % to
     95 % of the foot, and the pylon turning at a constant rate from +0.25 to -0.6 rad. The
     project has no measured running stance; this one checks that the foot carries running
@@ -324,14 +326,17 @@ def synthetic_running_stance(n: int = 60, duration_s: float = 0.23, peak_bw: flo
     """
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < MIN_SAMPLES:
         raise ValueError(f"n must be an integer >= {MIN_SAMPLES}, got {n!r}")
-    for name, value in (("duration_s", duration_s), ("peak_bw", peak_bw)):
-        if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    for name, value, unit in (("duration_s", duration_s, " of seconds"), ("peak_bw", peak_bw, " of body weights")):
+        if not (isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} must be a positive finite number{unit}, got {value!r}")
+    if not 0.05 <= duration_s <= 1.0:
+        raise ValueError(f"duration_s = {duration_s!r}: expected 0.05-1 s (a running stance lasts about 0.15-0.3 s)")
     if peak_bw > 5.0:
         raise ValueError(f"peak_bw = {peak_bw!r}: at most 5 body weights (sprinting peaks near 3-4)")
     s = np.linspace(0.0, 1.0, int(n))
     envelope = _smoothstep(s / 0.08) * _smoothstep((1.0 - s) / 0.1)
-    vertical = 0.03 + (float(peak_bw) * np.sin(np.pi * s) ** 1.5 + 0.8 * _gaussian(s, 0.12, 0.04)) * envelope
+    peak = float(peak_bw)
+    vertical = 0.03 + (peak * np.sin(np.pi * s) ** 1.5 + 0.32 * peak * _gaussian(s, 0.12, 0.04)) * envelope
     ap = (-0.3 * _gaussian(s, 0.25, 0.1) + 0.3 * _gaussian(s, 0.75, 0.1)) * envelope
     cop = 10.0 + 85.0 * _smoothstep((s - 0.1) / 0.7)
     angle = 0.25 - 0.85 * s
