@@ -56,7 +56,8 @@ def run_env(frames: Path | None = None, **env_kwargs):
             break
     wall = time.perf_counter() - start
     settings = {"physics_step_s": env.unwrapped.model.physics_step_s,
-                "inertia_scale": env.unwrapped.inertia_scale}
+                "inertia_scale": env.unwrapped.inertia_scale,
+                "solver": {"iterations": env.unwrapped.model.iterations}}
     env.close()
     if terminated:
         raise RuntimeError(f"the scripted episode terminated: {info['termination_message']}")

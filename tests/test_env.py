@@ -424,7 +424,8 @@ def test_stiffer_foot_deflects_less():
 def test_scripted_policy_reproduces_replay_in_contact_mode(scripted_episode):
     env, steps = scripted_episode
     u = env.unwrapped
-    result = replay("contact", physics_step_s=u.model.physics_step_s, inertia_scale=u.inertia_scale)
+    result = replay("contact", physics_step_s=u.model.physics_step_s, inertia_scale=u.inertia_scale,
+                    solver={"iterations": u.model.iterations})   # a given step keeps the preset's otherwise
     si = np.array([s[4]["observation_si"] for s in steps])
     np.testing.assert_allclose(si[:, IDX["pylon_angle"]], result.pylon_angle_rad, atol=1e-12)
     np.testing.assert_allclose(si[:, IDX["grf_vertical"]], result.grf_vertical_N, atol=1e-6)

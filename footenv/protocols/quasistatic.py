@@ -583,6 +583,8 @@ class _Bench:
                              f"must be <= {MAX_DRAG_BIAS:g}")
         factor = math.exp(bias)
         scale = {g: (stiffness_scale or {}).get(g, 1.0) * factor for g in intended.geometry.stiffness_groups}
+        # the intended foot's solver iterations too (a configuration's own, where it names them)
+        foot["iterations"] = intended.iterations
         model = FootModel.from_settings(ModelSettings.resolve(
             design, stiffness_scale=scale, physics_step_s=dt, drag_rate_per_s=drag, **foot))
         model.place(self.spec.pylon_angle_rad, 0.0)
