@@ -27,8 +27,9 @@ scaling not given, no physics step or inertia scale of its own). A foot that dis
 fewer: on the measured walking stance its gait-band vertical GRF stays within 0.027 % BW and its
 marker deflections within 0.23 % of the reference solver (40 iterations, a quarter of the step)
 at 7 iterations (0.020 % / 0.14 % at 10), while the lossless foot at 10 differs from its own
-reference by 1.26 % BW and 2.2 % (BENCHMARKS.md, the ideal foot's measured-stance table). The pivots drift at most 0.31 mm apart on that stance loaded to 2640 N (a third of
-the divergence tolerance; 0.18 mm at 10). With 7 iterations the default replay of a
+reference by 1.26 % BW and 2.2 % (BENCHMARKS.md, the ideal foot's measured-stance table). The
+pivots drift at most 0.31 mm apart on that stance loaded to 2640 N (a third of the divergence
+tolerance; 0.18 mm at 10). With 7 iterations the default replay of a
 measured stance executes 1.13× the instructions of the ideal foot's at 10 (callgrind); with 10 it
 executes 1.24× (BENCHMARKS.md, "The realistic foot"). ``fast`` keeps 10: its reduced chain's
 pivots drift 0.8 mm of 0.9 mm allowed at 8 iterations under 2000 N. ``thesis`` keeps 10 as the
@@ -40,6 +41,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 REALISTIC_STANDARD_ITERATIONS = 7    # the solver iterations of the realistic foot at ``standard`` (module doc)
+
 
 @dataclass(frozen=True)
 class Configuration:
