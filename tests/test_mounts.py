@@ -118,6 +118,9 @@ def test_mounts_reduce_the_heel_strike_chatter_of_the_synthetic_stance():
     ("mass_fraction", 1.5, "mount_layer.mass_fraction = 1.5"),
     ("heel_fraction", 0.9, "heel_fraction \\+ toe_fraction"),
     ("loss_factor", 3.0, "mount_layer.loss_factor = 3.0"),
+    ("shell_damping_Ns_per_m", -1.0, "mount_layer.shell_damping_Ns_per_m"),
+    ("shell_damping_Ns_per_m", float("nan"), "mount_layer.shell_damping_Ns_per_m"),
+    ("shell_anchor_fraction", 0.5, "mount_layer.shell_anchor_fraction = 0.5"),
 ])
 def test_bad_mount_layers_are_refused_naming_the_field(field, value, message):
     with pytest.raises(ValueError, match=message):
@@ -154,3 +157,72 @@ def test_a_copy_of_a_mounted_model_continues_bit_identically(hysteresis):
             assert (b.grf_vertical_N, b.grf_horizontal_N, b.cop_x_m, b.ankle_m) == \
                 (a.grf_vertical_N, a.grf_horizontal_N, a.cop_x_m, a.ankle_m), k
     assert a.in_contact and a.grf_vertical_N > 500.0
+
+
+def _dashpots(model):
+    return [c for c in model.space.constraints if isinstance(c, pymunk.DampedSpring) and c.stiffness == 0.0]
+
+
+@pytest.mark.parametrize("fidelity", ["thesis", "standard", "fast"])
+def test_the_shell_dashpots_join_the_ankle_to_a_heel_and_a_toe_segment(fidelity):
+    """Two dashpots (stiffness 0) from the pylon's ankle to the midpoints of the sole segments
+    nearest 10 % of the sole's length in from each end; the thesis' foot has none."""
+    model = FootModel(pylon="servo", fidelity=fidelity)
+    geo = model.settings.geometry
+    xs = [x for n in geo.sole for x in (geo.segment(n).a[0], geo.segment(n).b[0])]
+    inset = MOUNTS.shell_anchor_fraction * (max(xs) - min(xs))
+    dashpots = model.settings.dashpots
+    assert [d.segment for d in dashpots] == [
+        min(geo.sole, key=lambda n: abs(geo.segment(n).midpoint[0] - x)) for x in (min(xs) + inset, max(xs) - inset)]
+    assert dashpots[0].anchor_m[0] < 0.0 < dashpots[1].anchor_m[0]        # behind and ahead of the ankle
+    springs = _dashpots(model.assembly)
+    assert len(springs) == 2
+    for spring, d in zip(springs, dashpots):
+        assert spring.a is model.assembly.base and spring.damping == d.damping_Ns_per_m == 100.0
+        pa, pb = spring.a.local_to_world(spring.anchor_a), spring.b.local_to_world(spring.anchor_b)
+        assert (pb - pa).length == pytest.approx(spring.rest_length, abs=1e-9)   # as built: no force
+    assert _dashpots(FootModel(pylon="servo", fidelity=fidelity, configuration="ideal").assembly) == []
+    assert FootModel(sole_layer=MountLayer(shell_damping_Ns_per_m=0.0)).settings.dashpots == ()
+
+
+def test_the_shell_dashpots_change_no_static_result():
+    """Stiffness 0: standing at rest under 700 N, the laminas deflect as without them (every body's
+    place relative to the pylon to 2 µm, against millimetres of deflection; the foot as a whole
+    may come to rest a little elsewhere on the ground, where the transient let it slide)."""
+    poses = []
+    for c in (100.0, 0.0):
+        model = FootModel(pylon="servo", fidelity="fast", hysteresis=0.0,
+                          sole_layer=MountLayer("m", shell_damping_Ns_per_m=c))
+        model.place(0.1)
+        model.set_pylon_force((0.0, -700.0))
+        for _ in range(40):
+            model.step(0.01)
+        model.settle(max_time_s=2.0, speed_tolerance_m_s=1e-5, drag_rate_per_s=50.0)
+        base = model.assembly.base
+        poses.append(np.array([base.world_to_local(b.position) for b in model.assembly.bodies]))
+    assert np.abs(poses[0] - poses[1]).max() < 2e-6
+
+
+def test_the_shell_dashpots_keep_within_their_damping_limit_and_damp_the_chatter():
+    """Each preset's step is below the dashpots' damping limit (c·dt·κ < 1.5, κ from the bodies
+    as built), and on the SYNTHETIC shipped stance at standard they cut the residual of
+    (GRF − load) above 30 Hz by more than a third against the mounts alone."""
+    from footenv.chain.mounts import dashpot_step_limit
+    from footenv.chain.stability import DAMPING_NUMBER
+    for fidelity in ("thesis", "standard", "fast"):
+        model = FootModel(pylon="servo", fidelity=fidelity)
+        s, base = model.settings, model.assembly.base
+        limit = dashpot_step_limit(s.geometry, list(s.dashpots), base.mass, base.moment, base.position)
+        assert s.physics_step_s < limit
+        worst = 0.0
+        for spring in _dashpots(model.assembly):       # κ along the line from pymunk's bodies, at rest
+            pa, pb = spring.a.local_to_world(spring.anchor_a), spring.b.local_to_world(spring.anchor_b)
+            n = (pa - pb).normalized()
+            kappa = sum(1.0 / body.mass + (r.cross(n)) ** 2 / body.moment
+                        for body, r in ((spring.a, pa - spring.a.position), (spring.b, pb - spring.b.position)))
+            worst = max(worst, spring.damping * kappa)
+        assert limit == pytest.approx(DAMPING_NUMBER / worst, rel=1e-9)
+    with_shell = highpass_residual(replay("contact"))
+    without = highpass_residual(replay("contact", sole_layer=MountLayer("mounts", shell_damping_Ns_per_m=0.0)))
+    assert with_shell["rms_percent_bw"] < 0.67 * without["rms_percent_bw"]
+    assert with_shell["peak_percent_bw"] < 0.67 * without["peak_percent_bw"]

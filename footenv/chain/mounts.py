@@ -1,4 +1,5 @@
-"""Compliant mounts: the heel's and the toe's sole capsules on stiff, damped springs.
+"""Compliant mounts: the heel's and the toe's sole capsules on stiff, damped springs, and the
+foot shell's two dashpots.
 
 The bare foot meets the ground with rigid, inelastic capsules. On a measured walking stance
 (OpenSim's gait2354 trial, right foot) the vertical GRF minus the applied load carries
@@ -79,6 +80,36 @@ constraints cost 1.42× per step over the chain with hysteresis at ``fast`` (12 
 constraints) and 1.22× at ``standard`` (22 and 61); at 10 iterations the target of 1.3× the bare
 foot is not met (at the realistic foot's 7 at ``standard``, 1.13× by instruction count).
 
+**The foot shell's dashpots.** With the mounts, what is left of the measured stance's chatter
+is the pylon (0.44 kg) bouncing at 40-50 Hz on the heel lamina after each rigid middle
+segment lands: a mode of the lamina, which its hysteresis (stuck at these amplitudes) does not
+damp and mounts under the capsules, in series with it, damp little (mounts under every sole
+segment: 0.43 % BW, worse; the ground itself on a critically damped spring: 0.32-0.36). A foot
+in its shell is damped there by the shell's foam, which fills the gap between the pylon's
+adapter and the laminas. The layer stands for it with two dashpots (pymunk ``DampedSpring``
+of stiffness 0, damping ``shell_damping_Ns_per_m`` = 100 N·s/m each) from the pylon's ankle
+to the midpoint of a heel and a toe sole segment: those whose midpoints lie nearest
+``shell_anchor_fraction`` (10 %) of the sole's length in from each end (``sr24`` and ``sr15``
+of the shipped foot, at every preset). 100 N·s/m is the damping of one mount (τ·k of the foam
+block under one segment: 81-140 N·s/m); the foam's stiffness is left out, so no static result
+changes (the thesis' laminas carry the load alone) and a slow load cycle loses next to nothing
+in them. Their damping limit (c·dt·κ below ``DAMPING_NUMBER``, κ the pair's inverse effective
+mass along the line) is 61 µs at ``standard`` and 78 µs at ``fast``: no preset's step is
+shortened. GRF residual above 30 Hz, % BW RMS / peak, mounts with and without the dashpots:
+
+    measured stance,  standard:  0.367 / 1.50  ->  0.198 / 0.88
+    measured stance,  fast:      0.398 / 1.6   ->  0.210 / 0.87
+    synthetic stance, standard:  0.163 / 1.03  ->  0.075 / 0.29
+    brisk stance,     standard:  0.666 / 3.33  ->  0.297 / 1.20
+
+Tried with the dashpots: 50 N·s/m (0.236 measured), 120-160 (0.178-0.188), a third dashpot
+to the middle of the heel or the keel (0.179-0.185), anchors on the outermost segments (0.190;
+200 N·s/m there diverges at ``standard``), with hysteresis 0.2 (0.196), with smoothed sole
+contours (0.198-0.209), without the mounts (0.372). The synthetic running stance's impact gets
+rougher (2.97 -> 3.29 % BW RMS): the heel's dashpot stiffens the heel against the fast
+loading of a running heel strike. The dashpots' losses, like the mounts' foam, are outside the
+joints: they are not in the foot's energy return (:mod:`footenv.analysis.energy`).
+
 The mounts' groove and gear joints keep warm-start impulses; :mod:`footenv.physics.solver_state`
 rescales them when the substep length changes and carries them into copies, so a copy of a model
 with mounts continues bit-identically (tested).
@@ -109,6 +140,8 @@ class MountLayer:
     heel_fraction: float = 0.2          # mounts under the rear 20 % of the sole ...
     toe_fraction: float = 0.15          # ... and the front 15 %
     rotary_inertia_scale: float = 100.0   # the mounts' moments of inertia × this (see the module doc)
+    shell_damping_Ns_per_m: float = 100.0  # each of the foot shell's two dashpots (module doc); 0: none
+    shell_anchor_fraction: float = 0.1     # where they hold the sole: this far in from each end
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
@@ -123,6 +156,9 @@ class MountLayer:
             "heel_fraction": v.non_negative("mount_layer.heel_fraction", self.heel_fraction),
             "toe_fraction": v.non_negative("mount_layer.toe_fraction", self.toe_fraction),
             "rotary_inertia_scale": v.positive("mount_layer.rotary_inertia_scale", self.rotary_inertia_scale),
+            "shell_damping_Ns_per_m": v.non_negative("mount_layer.shell_damping_Ns_per_m",
+                                                     self.shell_damping_Ns_per_m),
+            "shell_anchor_fraction": v.non_negative("mount_layer.shell_anchor_fraction", self.shell_anchor_fraction),
         }
         for key, value in checked.items():        # plain floats: JSON-ready
             object.__setattr__(self, key, float(value))
@@ -135,6 +171,9 @@ class MountLayer:
         if self.heel_fraction + self.toe_fraction > 1.0:
             raise ValueError(f"mount_layer.heel_fraction + toe_fraction = {self.heel_fraction + self.toe_fraction:g}: "
                              "must be <= 1 (the whole sole)")
+        if self.shell_anchor_fraction >= 0.5:
+            raise ValueError(f"mount_layer.shell_anchor_fraction = {self.shell_anchor_fraction}: must be < 0.5 "
+                             "(a point in the rear and one in the front half of the sole)")
         if self.heel_fraction == 0.0 and self.toe_fraction == 0.0:
             raise ValueError("mount_layer.heel_fraction and toe_fraction are both 0: no segment would get a mount")
 
@@ -195,6 +234,61 @@ def mounts(geometry: FootGeometry, layer: MountLayer) -> list[Mount]:
         out.append(Mount(name, seg.body, tuple(0.5 * (a + b)), (float(n[0]), float(n[1])), float(mass),
                          float(moment), float(k), float(tau * k)))
     return out
+
+
+@dataclass(frozen=True)
+class Dashpot:
+    """One of the foot shell's dashpots, at the reference configuration (world coordinates)."""
+
+    segment: str
+    body: int                            # index of the segment's body in the geometry
+    base_anchor_m: tuple[float, float]   # on the base (the pylon's ankle)
+    anchor_m: tuple[float, float]        # on the lamina: the segment's midpoint
+    damping_Ns_per_m: float
+
+
+def shell_dashpots(geometry: FootGeometry, layer: MountLayer, ankle_m) -> list[Dashpot]:
+    """The foot shell's two dashpots of ``layer`` (module doc): from ``ankle_m`` (on the base) to
+    the midpoint of the sole segment whose midpoint lies nearest ``shell_anchor_fraction`` of the
+    sole's length in from its heel end, and to the one as far in from its toe end; none with
+    ``shell_damping_Ns_per_m`` 0."""
+    if layer.shell_damping_Ns_per_m == 0.0:
+        return []
+    if not geometry.sole:
+        raise ValueError("mount layer: the design has no sole_segments to mount")
+    ends = [x for name in geometry.sole for x in (geometry.segment(name).a[0], geometry.segment(name).b[0])]
+    heel_x, toe_x = min(ends), max(ends)
+    inset = layer.shell_anchor_fraction * (toe_x - heel_x)
+    out = []
+    for target in (heel_x + inset, toe_x - inset):
+        name = min(geometry.sole, key=lambda n: abs(geometry.segment(n).midpoint[0] - target))
+        seg = geometry.segment(name)
+        out.append(Dashpot(name, seg.body, (float(ankle_m[0]), float(ankle_m[1])),
+                           tuple(float(x) for x in seg.midpoint), layer.shell_damping_Ns_per_m))
+    return out
+
+
+def dashpot_step_limit(geometry: FootGeometry, dashpots: list[Dashpot], base_mass_kg: float,
+                       base_moment_kg_m2: float, base_centre_m) -> float:
+    """The damping limit [s] of the shell's dashpots: c·dt·κ below ``DAMPING_NUMBER``, κ the
+    inverse effective mass of the pair of bodies along the dashpot's line (translation and
+    rotation of both, as pymunk's ``DampedSpring`` sees it); inf without dashpots."""
+    from .stability import DAMPING_NUMBER
+
+    worst = 0.0
+    for d in dashpots:
+        a, b = np.asarray(d.base_anchor_m, float), np.asarray(d.anchor_m, float)
+        n = (a - b) / float(np.linalg.norm(a - b))
+        rb = geometry.bodies[d.body]
+        kappa = 1.0 / rb.mass_kg + _cross(b - np.asarray(rb.centre_m, float), n) ** 2 / rb.moment_kg_m2
+        if base_mass_kg > 0.0:        # a static or kinematic base takes no impulse
+            kappa += 1.0 / base_mass_kg + _cross(a - np.asarray(base_centre_m, float), n) ** 2 / base_moment_kg_m2
+        worst = max(worst, d.damping_Ns_per_m * kappa)
+    return DAMPING_NUMBER / worst if worst > 0 else math.inf
+
+
+def _cross(r, n) -> float:
+    return float(r[0] * n[1] - r[1] * n[0])
 
 
 def step_limits(geometry: FootGeometry, layer_mounts: list[Mount], density_scale: float = 1.0) -> tuple[float, float]:

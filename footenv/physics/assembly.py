@@ -211,6 +211,14 @@ class Assembly:
             self.shapes[mount.segment] = shape        # same name and place in the outline as before
             self.pad_bodies.append(mount_body)
             self.pad_frames.append((body, body.world_to_local(tuple(c))))
+        self.dashpots = []
+        for d in s.dashpots:                          # the foot shell's (footenv.chain.mounts.Dashpot)
+            body = self.bodies[d.body]
+            length = float(np.hypot(*(np.array(d.base_anchor_m) - np.array(d.anchor_m))))
+            dashpot = pymunk.DampedSpring(self.base, body, self.base.world_to_local(d.base_anchor_m),
+                                          body.world_to_local(d.anchor_m), length, 0.0, d.damping_Ns_per_m)
+            self.space.add(dashpot)
+            self.dashpots.append(dashpot)
 
     def _add_servo(self) -> None:
         # A stiff, critically damped rotary spring to a kinematic reference body:

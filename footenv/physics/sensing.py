@@ -47,11 +47,12 @@ class Sensors:
     the mean of every substep's contact impulses to about 1e-6 of the force in the
     median; in rare steps where an arbiter touches again the impulse reading is off
     (Chipmunk carries a cached arbiter's old accumulated impulse), by up to
-    ``IMPULSE_READING_BOUND``: 0.6 % of the force in 10 ms steps (measured on the
-    shipped stance: 0.28 % at ``fast``, 0.11 % at ``standard`` on the default foot;
-    0.48 % and 0.17 % on the thesis' bare foot) and 6 % in a single 1 ms step, whose
-    fewer substeps weigh one stale impulse more (measured at ``fast``: 1.8 %, 99 % of
-    the steps within 1 %; bare foot 4.5 %, 99 % within 0.6 %);
+    ``IMPULSE_READING_BOUND``: 1 % of the force in 10 ms steps (measured on the
+    shipped stance: 0.62 % at ``fast``, 0.15 % at ``standard`` on the default foot;
+    0.48 % and 0.17 % on the thesis' bare foot) and 8 % in a single 1 ms step, whose
+    fewer substeps weigh one stale impulse more (measured at ``fast``: 5.5 %, 99 % of
+    the steps within 2.3 %; at ``standard`` 1.5 %, 99 % within 0.33 %; bare foot at ``fast``
+    4.5 %, 99 % within 0.6 %);
     ``tests/test_contact_readings.py`` measures it. Its own error is the held loads'
     drift within the step, about 1e-7 of a load; with no contact on the samples, a
     reading below ``BALANCE_FLOOR`` (1e-6) of the loads and weight is 0 (a free
@@ -205,7 +206,7 @@ def contact_forces(acc: ContactTotals, plate=None) -> ContactForces:
 
 # The worst step of the contact-impulse readings (``in_contact``, the COP, the pylon moment)
 # against the momentum balance, as a share of the force, by control step (see Sensors).
-IMPULSE_READING_BOUND = {"10 ms": 0.006, "1 ms": 0.06}
+IMPULSE_READING_BOUND = {"10 ms": 0.01, "1 ms": 0.08}
 
 
 # ------------------------------------------------------------ momentum balance

@@ -85,6 +85,7 @@ class ModelSettings:
     hysteresis: float = 0.0          # loss fraction of a slow load cycle (footenv.physics.hysteresis)
     joint_friction_Nm: np.ndarray | None = None   # friction torque T_j per joint; None when off
     mounts: tuple = ()               # a MountLayer's mounts (footenv.chain.mounts.Mount)
+    dashpots: tuple = ()             # a MountLayer's foot-shell dashpots (footenv.chain.mounts.Dashpot)
     configuration: str = "custom"    # the named configuration these settings are (footenv.chain.configurations)
 
     @classmethod
@@ -150,9 +151,16 @@ class ModelSettings:
         if pads:
             stiff, damp = sole_layers.step_limits(geometry, pads, inertia_scale)
             sole_limit = min(step_safety * stiff, damp)
+        dashpots = ()
         if mounts:
             stiff, damp = mount_layers.step_limits(geometry, list(mounts), inertia_scale)
-            sole_limit = min(step_safety * stiff, damp)
+            ankle = design.base.ankle_m if design.base.kind == "pylon" else geometry.segments[0].a
+            dashpots = tuple(mount_layers.shell_dashpots(geometry, layer, ankle))
+            base = geometry.bodies[0]
+            clamped = pylon_mode == "clamped" or design.base.kind == "wall"
+            shell = mount_layers.dashpot_step_limit(geometry, list(dashpots), 0.0 if clamped else base.mass_kg,
+                                                    base.moment_kg_m2, base.centre_m)
+            sole_limit = min(step_safety * stiff, damp, shell)
         step = (min(stability.default_step_s, sole_limit) if physics_step_s is None
                 else v.positive("physics_step_s", physics_step_s))
         reason = step_reason(stability, sole_limit, damping, len(geometry.segments), physics_step_s is not None)
@@ -177,7 +185,7 @@ class ModelSettings:
                    chain_info=chain_info, joint_damping_Nms_per_rad=joints_b, stability=stability,
                    sole_layer=layer, pads=pads, sole_step_limit_s=sole_limit, physics_step_s=step,
                    step_reason=reason, iterations=iterations, drag_rate_per_s=drag,
-                   divergence_tolerance_m=tolerance, contact_samples=samples, mounts=mounts,
+                   divergence_tolerance_m=tolerance, contact_samples=samples, mounts=mounts, dashpots=dashpots,
                    hysteresis=float(hysteresis), joint_friction_Nm=friction if friction.any() else None,
                    configuration=config_name)
 
