@@ -6,9 +6,10 @@ ground, on top of a design and a fidelity preset:
 * ``"realistic"`` (the default of the library, the command line, the environment and the FMU):
   the laminate's hysteresis ``hysteresis = 0.1`` (:mod:`footenv.physics.hysteresis`: Coulomb
   friction in every joint, about 10 % of a slow body-weight load cycle lost) and the heel's and
-  toe's sole capsules on compliant mounts (``sole_layer = "mounts"``, :mod:`footenv.chain.mounts`).
-  It dissipates, stops ringing within a few milliseconds and roughly halves the impact chatter
-  of a measured stance (BENCHMARKS.md, "Realistic foot").
+  toe's sole capsules on compliant mounts, with the foot shell's two dashpots from the ankle to
+  the heel and the toe (``sole_layer = "mounts"``, :mod:`footenv.chain.mounts`). It dissipates,
+  stops ringing within a few milliseconds and removes about 80 % of the impact chatter of a
+  measured stance (BENCHMARKS.md, "Realistic foot").
 * ``"ideal"``: the thesis' foot, lossless joints on rigid sole capsules (``hysteresis = 0``, no
   sole layer). Every comparison with the thesis in the README and BENCHMARKS.md is made with it,
   and the golden outputs (``tests/test_identical_outputs.py``) hold it bit for bit.
@@ -60,7 +61,7 @@ class Configuration:
 
 CONFIGURATIONS: dict[str, Configuration] = {
     "realistic": Configuration("realistic", 0.1, "mounts",
-                               "laminate hysteresis 0.1 and compliant heel and toe mounts",
+                               "laminate hysteresis 0.1, compliant heel and toe mounts and the shell's dashpots",
                                iterations=(("standard", REALISTIC_STANDARD_ITERATIONS),)),
     "ideal": Configuration("ideal", 0.0, "none", "the thesis' lossless bare foot"),
 }
