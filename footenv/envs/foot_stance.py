@@ -181,8 +181,8 @@ class FootStanceEnv(gymnasium.Env):
     For scale, one episode of the shipped reference at the defaults (fidelity
     ``standard``, the realistic foot, no randomisation) returns 121.1 with the
     scripted reference policy (``reference_action()``), 99.3 with the zero action
-    (pylon held at heel strike: COP stays under the heel) and 96.4 ± 1.9
-    (95.0–101.2, sample standard deviation) with uniform random actions over 10
+    (pylon held at heel strike: COP stays under the heel) and 96.6 ± 2.0
+    (sample standard deviation) with uniform random actions over 10
     episodes (``reset(seed=k)``, ``action_space.seed(k)``, k = 0..9): random
     actions score close to holding the pylon still. The thesis' lossless bare
     foot (``configuration="ideal"``) returns 120.4, 95.9 and 87.1 ± 5.6
