@@ -160,39 +160,51 @@ def test_a_copy_of_a_mounted_model_continues_bit_identically(hysteresis):
 
 
 def _dashpots(model):
-    return [c for c in model.space.constraints if isinstance(c, pymunk.DampedSpring) and c.stiffness == 0.0]
+    return model.assembly.dashpots
 
 
 @pytest.mark.parametrize("fidelity", ["thesis", "standard", "fast"])
 def test_the_shell_dashpots_join_the_ankle_to_a_heel_and_a_toe_segment(fidelity):
-    """Two dashpots (stiffness 0) from the pylon's ankle to the midpoints of the sole segments
-    nearest 10 % of the sole's length in from each end; the thesis' foot has none."""
+    """Two dashpots (stiffness 0) from the pylon's ankle to the midpoints of sr24 and sr15, the
+    shipped foot's sole segments nearest 10 % of the sole's length in from each end, at every
+    preset; the thesis' foot and a layer with no shell damping have none."""
     model = FootModel(pylon="servo", fidelity=fidelity)
-    geo = model.settings.geometry
-    xs = [x for n in geo.sole for x in (geo.segment(n).a[0], geo.segment(n).b[0])]
-    inset = MOUNTS.shell_anchor_fraction * (max(xs) - min(xs))
     dashpots = model.settings.dashpots
-    assert [d.segment for d in dashpots] == [
-        min(geo.sole, key=lambda n: abs(geo.segment(n).midpoint[0] - x)) for x in (min(xs) + inset, max(xs) - inset)]
-    assert dashpots[0].anchor_m[0] < 0.0 < dashpots[1].anchor_m[0]        # behind and ahead of the ankle
-    springs = _dashpots(model.assembly)
-    assert len(springs) == 2
+    assert [d.segment for d in dashpots] == ["sr24", "sr15"]
+    geo = model.settings.geometry
+    springs = _dashpots(model)
+    assert len(springs) == 2 and all(sp in model.space.constraints for sp in springs)
     for spring, d in zip(springs, dashpots):
-        assert spring.a is model.assembly.base and spring.damping == d.damping_Ns_per_m == 100.0
+        assert spring.a is model.assembly.base and spring.b is model.assembly.bodies[geo.segment(d.segment).body]
+        assert spring.stiffness == 0.0 and spring.damping == d.damping_Ns_per_m == 100.0
         pa, pb = spring.a.local_to_world(spring.anchor_a), spring.b.local_to_world(spring.anchor_b)
         assert (pb - pa).length == pytest.approx(spring.rest_length, abs=1e-9)   # as built: no force
-    assert _dashpots(FootModel(pylon="servo", fidelity=fidelity, configuration="ideal").assembly) == []
-    assert FootModel(sole_layer=MountLayer(shell_damping_Ns_per_m=0.0)).settings.dashpots == ()
+        # the anchors follow the foot's placement: the ankle and the segment's midpoint, as placed
+        assert tuple(pb) == pytest.approx(tuple(model.assembly.bodies[geo.segment(d.segment).body]
+                                                .local_to_world(spring.anchor_b)))
+    assert _dashpots(FootModel(pylon="servo", fidelity=fidelity, configuration="ideal")) == []
+    assert FootModel(sole_layer="mounts-only").settings.dashpots == ()
 
 
-def test_the_shell_dashpots_change_no_static_result():
-    """Stiffness 0: standing at rest under 700 N, the laminas deflect as without them (every body's
-    place relative to the pylon to 2 µm, against millimetres of deflection; the foot as a whole
-    may come to rest a little elsewhere on the ground, where the transient let it slide)."""
+def test_a_layer_is_its_configuration_only_with_all_its_parameters():
+    """The mounts without the dashpots, by any name, are no longer the realistic foot: a custom
+    foot, which runs the preset's own solver iterations; the shipped layer under another name is."""
+    assert FootModel(sole_layer="mounts-only").configuration == "custom"
+    assert FootModel(sole_layer=MountLayer("mounts", shell_damping_Ns_per_m=0.0)).configuration == "custom"
+    assert FootModel(sole_layer=MountLayer("mine")).configuration == "realistic"
+    assert FootModel(sole_layer="mounts-only").settings.iterations == 10
+    assert FootModel(sole_layer=MountLayer("mine")).settings.iterations == 7
+
+
+def test_the_shell_dashpots_change_no_static_equilibrium():
+    """Stiffness 0: standing at rest under 700 N with lossless joints, the laminas deflect as
+    without them (every body's place relative to the pylon to 2 µm, against millimetres of
+    deflection; the foot as a whole may come to rest a little elsewhere on the ground, where
+    the transient let it slide). With the hysteresis the rest pose depends on the path within
+    the friction's band, which the dashpots change."""
     poses = []
-    for c in (100.0, 0.0):
-        model = FootModel(pylon="servo", fidelity="fast", hysteresis=0.0,
-                          sole_layer=MountLayer("m", shell_damping_Ns_per_m=c))
+    for layer in ("mounts", "mounts-only"):
+        model = FootModel(pylon="servo", fidelity="fast", hysteresis=0.0, sole_layer=layer)
         model.place(0.1)
         model.set_pylon_force((0.0, -700.0))
         for _ in range(40):
@@ -203,26 +215,49 @@ def test_the_shell_dashpots_change_no_static_result():
     assert np.abs(poses[0] - poses[1]).max() < 2e-6
 
 
-def test_the_shell_dashpots_keep_within_their_damping_limit_and_damp_the_chatter():
-    """Each preset's step is below the dashpots' damping limit (c·dt·κ < 1.5, κ from the bodies
-    as built), and on the SYNTHETIC shipped stance at standard they cut the residual of
-    (GRF − load) above 30 Hz by more than a third against the mounts alone."""
-    from footenv.chain.mounts import dashpot_step_limit
+@pytest.mark.parametrize("pylon", ["servo", "clamped"])
+def test_the_shell_dashpots_damping_limit_is_the_bodies_and_binds_the_step(pylon):
+    """The dashpots' damping limit (c·dt·κ < 1.5, κ along the line from pymunk's bodies as built;
+    a kinematic, clamped base adds no inverse mass) is above every preset's step at 100 N·s/m,
+    and sets the step at 2000 N·s/m, saying so."""
     from footenv.chain.stability import DAMPING_NUMBER
-    for fidelity in ("thesis", "standard", "fast"):
-        model = FootModel(pylon="servo", fidelity=fidelity)
-        s, base = model.settings, model.assembly.base
-        limit = dashpot_step_limit(s.geometry, list(s.dashpots), base.mass, base.moment, base.position)
-        assert s.physics_step_s < limit
+
+    def limit_of(model):
         worst = 0.0
-        for spring in _dashpots(model.assembly):       # κ along the line from pymunk's bodies, at rest
+        for spring in _dashpots(model):
             pa, pb = spring.a.local_to_world(spring.anchor_a), spring.b.local_to_world(spring.anchor_b)
             n = (pa - pb).normalized()
             kappa = sum(1.0 / body.mass + (r.cross(n)) ** 2 / body.moment
-                        for body, r in ((spring.a, pa - spring.a.position), (spring.b, pb - spring.b.position)))
+                        for body, r in ((spring.a, pa - spring.a.position), (spring.b, pb - spring.b.position))
+                        if body.body_type == pymunk.Body.DYNAMIC)
             worst = max(worst, spring.damping * kappa)
-        assert limit == pytest.approx(DAMPING_NUMBER / worst, rel=1e-9)
+        return DAMPING_NUMBER / worst
+
+    for fidelity in ("thesis", "standard", "fast"):
+        model = FootModel(pylon=pylon, fidelity=fidelity)
+        assert model.settings.physics_step_s < limit_of(model)
+    stiff = FootModel(pylon=pylon, fidelity="fast", sole_layer=MountLayer("stiff", shell_damping_Ns_per_m=2000.0))
+    assert stiff.settings.physics_step_s == pytest.approx(limit_of(stiff), rel=1e-9)
+    assert "dashpots" in stiff.settings.step_reason
+
+
+def test_the_shell_dashpots_damp_the_chatter():
+    """SYNTHETIC shipped stance at standard, 7 solver iterations both: the residual of
+    (GRF − load) above 30 Hz falls by more than a third against the mounts alone."""
     with_shell = highpass_residual(replay("contact"))
-    without = highpass_residual(replay("contact", sole_layer=MountLayer("mounts", shell_damping_Ns_per_m=0.0)))
+    without = highpass_residual(replay("contact", sole_layer="mounts-only", solver={"iterations": 7}))
     assert with_shell["rms_percent_bw"] < 0.67 * without["rms_percent_bw"]
     assert with_shell["peak_percent_bw"] < 0.67 * without["peak_percent_bw"]
+
+
+def test_a_dashpot_on_the_base_body_is_refused():
+    """A sole segment that is part of the base's body cannot hold a dashpot from the base."""
+    from footenv.chain.mounts import shell_dashpots
+    geo = build_geometry(load_design("variflex"))
+    fake = type(geo)(**{**geo.__dict__, "segments": [
+        type(s)(**{**s.__dict__, "body": 0}) if s.name == "sr24" else s for s in geo.segments]}) \
+        if hasattr(geo, "__dict__") else None
+    if fake is None:
+        pytest.skip("geometry is not a plain dataclass")
+    with pytest.raises(ValueError, match="sr24, which is part of the base's body"):
+        shell_dashpots(fake, MOUNTS, (0.0, 0.1))

@@ -17,9 +17,9 @@ and rolls over, and the body vaults over it until the leg force returns to zero
 leg there is no double support, so the stance leg takes the whole weight from heel
 strike on, its load peaks near 2 body weights (walking: about 1.2) and the stance
 is short (about 0.38 s), a bouncing spring-mass gait. The GRF ripples around the
-smooth leg load: that is the foot model's own lightly damped mode of the pylon on
-the foot (about 60 Hz), excited by the load held over each communication step (a
-1 ms step halves it); a prescribed smooth load ramp shows it too. At every communication point the master reads the ankle, gives it to
+smooth leg load: that is the foot model's own mode of the pylon on the foot (about
+60 Hz, lightly damped in the thesis' lossless foot, damped in the default), excited by
+the load held over each communication step; a prescribed smooth load ramp shows it too. At every communication point the master reads the ankle, gives it to
 the body, reads the body's load and angle (which depend directly on the ankle:
 ``ModelStructure`` says so, and the foot's outputs depend on no input, so there is
 no algebraic loop), gives those to the foot, and steps both.
@@ -31,16 +31,17 @@ agree bit for bit. The plot shows the GRF, the leg load, the COP, the shank angl
 and the hip height (mm, degrees, N).
 
 With its default parameters (hysteresis 0.1, sole layer ``mounts``: footenv's realistic
-foot) the ripple is about 3 % of the peak GRF (RMS of the GRF minus its 20 Hz low-pass, 5 ms
-steps) and the peak GRF about 2.1 body weights. The thesis' lossless bare chain on a rigid
-floor (``--hysteresis 0 --sole-layer none``) ripples by about 20 % and peaks near 3 body
-weights, since the body bounces on a stiff undamped spring; the laminate loss and the
-compliant sole bring it down together, neither alone (19 % and 17 %). ``--sole-layer shoe``
-gives about 1 %, at 5-6 times the cost per step. What remains is the body's own
+foot, with the foot shell's dashpots) the ripple is about 0.5 % of the peak GRF (RMS of the
+GRF minus its 20 Hz low-pass, 5 ms steps) and the peak GRF about 2.1 body weights. The
+thesis' lossless bare chain on a rigid floor (``--hysteresis 0 --sole-layer none``) ripples
+by about 20 % and peaks near 3 body weights, since the body bounces on a stiff undamped
+spring; the laminate loss and the compliant mounts bring it to about 3 % together
+(``--sole-layer mounts-only``), neither alone (19 % and 17 %), and the dashpots most of the
+rest. ``--sole-layer shoe`` gives about 1 %, at 5-6 times the cost per step. What remains is the body's own
 spring-mass bounce, which this minimal body (no second leg, no knee) keeps.
 
     python examples/lowerlimb/lowerlimb.py [--duration 0.8] [--step 0.005] [--plot lowerlimb.png]
-                                           [--hysteresis H] [--sole-layer none|shoe|mounts]
+                                           [--hysteresis H] [--sole-layer none|shoe|mounts|mounts-only]
 
 Needs a C compiler, FMPy and matplotlib.
 """
@@ -315,7 +316,7 @@ def main(argv=None) -> int:
     parser.add_argument("--plot", default="lowerlimb.png", help="plot file (default lowerlimb.png)")
     parser.add_argument("--hysteresis", type=float, default=None,
                         help="the foot FMU's laminate loss (parameter hysteresis, 0-0.5; default its start value, 0.1; 0 for the thesis' lossless foot)")
-    parser.add_argument("--sole-layer", default=None, choices=("none", "shoe", "mounts"),
+    parser.add_argument("--sole-layer", default=None, choices=("none", "shoe", "mounts", "mounts-only"),
                         help="the foot FMU's sole layer (parameter sole_layer; default its start value, mounts; none for the thesis' bare foot)")
     args = parser.parse_args(argv)
     if not (args.duration > 0 and 0 < args.step <= args.duration):

@@ -81,6 +81,31 @@ def bench_quasistatic(repeats: int, fidelity: str | None = None) -> dict:
             "curves": curves}
 
 
+def bench_quasistatic_interleaved(presets, repeats: int) -> dict:
+    """:func:`bench_quasistatic` of every preset in ``presets``, interleaved: each repeat runs
+    each bench test once at every preset in turn, so that the presets' times (and their ratio,
+    as ``quasistatic_max_s`` compares them) see the same machine. On a shared two-core machine
+    single runs minutes apart scattered by up to 1.5× (BENCHMARKS.md). ``{preset: result}``."""
+    from ..protocols.quasistatic import BENCH_TESTS, run_quasistatic
+    presets = list(presets)
+    times = {p: {n: [] for n in BENCH_TESTS} for p in presets}
+    curves = {p: {} for p in presets}
+    for _ in range(v.positive_int("repeats", repeats)):
+        for name in BENCH_TESTS:
+            for p in presets:
+                start = time.perf_counter()
+                curves[p][name] = run_quasistatic(name, method="contact", fidelity=p)
+                times[p][name].append(time.perf_counter() - start)
+    out = {}
+    for p in presets:
+        per_test = {n: {"median_s": statistics.median(t), "min_s": min(t), "max_s": max(t), "repeats": len(t)}
+                    for n, t in times[p].items()}
+        slowest = max(per_test, key=lambda n: per_test[n]["median_s"])
+        out[p] = {"per_test": per_test, "slowest": slowest, "max_median_s": per_test[slowest]["median_s"],
+                  "curves": curves[p], "interleaved_with": presets}
+    return out
+
+
 def bench_env(steps: int, repeats: int, seed: int = 0, fidelity: str | None = None) -> dict:
     """Environment steps per second with random actions."""
     import gymnasium as gym
@@ -205,7 +230,7 @@ def _references(stances: dict, progress) -> dict:
     return out
 
 
-def bench_preset(fidelity: str, references: dict, stances: dict, quick: bool, progress) -> dict:
+def bench_preset(fidelity: str, references: dict, stances: dict, quick: bool, progress, qs: dict | None = None) -> dict:
     """Speed and accuracy figures of one preset (BENCHMARKS.md, the presets table)."""
     from .accuracy import (clamped_compliance_m_per_N, frequency_accuracy, replay_accuracy,
                            static_accuracy)
@@ -215,7 +240,9 @@ def bench_preset(fidelity: str, references: dict, stances: dict, quick: bool, pr
     replay_time = timed(lambda: runs.append(replay("contact", stances["reference"], fidelity=fidelity)), repeats)
     prescribed_time = timed(lambda: replay("prescribed-grf", stances["reference"], fidelity=fidelity), repeats)
     progress(f"{fidelity}: bench tests")
-    qs = bench_quasistatic(repeats, fidelity)
+    if qs is None:           # the bench tests' times, unless measured already (interleaved)
+        qs = bench_quasistatic(repeats, fidelity)
+    qs = dict(qs)
     progress(f"{fidelity}: environment")
     env = bench_env(100 if quick else 500, repeats, fidelity=fidelity)
     progress(f"{fidelity}: FMU")
@@ -284,7 +311,7 @@ def run_bench(quick: bool = False, progress: bool = True, presets=FIDELITY_NAMES
     bar = None
     if progress:
         from tqdm import tqdm
-        bar = tqdm(total=4 + len(stances) + 5 * len(presets), desc="bench", unit="task")
+        bar = tqdm(total=5 + len(stances) + 5 * len(presets), desc="bench", unit="task")
 
     def tick(label: str) -> None:
         if bar is not None:
@@ -292,9 +319,11 @@ def run_bench(quick: bool = False, progress: bool = True, presets=FIDELITY_NAMES
             bar.update(1)
 
     references = _references(stances, tick)
+    tick("bench tests, presets interleaved")
+    quasistatic = bench_quasistatic_interleaved(presets, 1 if quick else 3)
     out_presets = {}
     for name in presets:
-        out_presets[name] = bench_preset(name, references, stances, quick, tick)
+        out_presets[name] = bench_preset(name, references, stances, quick, tick, quasistatic[name])
         out_presets[name]["settings"] = PRESETS[name].to_dict()
         # the solver iterations the default foot ran (its configuration's, where it names them)
         out_presets[name]["settings"]["iterations_run"] = _default_foot_iterations(name)

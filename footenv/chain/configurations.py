@@ -26,12 +26,12 @@ and sole layer the configuration's (a foot with no ground and the bench tests, w
 layer, included) and the preset's own numerics (iterations, step safety, chain and rotary-inertia
 scaling not given, no physics step or inertia scale of its own). A foot that dissipates converges in
 fewer: on the measured walking stance its gait-band vertical GRF stays within 0.027 % BW and its
-marker deflections within 0.23 % of the reference solver (40 iterations, a quarter of the step)
-at 7 iterations (0.020 % / 0.14 % at 10), while the lossless foot at 10 differs from its own
+marker deflections within 0.52 % of the reference solver (40 iterations, a quarter of the step)
+at 7 iterations (before the shell's dashpots 0.027 % / 0.23 %, and 0.020 % / 0.14 % at 10), while the lossless foot at 10 differs from its own
 reference by 1.26 % BW and 2.2 % (BENCHMARKS.md, the ideal foot's measured-stance table). The
-pivots drift at most 0.31 mm apart on that stance loaded to 2640 N (a third of the divergence
+pivots drift at most 0.30 mm apart on that stance loaded to 2640 N (a third of the divergence
 tolerance; 0.18 mm at 10). With 7 iterations the default replay of a
-measured stance executes 1.13× the instructions of the ideal foot's at 10 (callgrind); with 10 it
+measured stance executes 1.14× the instructions of the ideal foot's at 10 (callgrind); with 10 it
 executes 1.24× (BENCHMARKS.md, "The realistic foot"). ``fast`` keeps 10: its reduced chain's
 pivots drift 0.8 mm of 0.9 mm allowed at 8 iterations under 2000 N. ``thesis`` keeps 10 as the
 thesis' chain.
@@ -104,11 +104,19 @@ def configured(name, hysteresis=CONFIGURED, sole_layer=CONFIGURED, *, sole: bool
     return hysteresis, sole_layer
 
 
-def matching(hysteresis: float, sole_layer_name: str, *, sole: bool = True) -> str:
+def matching(hysteresis: float, sole_layer, *, sole: bool = True) -> str:
     """The name of the configuration these values are (with ``sole=False``, one whose sole layer
-    does not apply), or ``"custom"``."""
+    does not apply), or ``"custom"``. ``sole_layer``: a layer (or None) or a layer's name; a
+    layer matches a configuration's only if all its parameters are that layer's, whatever its
+    name."""
+    from dataclasses import replace
+
+    from .sole import resolve
+    layer = resolve(sole_layer)
     for config in CONFIGURATIONS.values():
-        expected = config.sole_layer if sole else "none"
-        if float(hysteresis) == config.hysteresis and sole_layer_name == expected:
+        expected = resolve(config.sole_layer if sole else "none")
+        same = (layer is None and expected is None) or (
+            layer is not None and type(layer) is type(expected) and replace(layer, name=expected.name) == expected)
+        if float(hysteresis) == config.hysteresis and same:
             return config.name
     return "custom"

@@ -91,21 +91,25 @@ of stiffness 0, damping ``shell_damping_Ns_per_m`` = 100 N·s/m each) from the p
 to the midpoint of a heel and a toe sole segment: those whose midpoints lie nearest
 ``shell_anchor_fraction`` (10 %) of the sole's length in from each end (``sr24`` and ``sr15``
 of the shipped foot, at every preset). 100 N·s/m is the damping of one mount (τ·k of the foam
-block under one segment: 81-140 N·s/m); the foam's stiffness is left out, so no static result
-changes (the thesis' laminas carry the load alone) and a slow load cycle loses next to nothing
-in them. Their damping limit (c·dt·κ below ``DAMPING_NUMBER``, κ the pair's inverse effective
+block under one segment: 81-140 N·s/m); the foam's stiffness is left out, so no static equilibrium
+changes (the thesis' laminas carry the load alone; with the hysteresis the rest pose moves
+within the friction's band, 23 µm under 700 N, because the dashpots change the path to it) and
+a slow load cycle loses little in them (89.1 % returned at ``standard``, 89.6 % without). Their damping limit (c·dt·κ below ``DAMPING_NUMBER``, κ the pair's inverse effective
 mass along the line) is 61 µs at ``standard`` and 78 µs at ``fast``: no preset's step is
 shortened. GRF residual above 30 Hz, % BW RMS / peak, mounts with and without the dashpots:
 
     measured stance,  standard:  0.367 / 1.50  ->  0.198 / 0.88
-    measured stance,  fast:      0.398 / 1.6   ->  0.210 / 0.87
+    measured stance,  fast:      0.398 / 1.64  ->  0.210 / 0.87
     synthetic stance, standard:  0.163 / 1.03  ->  0.075 / 0.29
     brisk stance,     standard:  0.666 / 3.33  ->  0.297 / 1.20
 
-Tried with the dashpots: 50 N·s/m (0.236 measured), 120-160 (0.178-0.188), a third dashpot
-to the middle of the heel or the keel (0.179-0.185), anchors on the outermost segments (0.190;
-200 N·s/m there diverges at ``standard``), with hysteresis 0.2 (0.196), with smoothed sole
-contours (0.198-0.209), without the mounts (0.372). The synthetic running stance's impact gets
+Tried with the dashpots (prototypes): 120 N·s/m (0.188 measured), anchors on the outermost
+segments (50 N·s/m: 0.236, 100: 0.190, 160 on the toe: 0.178; 200 diverges at ``standard``), a
+third dashpot to the middle of the heel or the keel (0.179-0.185), the heel's alone (0.220),
+the toe's alone (0.317), a mount under ``sr20`` too (0.186; under ``sr22``, which carries most
+of the heel's load, 0.369: the foam sinks), with hysteresis 0.2 (0.196), with smoothed sole
+contours (0.198-0.209), without the mounts (0.372). Cost: two constraints; the default
+measured-stance replay executes 0.6 % more instructions with them (callgrind). The synthetic running stance's impact gets
 rougher (2.97 -> 3.29 % BW RMS): the heel's dashpot stiffens the heel against the fast
 loading of a running heel strike. The dashpots' losses, like the mounts' foam, are outside the
 joints: they are not in the foot's energy return (:mod:`footenv.analysis.energy`).
@@ -263,6 +267,9 @@ def shell_dashpots(geometry: FootGeometry, layer: MountLayer, ankle_m) -> list[D
     for target in (heel_x + inset, toe_x - inset):
         name = min(geometry.sole, key=lambda n: abs(geometry.segment(n).midpoint[0] - target))
         seg = geometry.segment(name)
+        if seg.body == 0:          # the base's own body: a dashpot would join it to itself
+            raise ValueError(f"mount layer: the shell's dashpot would hold sole segment {name}, which is part of "
+                             "the base's body; give shell_anchor_fraction elsewhere or shell_damping_Ns_per_m = 0")
         out.append(Dashpot(name, seg.body, (float(ankle_m[0]), float(ankle_m[1])),
                            tuple(float(x) for x in seg.midpoint), layer.shell_damping_Ns_per_m))
     return out

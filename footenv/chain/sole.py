@@ -48,7 +48,8 @@ Named layers (:data:`SOLE_LAYERS`): ``"none"`` (the bare foot, the thesis' model
 ideal configuration's), ``"mounts"`` (the realistic configuration's, the default,
 :mod:`footenv.chain.configurations`; not pads: the heel's and toe's own capsules on compliant
 mounts, :mod:`footenv.chain.mounts`, at about 1.2× (``standard``) to 1.4× (``fast``) the cost
-per step of the foot without them, on the same physics step) and
+per step of the foot without them, on the same physics step, and the foot shell's two dashpots),
+``"mounts-only"`` (the same mounts without the dashpots: the realistic foot before them) and
 ``"shoe"``, a foot shell in a walking shoe: three pads per segment, 15 mm of foam
 with E = 1 MPa (a soft EVA/PU midsole and shell; about 4.5 mm compression under
 1.2 body weights on the heel), density 1000 kg/m³ (shell and outsole, about 0.2 kg
@@ -121,7 +122,9 @@ class SoleLayer:
 SOLE_LAYERS: dict[str, SoleLayer | MountLayer | None] = {
     "none": None,
     "shoe": SoleLayer("shoe", pads_per_segment=3),
-    "mounts": MountLayer("mounts"),      # the heel's and toe's capsules on compliant mounts (footenv.chain.mounts)
+    "mounts": MountLayer("mounts"),      # the heel's and toe's capsules on compliant mounts, and the shell's dashpots (footenv.chain.mounts)
+    # the mounts alone, without the shell's dashpots (the realistic foot before them)
+    "mounts-only": MountLayer("mounts-only", shell_damping_Ns_per_m=0.0),
 }
 SOLE_LAYER_NAMES = tuple(SOLE_LAYERS)
 

@@ -62,8 +62,9 @@ SHARED: dict[str, SharedOption] = {
         "--sole-layer", dict(choices=SOLE_LAYER_NAMES, default=None,
                              help="compliant, damped layer under the sole: none (the bare foot "
                                   "as in the thesis), shoe (foot shell and walking shoe; footenv.chain.sole) "
-                                  "or mounts (the heel's and toe's capsules on damped springs; "
-                                  "footenv.chain.mounts); default the configuration's")),
+                                  "mounts (the heel's and toe's capsules on damped springs, and the "
+                                  "foot shell's two dashpots; footenv.chain.mounts) or mounts-only "
+                                  "(the mounts without the dashpots); default the configuration's")),
     "hysteresis": SharedOption(
         "--hysteresis", dict(type=float, default=None, metavar="H",
                              help="laminate hysteresis: the share of a slow body-weight load cycle's work "

@@ -159,7 +159,8 @@ def _table() -> tuple[Variable, ...]:
                  "Fidelity preset of the model: " + ", ".join(FIDELITY_NAMES) + f" (default {DEFAULT_FIDELITY})."))
     rows.append(("sole_layer", "String", "parameter", None,
                  "Compliant, damped layer under the sole (footenv.chain.sole): " + ", ".join(SOLE_LAYER_NAMES)
-                 + f" (default {_REALISTIC.sole_layer}, the realistic foot's, footenv.chain.configurations; "
+                 + f" (default {_REALISTIC.sole_layer}, the realistic foot's: heel and toe mounts and the foot "
+                 "shell's two dashpots, footenv.chain.configurations; mounts-only without the dashpots; "
                  "none is the thesis' bare foot). Left unset, a design without sole segments gets none."))
     rows.append(("worker_timeout", "Real", "parameter", "s",
                  "Longest wait [s] for the Python worker's reply to any one FMI call; past it the library "

@@ -154,19 +154,22 @@ class ModelSettings:
         dashpots = ()
         if mounts:
             stiff, damp = mount_layers.step_limits(geometry, list(mounts), inertia_scale)
+            sole_limit = min(step_safety * stiff, damp)
+        if isinstance(layer, MountLayer):
             ankle = design.base.ankle_m if design.base.kind == "pylon" else geometry.segments[0].a
             dashpots = tuple(mount_layers.shell_dashpots(geometry, layer, ankle))
             base = geometry.bodies[0]
-            clamped = pylon_mode == "clamped" or design.base.kind == "wall"
-            shell = mount_layers.dashpot_step_limit(geometry, list(dashpots), 0.0 if clamped else base.mass_kg,
-                                                    base.moment_kg_m2, base.centre_m)
-            sole_limit = min(step_safety * stiff, damp, shell)
+            kinematic = pylon_mode == "clamped" or design.base.kind == "wall"    # the clamped_base property's rule
+            shell_limit = mount_layers.dashpot_step_limit(geometry, list(dashpots),
+                                                          0.0 if kinematic else base.mass_kg,
+                                                          base.moment_kg_m2, base.centre_m)
+            sole_limit = min(sole_limit, shell_limit)
         step = (min(stability.default_step_s, sole_limit) if physics_step_s is None
                 else v.positive("physics_step_s", physics_step_s))
         reason = step_reason(stability, sole_limit, damping, len(geometry.segments), physics_step_s is not None)
         budget.check_physics_step(step, len(geometry.bodies) + len(pads) + len(mounts), reason)
         hysteresis = check_hysteresis(hysteresis)
-        config_name = matching(hysteresis, "none" if layer is None else layer.name, sole=has_sole)
+        config_name = matching(hysteresis, layer, sole=has_sole)
         if preset_numerics and config_name != "custom":
             # a named configuration on a named preset's chain and step: its iterations, where it has them
             iterations = configuration_named(config_name).preset_iterations(preset.name) or iterations
@@ -201,7 +204,7 @@ def step_reason(stability: StabilityEstimate, sole_step_limit_s: float, damping_
     if given:
         return "given as physics_step_s"
     if sole_step_limit_s < stability.default_step_s:
-        return (f"limited by the sole layer's springs (step limit {sole_step_limit_s:.3g} s); the "
+        return (f"limited by the sole layer's springs or dashpots (step limit {sole_step_limit_s:.3g} s); the "
                 f"stability limit of the {n_segments} segments is {stability.stable_step_limit_s:.3g} s")
     if stability.damping_step_limit_s <= stability.default_step_s:
         return (f"limited by the joint damping {damping_Nms_per_rad:g} N·m·s/rad; the stability limit "
