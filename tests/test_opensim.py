@@ -407,3 +407,27 @@ def test_bad_opensim_inputs_are_one_line_and_exit_2_on_the_command_line(tmp_path
     assert re.search(match, err[0]), err[0]
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir() if p.is_file()} == before
     assert not os.path.exists(tmp_path / "s.csv")
+
+
+@needs_shared
+def test_the_shell_dashpots_damp_the_chatter_of_the_measured_walk():
+    """The shared trial's right stance at the subject's body weight, default foot at
+    ``standard``: the residual of (GRF − load) above 30 Hz is under 0.25 % BW RMS and 1 % BW
+    peak, and below 0.65× (RMS) and 0.7× (peak) the mounts' alone at the same 7 iterations
+    (measured 0.198 / 0.88 against 0.367 / 1.50); below 20 Hz the two GRFs differ by less than
+    the ``standard`` preset's gait-band budget, 0.5 % BW (measured 0.23 %)."""
+    from footenv.benchmarks.gait import highpass_residual
+    from footenv.protocols.replay import replay
+    trc, grf, ik = (SHARED / f"subject01_walk1{s}" for s in (".trc", "_grf.mot", "_ik.mot"))
+    stance = import_stance(read_trial(trc, grf), markers="heel=R.Heel,toe=R.Toe.Tip", ik=ik).stance
+    default = replay("contact", stance)
+    without = replay("contact", stance, sole_layer="mounts-only", solver={"iterations": 7})
+    assert default.body_weight_N == pytest.approx(without.body_weight_N) and 600.0 < default.body_weight_N < 800.0
+    d, w = highpass_residual(default), highpass_residual(without)
+    assert d["rms_percent_bw"] < 0.25 and d["peak_percent_bw"] < 1.0
+    assert d["rms_percent_bw"] < 0.65 * w["rms_percent_bw"]
+    assert d["peak_percent_bw"] < 0.7 * w["peak_percent_bw"]
+    from scipy.signal import butter, sosfiltfilt
+    sos = butter(4, 20.0, "lowpass", fs=1.0 / default.control_step_s, output="sos")
+    gap = sosfiltfilt(sos, np.asarray(default.grf_vertical_N) - np.asarray(without.grf_vertical_N))
+    assert np.sqrt(np.mean(gap**2)) / default.body_weight_N < 0.005
