@@ -152,6 +152,7 @@ def test_the_default_foot_weighs_its_mounts_and_the_ground_carries_them():
     assert rest.sensors.grf_vertical_N == pytest.approx(LOAD_N + weight, rel=2e-3)
 
 
+@pytest.mark.slow
 def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_still_matches_the_reference():
     from footenv.benchmarks.accuracy import REFERENCE_FIDELITY, REFERENCE_SOLVER, replay_accuracy
     from footenv.benchmarks.speed import truncated_stance
