@@ -70,21 +70,14 @@ def truncated_stance(stance, duration_s: float):
 def bench_quasistatic(repeats: int, fidelity: str | None = None) -> dict:
     """Wall time of each bench test with the contact method (median of ``repeats``);
     also returns the last run's curves."""
-    from ..protocols.quasistatic import BENCH_TESTS, run_quasistatic
-    per_test, curves = {}, {}
-    for name in BENCH_TESTS:
-        def run(name=name):
-            curves[name] = run_quasistatic(name, method="contact", fidelity=fidelity)
-        per_test[name] = timed(run, repeats)
-    slowest = max(per_test, key=lambda n: per_test[n]["median_s"])
-    return {"per_test": per_test, "slowest": slowest, "max_median_s": per_test[slowest]["median_s"],
-            "curves": curves}
+    return bench_quasistatic_interleaved([fidelity], repeats)[fidelity]
 
 
 def bench_quasistatic_interleaved(presets, repeats: int) -> dict:
-    """:func:`bench_quasistatic` of every preset in ``presets``, interleaved: each repeat runs
-    each bench test once at every preset in turn, so that the presets' times (and their ratio,
-    as ``quasistatic_max_s`` compares them) see the same machine. On a shared two-core machine
+    """Wall time of each bench test with the contact method at every preset in ``presets``
+    (median of ``repeats``), and each preset's last curves, interleaved: each repeat runs each
+    bench test once at every preset in turn, so that the presets' times (and their ratio, as
+    ``quasistatic_max_s`` compares them) see the same machine. On a shared two-core machine
     single runs minutes apart scattered by up to 1.5× (BENCHMARKS.md). ``{preset: result}``."""
     from ..protocols.quasistatic import BENCH_TESTS, run_quasistatic
     presets = list(presets)

@@ -127,7 +127,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..common import validation as v
-from .geometry import FootGeometry
+from .geometry import BASE, FootGeometry
 
 
 @dataclass(frozen=True)
@@ -204,13 +204,18 @@ class Mount:
     damping_Ns_per_m: float              # τ·k
 
 
-def mounted_segments(geometry: FootGeometry, layer: MountLayer) -> list[str]:
-    """The sole segments that get a mount: midpoints in the rear ``heel_fraction`` or the
-    front ``toe_fraction`` of the sole's extent along x, in the geometry's sole order."""
+def _sole_extent(geometry: FootGeometry) -> tuple[float, float]:
+    """(heel end, toe end) of the sole along x [m]; a ValueError for a design without a sole."""
     if not geometry.sole:
         raise ValueError("mount layer: the design has no sole_segments to mount")
     ends = [x for name in geometry.sole for x in (geometry.segment(name).a[0], geometry.segment(name).b[0])]
-    heel_x, toe_x = min(ends), max(ends)
+    return min(ends), max(ends)
+
+
+def mounted_segments(geometry: FootGeometry, layer: MountLayer) -> list[str]:
+    """The sole segments that get a mount: midpoints in the rear ``heel_fraction`` or the
+    front ``toe_fraction`` of the sole's extent along x, in the geometry's sole order."""
+    heel_x, toe_x = _sole_extent(geometry)
     length = toe_x - heel_x
     out = []
     for name in geometry.sole:
@@ -258,16 +263,13 @@ def shell_dashpots(geometry: FootGeometry, layer: MountLayer, ankle_m) -> list[D
     ``shell_damping_Ns_per_m`` 0."""
     if layer.shell_damping_Ns_per_m == 0.0:
         return []
-    if not geometry.sole:
-        raise ValueError("mount layer: the design has no sole_segments to mount")
-    ends = [x for name in geometry.sole for x in (geometry.segment(name).a[0], geometry.segment(name).b[0])]
-    heel_x, toe_x = min(ends), max(ends)
+    heel_x, toe_x = _sole_extent(geometry)
     inset = layer.shell_anchor_fraction * (toe_x - heel_x)
     out = []
     for target in (heel_x + inset, toe_x - inset):
         name = min(geometry.sole, key=lambda n: abs(geometry.segment(n).midpoint[0] - target))
         seg = geometry.segment(name)
-        if seg.body == 0:          # the base's own body: a dashpot would join it to itself
+        if seg.body == BASE:       # the base's own body: a dashpot would join it to itself
             raise ValueError(f"mount layer: the shell's dashpot would hold sole segment {name}, which is part of "
                              "the base's body; give shell_anchor_fraction elsewhere or shell_damping_Ns_per_m = 0")
         out.append(Dashpot(name, seg.body, (float(ankle_m[0]), float(ankle_m[1])),

@@ -66,7 +66,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import FootGeometry
-from .mounts import MountLayer
+from .mounts import MountLayer, _cross
 from ..common import validation as v
 
 PAD_ROTARY_INERTIA_SCALE = 100.0
@@ -218,10 +218,6 @@ def pads(geometry: FootGeometry, layer: SoleLayer) -> list[Pad]:
                            float(mass), float(PAD_ROTARY_INERTIA_SCALE * mass * (length**2 + t**2) / 12.0),
                            springs, float(k_normal), float(k_shear)))
     return out
-
-
-def _cross(r, n) -> float:
-    return float(r[0] * n[1] - r[1] * n[0])
 
 
 def step_limits(geometry: FootGeometry, layer_pads: list[Pad], density_scale: float = 1.0) -> tuple[float, float]:

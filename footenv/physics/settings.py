@@ -159,9 +159,8 @@ class ModelSettings:
             ankle = design.base.ankle_m if design.base.kind == "pylon" else geometry.segments[0].a
             dashpots = tuple(mount_layers.shell_dashpots(geometry, layer, ankle))
             base = geometry.bodies[0]
-            kinematic = pylon_mode == "clamped" or design.base.kind == "wall"    # the clamped_base property's rule
             shell_limit = mount_layers.dashpot_step_limit(geometry, list(dashpots),
-                                                          0.0 if kinematic else base.mass_kg,
+                                                          0.0 if _kinematic_base(pylon_mode, design) else base.mass_kg,
                                                           base.moment_kg_m2, base.centre_m)
             sole_limit = min(sole_limit, shell_limit)
         step = (min(stability.default_step_s, sole_limit) if physics_step_s is None
@@ -195,7 +194,12 @@ class ModelSettings:
     @property
     def clamped_base(self) -> bool:
         """Whether the base body is kinematic: a clamped pylon or a wall."""
-        return self.pylon_mode == "clamped" or self.design.base.kind == "wall"
+        return _kinematic_base(self.pylon_mode, self.design)
+
+
+def _kinematic_base(pylon_mode: str, design: Design) -> bool:
+    """Whether the base body is kinematic: a clamped pylon or a wall."""
+    return pylon_mode == "clamped" or design.base.kind == "wall"
 
 
 def step_reason(stability: StabilityEstimate, sole_step_limit_s: float, damping_Nms_per_rad: float,
