@@ -253,11 +253,9 @@ def test_the_shell_dashpots_damp_the_chatter():
 def test_a_dashpot_on_the_base_body_is_refused():
     """A sole segment that is part of the base's body cannot hold a dashpot from the base."""
     from footenv.chain.mounts import shell_dashpots
+    import dataclasses
     geo = build_geometry(load_design("variflex"))
-    fake = type(geo)(**{**geo.__dict__, "segments": [
-        type(s)(**{**s.__dict__, "body": 0}) if s.name == "sr24" else s for s in geo.segments]}) \
-        if hasattr(geo, "__dict__") else None
-    if fake is None:
-        pytest.skip("geometry is not a plain dataclass")
+    fake = dataclasses.replace(geo, segments=[dataclasses.replace(s, body=0) if s.name == "sr24" else s
+                                              for s in geo.segments])
     with pytest.raises(ValueError, match="sr24, which is part of the base's body"):
         shell_dashpots(fake, MOUNTS, (0.0, 0.1))
