@@ -195,9 +195,15 @@ STANCES = {
     "COP as a 0-1 fraction": (dict(cop_fraction=load_stance().cop_fraction / 100.0),
                               r"never exceeds 1 % .*looks like a 0-1 fraction"),
     "time column in ms": (dict(time_s=REF_TIME * 1000.0), r"looks like milliseconds \(as seconds: 1.23 s\)"),
-    "90 µs stance": (dict(time_s=REF_TIME * 90e-6 / REF_TIME[-1]), r"lasts 9e-05 s; a walking stance lasts 0.2-5 s"),
+    "90 µs stance": (dict(time_s=REF_TIME * 90e-6 / REF_TIME[-1]), r"lasts 9e-05 s; a stance lasts 0.08-5 s"),
     "6 s stance": (dict(time_s=REF_TIME * 6.0 / REF_TIME[-1]), r"lasts 6 s"),
 }
+
+
+def test_plausibility_a_sprint_contact_is_a_stance(tmp_path):
+    """A sprinter's ground contact (0.08-0.2 s) passes; the millisecond mistakes above do not."""
+    path = _stance_csv(tmp_path, "sprint", time_s=REF_TIME * 0.12 / REF_TIME[-1])
+    assert load_stance(path).duration_s == pytest.approx(0.12)
 
 
 @pytest.mark.parametrize("case", STANCES)

@@ -17,7 +17,7 @@ import pytest
 
 from footenv.stance import load_stance
 from footenv.stance.gait import GaitDataError, fill_gaps, find_stances, import_stance, read_trial
-from footenv.stance.opensim import force_sets, read_mot, read_trc
+from footenv.stance.opensim import force_sets, read_mot, read_trc, shank_angle_from_ik
 
 from test_gait import (BW_N, FORWARD, UP, apgrf_bw, assert_recovers, cop_fraction, make_recording,
                        pylon_angle, vgrf_bw)
@@ -92,14 +92,16 @@ def _name(prefix, kind, tail):
     return f"{prefix}ground_{kind}_{tail}"
 
 
-def write_ik_mot(rec, path, in_degrees=True):
-    """An IK .mot whose pelvis tilt + hip flexion + knee angle is the recording's shank angle."""
+def write_ik_mot(rec, path, in_degrees=True, knee_flexion=-1.0, knee_scale=1.0):
+    """An IK .mot whose pelvis tilt + hip flexion - (flexion sign) x knee flexion is the
+    recording's shank angle; knee_flexion=-1 writes gait2354's convention (knee angle negative
+    in flexion), +1 Rajagopal's."""
     t = rec["tm"]
     s = _phase_m(rec)
     shank = pylon_angle(np.clip(s, -0.5, 1.5))
     pelvis = 0.05 * np.sin(2 * np.pi * t)
     hip = 0.4 + 0.2 * np.cos(2 * np.pi * t)
-    knee = shank - pelvis - hip
+    knee = -knee_flexion * (shank - pelvis - hip) * knee_scale
     scale = 180.0 / np.pi if in_degrees else 1.0
     header = ["time", "pelvis_tilt", "hip_flexion_r", "knee_angle_r", "ankle_angle_r"]
     lines = ["Coordinates", "version=1", f"nRows={len(t)}", f"nColumns={len(header)}",
@@ -192,7 +194,28 @@ def test_the_shank_angle_from_inverse_kinematics_needs_only_heel_and_toe(tmp_pat
         imported = import_stance(read_trial(trc, mot), markers="heel=R.Heel,toe=R.Toe.Tip", ik=ik,
                                  body_weight_N=BW_N)
         assert "inverse kinematics" in imported.info["angle_source"]
+        assert "negative in flexion" in imported.info["angle_source"]
         assert_recovers(imported)
+
+
+def test_a_knee_angle_positive_in_flexion_gives_the_same_shank(tmp_path):
+    """Rajagopal-type models write knee flexion positive: the importer reads the sign from the
+    data (the knee's larger excursion is flexion) and subtracts the knee angle."""
+    rec = recording()
+    trc = write_trc(rec, tmp_path / "walk.trc")
+    mot = write_grf_mot(rec, tmp_path / "walk_grf.mot", prefixes=("R_",))
+    ik = write_ik_mot(rec, tmp_path / "ik_rajagopal.mot", knee_flexion=+1.0)
+    imported = import_stance(read_trial(trc, mot), markers="heel=R.Heel,toe=R.Toe.Tip", ik=ik,
+                             body_weight_N=BW_N)
+    assert "- knee_angle_r (knee positive in flexion)" in imported.info["angle_source"]
+    assert_recovers(imported)
+
+
+def test_a_knee_angle_too_small_to_tell_its_sign_is_refused(tmp_path):
+    rec = recording()
+    ik = write_ik_mot(rec, tmp_path / "ik_straight.mot", knee_scale=0.1)
+    with pytest.raises(GaitDataError, match=r"knee_angle_r.*cannot be told"):
+        shank_angle_from_ik(ik)
 
 
 @pytest.mark.parametrize("length", [1, 5, 10])

@@ -44,7 +44,7 @@ import warnings
 
 import numpy as np
 
-STANCE_DURATION_RANGE_S = (0.2, 5.0)
+STANCE_DURATION_RANGE_S = (0.08, 5.0)   # a sprint's contact (0.08-0.2 s) to a slow walk's
 STANCE_MS_HINT_S = 100.0
 COP_PERCENT_FLOOR = 1.0
 STANCE_PEAK_FLOOR_BW = 0.1      # a walking stance peaks near 1 BW; below 0.1 BW it never loads the foot
@@ -95,8 +95,8 @@ def check_stance(stance, where: str = "stance") -> None:
         hint = ""
         if duration > STANCE_MS_HINT_S:
             hint = f"; the time column looks like milliseconds (as seconds: {duration / 1e3:.3g} s)"
-        raise ValueError(f"{where}: the stance lasts {duration:.6g} s; a walking stance lasts "
-                         f"{low:g}-{high:g} s (plausibility check){hint}")
+        raise ValueError(f"{where}: the stance lasts {duration:.6g} s; a stance lasts {low:g}-{high:g} s "
+                         f"(a sprint's contact 0.08-0.2 s, a walking stance 0.4-1.5 s; plausibility check){hint}")
 
 
 CURVE_DEFLECTION_LIMIT_M = 0.2    # a bench-test deflection; a foot 0.2 m deep cannot deflect more

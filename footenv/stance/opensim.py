@@ -31,10 +31,15 @@ Shank angle from IK (:func:`shank_angle_from_ik`)
     In OpenSim's sagittal convention (rotations about the ground's z axis, which
     points to the subject's right; x forward, y up) pelvis tilt, hip flexion and knee
     angle add up to the shank's rotation from its upright pose: ``pelvis_tilt +
-    hip_flexion_s + knee_angle_s`` (knee angle negative in flexion). A positive sum
-    swings the distal shank forward, i.e. the foot ahead of the knee, which is
-    footenv's positive pylon angle. The planar sum ignores hip adduction and rotation
-    (a few degrees in gait).
+    hip_flexion_s + knee_angle_s`` where the knee angle is negative in flexion (gait2354,
+    gait2392, gait10dof18musc), ``pelvis_tilt + hip_flexion_s - knee_angle_s`` where it
+    is positive in flexion (Rajagopal 2015, Hamner 2010). The ``.mot`` does not say which
+    model wrote it, so the sign is read from the data: in gait the knee flexes by 40-120
+    degrees and hyperextends by a few at most, so the knee angle's larger excursion from
+    zero is flexion. A knee angle that never leaves +-10 degrees is refused (its sign
+    cannot be told). A positive sum swings the distal shank forward, i.e. the foot
+    ahead of the knee, which is footenv's positive pylon angle. The planar sum ignores
+    hip adduction and rotation (a few degrees in gait).
 """
 
 from __future__ import annotations
@@ -299,18 +304,38 @@ def shank_angle_from_ik(path, side: str = "r") -> tuple[np.ndarray, np.ndarray, 
         raise GaitDataError(f"side {side!r}: allowed {', '.join(SIDES)}")
     table = read_mot(path)
     names = [c.format(side=side) for c in IK_SHANK_COORDINATES]
-    angle = sum(table.column(n) for n in names)
-    if table.in_degrees:
-        angle = np.radians(angle)
-    else:
+    if not table.in_degrees:
         for n in names:
             largest = float(np.nanmax(np.abs(table.column(n)))) if np.isfinite(table.column(n)).any() else 0.0
             if largest > 2.0 * math.pi:
                 raise GaitDataError(f"{path}: column {n!r} reaches {largest:.4g}, more than a turn in radians, "
                                     "but the header says inDegrees=no; are the angles in degrees "
                                     "(inDegrees=yes)?")
+    to_rad = math.pi / 180.0 if table.in_degrees else 1.0
+    pelvis, hip, knee = (table.column(n) * to_rad for n in names)
+    sign = _knee_flexion_sign(path, names[2], knee)
+    angle = pelvis + hip - sign * knee
     unit = "degrees" if table.in_degrees else "radians"
-    return table.data[:, 0].copy(), angle, f"{' + '.join(names)} from {path} ({unit})"
+    operator, flexion = ("+", "negative") if sign < 0 else ("-", "positive")
+    how = f"{names[0]} + {names[1]} {operator} {names[2]} (knee {flexion} in flexion) from {path} ({unit})"
+    return table.data[:, 0].copy(), angle, how
+
+
+KNEE_SIGN_MIN_RAD = math.radians(10.0)
+
+
+def _knee_flexion_sign(path, name: str, knee: np.ndarray) -> float:
+    """+1 where the IK's knee angle is positive in flexion, -1 where negative (module doc)."""
+    finite = knee[np.isfinite(knee)]
+    if finite.size == 0:
+        raise GaitDataError(f"{path}: column {name!r} has no finite value")
+    high, low = float(finite.max()), float(finite.min())
+    if max(high, -low) < KNEE_SIGN_MIN_RAD:
+        raise GaitDataError(f"{path}: column {name!r} stays within {math.degrees(low):+.1f}..{math.degrees(high):+.1f} "
+                            f"degrees, so whether it is positive or negative in flexion cannot be told "
+                            f"(a gait trial flexes the knee by more than {math.degrees(KNEE_SIGN_MIN_RAD):.0f}); "
+                            "give knee and ankle markers instead (--markers knee=...,ankle=...)")
+    return 1.0 if high > -low else -1.0
 
 
 def _read_lines(path: Path) -> list:
