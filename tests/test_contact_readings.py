@@ -10,10 +10,10 @@ from footenv.physics.sensing import IMPULSE_READING_BOUND
 from footenv.protocols.stance_task import StanceTask
 
 
-def _deviations(fidelity: str, control_step_s: float) -> np.ndarray:
+def _deviations(fidelity: str, control_step_s: float, **model_kw) -> np.ndarray:
     """Per loaded step of the shipped stance (GRF above 20 % BW): |impulse reading − balance| / |GRF|."""
     task = StanceTask(control_step_s=control_step_s)
-    model = FootModel("variflex", pylon="servo", contact_samples=None, fidelity=fidelity)
+    model = FootModel("variflex", pylon="servo", contact_samples=None, fidelity=fidelity, **model_kw)
     task.initialize_episode(model)
     out = []
     for k in range(task.n_steps):
@@ -28,19 +28,27 @@ def _deviations(fidelity: str, control_step_s: float) -> np.ndarray:
 
 
 @pytest.mark.parametrize("fidelity", ["standard", "fast"])
-def test_the_impulse_reading_stays_within_its_documented_bound(fidelity):
-    """Every substep read (contact_samples=None), 10 ms steps: the median step agrees with the
-    momentum balance to 1e-6 of the force, the worst within IMPULSE_READING_BOUND's figure."""
-    d = _deviations(fidelity, 0.01)
+@pytest.mark.parametrize("configuration", ["realistic", "ideal"])
+def test_the_impulse_reading_agrees_with_the_momentum_balance(fidelity, configuration):
+    """Every substep read (contact_samples=None), 10 ms steps: every loaded step agrees with the
+    momentum balance to IMPULSE_READING_BOUND (1e-6) of the force, re-touching arbiters included."""
+    d = _deviations(fidelity, 0.01, configuration=configuration)
     assert d.size > 80
-    assert np.median(d) < 1e-6
-    assert d.max() <= IMPULSE_READING_BOUND["10 ms"], f"{100 * d.max():.3f} % of the force"
+    assert d.max() <= IMPULSE_READING_BOUND, f"{d.max():.3g} of the force"
 
 
-def test_short_steps_have_a_larger_worst_case_which_is_documented():
-    """1 ms steps hold ~10 times fewer substeps, so one arbiter's stale impulse weighs more in
-    the step's mean: a few single steps reach several per cent, the bound says so."""
+def test_short_steps_agree_as_well():
+    """1 ms steps hold ten times fewer substeps, so an arbiter's stale start impulse (which the
+    reader takes off) would weigh ten times more in a step's mean: they agree as closely."""
     d = _deviations("fast", 0.001)
-    assert np.median(d) < 1e-6
-    assert np.percentile(d, 99) < 0.03         # documented: 99 % of the 1 ms steps within 2.3 %
-    assert d.max() <= IMPULSE_READING_BOUND["1 ms"], f"{100 * d.max():.3f} % of the force"
+    assert d.size > 800
+    assert d.max() <= IMPULSE_READING_BOUND, f"{d.max():.3g} of the force"
+
+
+def test_without_the_correction_a_retouching_arbiter_reads_its_stale_impulse(monkeypatch):
+    """The check can fail: with the stale start impulses left in, some steps read off by more
+    than the bound (Chipmunk's cached arbiters, the Sensors doc)."""
+    from footenv.physics.sensing import ContactReader
+    monkeypatch.setattr(ContactReader, "_on_begin", lambda self, arbiter, space, data: None)
+    d = _deviations("fast", 0.01)
+    assert d.max() > 100 * IMPULSE_READING_BOUND

@@ -44,15 +44,11 @@ class Sensors:
     equals the mean of every substep's contact impulses (tested), which the
     samples only estimate: a sole layer's pads ring against the ground at a few
     hundred hertz, which sampled readings alias into the gait band. It agrees with
-    the mean of every substep's contact impulses to about 1e-6 of the force in the
-    median; in rare steps where an arbiter touches again the impulse reading is off
-    (Chipmunk carries a cached arbiter's old accumulated impulse), by up to
-    ``IMPULSE_READING_BOUND``: 1 % of the force in 10 ms steps (measured on the
-    shipped stance: 0.62 % at ``fast``, 0.15 % at ``standard`` on the default foot;
-    0.48 % and 0.17 % on the thesis' bare foot) and 8 % in a single 1 ms step, whose
-    fewer substeps weigh one stale impulse more (measured at ``fast``: 5.5 %, 99 % of
-    the steps within 2.3 %; at ``standard`` 1.5 %, 99 % within 0.33 %; bare foot at ``fast``
-    4.5 %, 99 % within 0.6 %);
+    the mean of every substep's contact impulses to ``IMPULSE_READING_BOUND`` (1e-6) of
+    the force in every step (measured on the shipped stance at every preset, both
+    configurations, 10 ms and 1 ms steps: at most 6e-8): an arbiter that touches again
+    after a gap starts its substep with the old accumulated impulses Chipmunk keeps in
+    its cache and does not apply, and the reading takes them off (:class:`ContactReader`);
     ``tests/test_contact_readings.py`` measures it. Its own error is the held loads'
     drift within the step, about 1e-7 of a load; with no contact on the samples, a
     reading below ``BALANCE_FLOOR`` (1e-6) of the loads and weight is 0 (a free
@@ -115,6 +111,7 @@ class ContactReader:
         self.reading = False
         self.space = None
         self.last = self.totals = ContactTotals()
+        self._stale: dict = {}
 
     def attach(self, space: pymunk.Space) -> None:
         """Register the callbacks on ``space`` (reading on)."""
@@ -128,37 +125,59 @@ class ContactReader:
         if on == self.reading:
             return
         for a, b, func in self.handlers:
-            self.space.on_collision(a, b, post_solve=func if on else pymunk.empty_callback)
+            begin = self._on_begin if on and func is not self._on_lamina else pymunk.empty_callback
+            self.space.on_collision(a, b, begin=begin, post_solve=func if on else pymunk.empty_callback)
+        self._stale.clear()
         self.reading = on
+
+    def _on_begin(self, arbiter, space, data):
+        # An arbiter that touches again after a gap (Chipmunk keeps it cached for a few substeps)
+        # starts its substep with the contacts' old accumulated impulses, which Chipmunk does not
+        # apply (no warm start on a first contact) but which its post-solve total includes: keep
+        # them here, and the post-solve reading of this substep takes them off.
+        j = arbiter.total_impulse
+        if j.x or j.y:
+            a, b = arbiter.shapes
+            self._stale[(id(a), id(b))] = (j.x, j.y)
+
+    def _applied(self, arbiter):
+        """The impulse the arbiter applied in this substep (post-solve), its stale start taken off."""
+        j = arbiter.total_impulse
+        if self._stale:
+            a, b = arbiter.shapes
+            stale = self._stale.pop((id(a), id(b)), None)
+            if stale is not None:
+                return j.x - stale[0], j.y - stale[1]
+        return j.x, j.y
 
     def restart(self) -> None:
         """No reading from before now (the foot was placed)."""
         self.last = self.totals = ContactTotals()
 
     def _on_ground(self, arbiter, space, data):
-        j = arbiter.total_impulse
+        jx, jy = self._applied(arbiter)
         pts = arbiter.contact_point_set.points
         if pts:
             x = sum(p.point_a.x + p.point_b.x for p in pts) / (2 * len(pts))
         else:
             x = 0.0
         acc = self.totals.ground
-        acc[0] += j.x
-        acc[1] += j.y
-        acc[2] += x * j.y
+        acc[0] += jx
+        acc[1] += jy
+        acc[2] += x * jy
 
     def _on_plate(self, arbiter, space, data):
-        j = arbiter.total_impulse
+        jx, jy = self._applied(arbiter)
         acc = self.totals.plate
-        acc[0] += j.x
-        acc[1] += j.y
+        acc[0] += jx
+        acc[1] += jy
         pts = arbiter.contact_point_set.points
         if pts:
             n = self.plate_normal
             x = sum(p.point_a.x + p.point_b.x for p in pts) / (2 * len(pts))
             y = sum(p.point_a.y + p.point_b.y for p in pts) / (2 * len(pts))
             # tangent coordinate t = (-n_y, n_x)·point, weighted by the normal impulse
-            acc[2] += (-n[1] * x + n[0] * y) * (j.x * n[0] + j.y * n[1])
+            acc[2] += (-n[1] * x + n[0] * y) * (jx * n[0] + jy * n[1])
 
     def _lamina_contact_friction(self, arbiter, space, data):
         # pymunk multiplies the shapes' frictions (ground_friction² here): set the design's
@@ -206,7 +225,7 @@ def contact_forces(acc: ContactTotals, plate=None) -> ContactForces:
 
 # The worst step of the contact-impulse readings (``in_contact``, the COP, the pylon moment)
 # against the momentum balance, as a share of the force, by control step (see Sensors).
-IMPULSE_READING_BOUND = {"10 ms": 0.01, "1 ms": 0.08}
+IMPULSE_READING_BOUND = 1e-6   # impulse reading against the momentum balance, of the force (Sensors)
 
 
 # ------------------------------------------------------------ momentum balance
