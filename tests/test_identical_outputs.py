@@ -178,7 +178,9 @@ def test_outputs_are_identical_to_the_golden_capture(golden, part):
     A stance replay (contact and prescribed-grf), bench tests (contact and fixed-point),
     Gymnasium episodes (seeded, deterministic actions, domain randomisation) and FMU runs
     (FMI 2.0 and 3.0), run through footenv's public API, give exactly the outputs recorded in
-    tests/data/golden_outputs.json at commit e650827: every float bit-identical
+    tests/data/golden_outputs.json at commit e650827 (one value changed on purpose since: the
+    FMU's COP at ``fast`` at 70 ms, when the contact reading began taking off a re-touching
+    arbiter's stale impulses, footenv.physics.sensing.ContactReader): every float bit-identical
     (float.hex or sha256 of the float64 bytes) when pymunk and numpy are the recorded
     versions; with other versions, the recorded values and samples within a relative 1e-9
     (other engine builds may round differently; the message says so).
