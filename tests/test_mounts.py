@@ -176,7 +176,7 @@ def test_the_shell_dashpots_join_the_ankle_to_a_heel_and_a_toe_segment(fidelity)
     assert len(springs) == 2 and all(sp in model.space.constraints for sp in springs)
     for spring, d in zip(springs, dashpots):
         assert spring.a is model.assembly.base and spring.b is model.assembly.bodies[geo.segment(d.segment).body]
-        assert spring.stiffness == 0.0 and spring.damping == d.damping_Ns_per_m == 100.0
+        assert spring.stiffness == 0.0 and spring.damping == d.damping_Ns_per_m == 125.0
         pa, pb = spring.a.local_to_world(spring.anchor_a), spring.b.local_to_world(spring.anchor_b)
         assert (pb - pa).length == pytest.approx(spring.rest_length, abs=1e-9)   # as built: no force
         # the anchors follow the foot's placement: the ankle and the segment's midpoint, as placed
@@ -218,7 +218,7 @@ def test_the_shell_dashpots_change_no_static_equilibrium():
 @pytest.mark.parametrize("pylon", ["servo", "clamped"])
 def test_the_shell_dashpots_damping_limit_is_the_bodies_and_binds_the_step(pylon):
     """The dashpots' damping limit (c·dt·κ < 1.5, κ along the line from pymunk's bodies as built;
-    a kinematic, clamped base adds no inverse mass) is above every preset's step at 100 N·s/m,
+    a kinematic, clamped base adds no inverse mass) is above every preset's step at the default 125 N·s/m,
     and sets the step at 2000 N·s/m, saying so."""
     from footenv.chain.stability import DAMPING_NUMBER
 

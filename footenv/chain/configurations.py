@@ -25,12 +25,14 @@ preset's 10 (``REALISTIC_STANDARD_ITERATIONS``), where it is the foot a model ge
 and sole layer the configuration's (a foot with no ground and the bench tests, which get no sole
 layer, included) and the preset's own numerics (iterations, step safety, chain and rotary-inertia
 scaling not given, no physics step or inertia scale of its own). A foot that dissipates converges in
-fewer: on the measured walking stance its gait-band vertical GRF stays within 0.027 % BW and its
-marker deflections within 0.52 % of the reference solver (40 iterations, a quarter of the step)
-at 7 iterations (before the shell's dashpots 0.027 % / 0.23 %, and 0.020 % / 0.14 % at 10), while the lossless foot at 10 differs from its own
-reference by 1.26 % BW and 2.2 % (BENCHMARKS.md, the ideal foot's measured-stance table). The
-pivots drift at most 0.30 mm apart on that stance loaded to 2640 N (a third of the divergence
-tolerance; 0.18 mm at 10). With 7 iterations the default replay of a
+fewer: on the measured walking stance its gait-band vertical GRF stays within 0.033 % BW and its
+marker deflections within 0.83 % of the reference solver (40 iterations, a quarter of the step)
+at 7 iterations (0.027 % / 0.52 % with the shell's dashpots at 100 N·s/m, 0.027 % / 0.23 %
+before them, and 0.020 % / 0.14 % at 10), while the lossless foot at 10 differs from its own
+reference by 1.26 % BW and 2.2 % (BENCHMARKS.md, the ideal foot's measured-stance table); on
+four measured stances from three sources within 0.21 % BW and 1.61 %. The pivots drift at most
+0.29 mm apart on that stance loaded to 2640 N (a third of the divergence tolerance; 0.18 mm at
+10 before the dashpots), 0.33 mm over the four. With 7 iterations the default replay of a
 measured stance executes 1.14× the instructions of the ideal foot's at 10 (callgrind); with 10 it
 executes 1.24× (BENCHMARKS.md, "The realistic foot"). ``fast`` keeps 10: its reduced chain's
 pivots drift 0.8 mm of 0.9 mm allowed at 8 iterations under 2000 N. ``thesis`` keeps 10 as the

@@ -87,32 +87,55 @@ damp and mounts under the capsules, in series with it, damp little (mounts under
 segment: 0.43 % BW, worse; the ground itself on a critically damped spring: 0.32-0.36). A foot
 in its shell is damped there by the shell's foam, which fills the gap between the pylon's
 adapter and the laminas. The layer stands for it with two dashpots (pymunk ``DampedSpring``
-of stiffness 0, damping ``shell_damping_Ns_per_m`` = 100 N·s/m each) from the pylon's ankle
+of stiffness 0, damping ``shell_damping_Ns_per_m`` = 125 N·s/m each) from the pylon's ankle
 to the midpoint of a heel and a toe sole segment: those whose midpoints lie nearest
 ``shell_anchor_fraction`` (10 %) of the sole's length in from each end (``sr24`` and ``sr15``
-of the shipped foot, at every preset). 100 N·s/m is the damping of one mount (τ·k of the foam
-block under one segment: 81-140 N·s/m); the foam's stiffness is left out, so no static equilibrium
+of the shipped foot, at every preset). 125 N·s/m lies within the damping of one mount (τ·k of
+the foam block under one segment: 81-140 N·s/m); like the mounts' foam it is not measured or
+sourced. The foam's stiffness is left out, so no static equilibrium
 changes (the thesis' laminas carry the load alone; with the hysteresis the rest pose moves
-within the friction's band, 23 µm under 700 N, because the dashpots change the path to it) and
-a slow load cycle loses little in them (89.1 % returned at ``standard``, 89.6 % without). Their damping limit (c·dt·κ below ``DAMPING_NUMBER``, κ the pair's inverse effective
-mass along the line) is 61 µs at ``standard`` and 78 µs at ``fast``: no preset's step is
-shortened. GRF residual above 30 Hz, % BW RMS / peak, mounts with and without the dashpots:
+within the friction's band, because the dashpots change the path to it) and
+a slow load cycle loses little in them (88.9 % returned at ``standard``, 89.6 % without). Their
+damping limit (c·dt·κ below ``DAMPING_NUMBER``, κ the pair's inverse effective mass along the
+line) is 49 µs at ``standard`` and 62 µs at ``fast``: no preset's step is shortened.
+
+The damping was chosen on four measured stances from three sources (BENCHMARKS.md, "Measured
+stances from three sources"): OpenSim's gait2354 walk, a fast overground walk of a Qualisys
+sample trial (both feet) and a sprint. GRF residual above 30 Hz, % BW RMS, at ``standard``
+(``fast``), replays at 10 solver iterations:
+
+    c [N·s/m]   OpenSim walk    Qualisys L      Qualisys R      sprint          synthetic running
+    100         0.198 (0.210)   1.313 (1.017)   2.076 (1.900)   2.446 (2.094)   3.291 (3.524)
+    125         0.189 (0.192)   0.977 (0.816)   1.755 (1.490)   2.353 (2.008)   3.263 (3.230)
+    150         0.179 (0.189)   0.814 (0.632)   1.500 (1.186)   2.330 (2.024)   3.240 (3.110)
+    200         0.167 (0.193)   0.578 (0.444)   1.116 (0.755)   2.540 (diverges) 3.164 (diverges)
+    300         0.264 (0.246)   0.416 (0.341)   0.429 (0.401)   2.836 (diverges) 1.686 (diverges)
+
+More damping helps the fast walk most, but the heel's dashpot pulls its light sole segment
+against the pivot next to it: at ``fast`` the largest pivot gap over the stances (and the walks
+loaded to 2640 N) is 0.62 mm at 100 and 125 N·s/m, 0.81 mm at 150 and past the divergence
+tolerance (0.907 mm) at 175 (the brisk synthetic stance and the running stances diverge). 125 N·s/m
+improves every measured stance at both presets and keeps the pivots' margin; at ``standard``
+(7 iterations) they stay within 0.33 mm. Other parameters tried on the same stances (100 N·s/m):
+mounts under the rear 30-50 % of the sole, moduli 0.5 and 2-3 MPa, a loss factor of 0.4, a
+30 mm foam, half the mass, anchors 20-30 % in from the ends: none improves every stance.
+Before the dashpots (100 N·s/m, the OpenSim walk only), GRF residual above 30 Hz, % BW RMS / peak,
+mounts without and with them:
 
     measured stance,  standard:  0.367 / 1.50  ->  0.198 / 0.88
     measured stance,  fast:      0.398 / 1.64  ->  0.210 / 0.87
     synthetic stance, standard:  0.163 / 1.03  ->  0.075 / 0.29
     brisk stance,     standard:  0.666 / 3.33  ->  0.297 / 1.20
 
-Tried with the dashpots (prototypes): 120 N·s/m (0.188 measured), anchors on the outermost
+Tried with the dashpots then (prototypes, the OpenSim walk): anchors on the outermost
 segments (50 N·s/m: 0.236, 100: 0.190, 160 on the toe: 0.178; 200 diverges at ``standard``), a
 third dashpot to the middle of the heel or the keel (0.179-0.185), the heel's alone (0.220),
 the toe's alone (0.317), a mount under ``sr20`` too (0.186; under ``sr22``, which carries most
 of the heel's load, 0.369: the foam sinks), with hysteresis 0.2 (0.196), with smoothed sole
 contours (0.198-0.209), without the mounts (0.372). Cost: two constraints; the default
-measured-stance replay executes 0.6 % more instructions with them (callgrind). The synthetic running stance's impact gets
-rougher (2.97 -> 3.29 % BW RMS): the heel's dashpot stiffens the heel against the fast
-loading of a running heel strike. The dashpots' losses, like the mounts' foam, are outside the
-joints: they are not in the foot's energy return (:mod:`footenv.analysis.energy`).
+measured-stance replay executes 0.6 % more instructions with them (callgrind). The dashpots'
+losses, like the mounts' foam, are outside the joints: they are not in the foot's energy
+return (:mod:`footenv.analysis.energy`).
 
 The mounts' groove and gear joints keep warm-start impulses; :mod:`footenv.physics.solver_state`
 rescales them when the substep length changes and carries them into copies, so a copy of a model
@@ -144,7 +167,7 @@ class MountLayer:
     heel_fraction: float = 0.2          # mounts under the rear 20 % of the sole ...
     toe_fraction: float = 0.15          # ... and the front 15 %
     rotary_inertia_scale: float = 100.0   # the mounts' moments of inertia × this (see the module doc)
-    shell_damping_Ns_per_m: float = 100.0  # each of the foot shell's two dashpots (module doc); 0: none
+    shell_damping_Ns_per_m: float = 125.0  # each of the foot shell's two dashpots (module doc); 0: none
     shell_anchor_fraction: float = 0.1     # where they hold the sole: this far in from each end
 
     def __post_init__(self):
