@@ -122,12 +122,12 @@ class ContactReader:
 
     def read(self, on: bool) -> None:
         """Switch the contact-reading callbacks on or off (off costs nothing per substep)."""
+        self._stale.clear()      # a begin's stale impulse belongs to its own substep's post-solve
         if on == self.reading:
             return
         for a, b, func in self.handlers:
             begin = self._on_begin if on and func is not self._on_lamina else pymunk.empty_callback
             self.space.on_collision(a, b, begin=begin, post_solve=func if on else pymunk.empty_callback)
-        self._stale.clear()
         self.reading = on
 
     def _on_begin(self, arbiter, space, data):
