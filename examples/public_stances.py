@@ -21,8 +21,8 @@ Usage::
   marker.
 * The sprint's body mass (55.14 kg) and foot length (270 mm) are its C3D's ``PROCESSING``
   values. Its IK starts 1 ms after the contact, while the importer's 20 Hz low-pass moves the
-  stance's start 6 ms earlier; the shank angle's first two IK frames are extrapolated linearly
-  back (:func:`extended_ik`) so the IK covers the stance. The IK's model writes knee flexion
+  stance's start 6 ms earlier; the shank angle is extended back by two frames along the slope of
+  its first two (:func:`extended_ik`) so the IK covers the stance. The IK's model writes knee flexion
   positive, which the importer reads from the data.
 """
 
@@ -54,8 +54,9 @@ def step_body_weight(trial, threshold_N: float = 20.0) -> float:
             continue
         impulses.append(float(fz[loaded].sum() / rate))
         strikes.append(float(np.flatnonzero(loaded)[0] / rate))
-    if len(impulses) != 2:
-        raise ValueError(f"{trial.source}: expected one stance on each of two plates, found {len(impulses)}")
+    if len(impulses) != 2 or strikes[0] == strikes[1]:
+        raise ValueError(f"{trial.source}: expected one stance on each of two plates, one after the other; "
+                         f"found {len(impulses)} loaded plate(s)")
     return float(np.mean(impulses) / abs(strikes[1] - strikes[0]))
 
 

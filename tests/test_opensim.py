@@ -437,7 +437,7 @@ def test_the_shell_dashpots_damp_the_chatter_of_the_measured_walk():
     """The shared trial's right stance at the subject's body weight, default foot at
     ``standard``: the residual of (GRF − load) above 30 Hz is under 0.25 % BW RMS and 1 % BW
     peak, and below 0.65× (RMS) and 0.7× (peak) the mounts' alone at the same 7 iterations
-    (measured 0.198 / 0.88 against 0.367 / 1.50); below 20 Hz the two GRFs differ by less than
+    (measured 0.185 / 0.84 at 125 N·s/m against 0.367 / 1.50); below 20 Hz the two GRFs differ by less than
     the ``standard`` preset's gait-band budget, 0.5 % BW (measured 0.23 %)."""
     from footenv.benchmarks.gait import highpass_residual
     from footenv.protocols.replay import replay

@@ -102,7 +102,8 @@ line) is 49 µs at ``standard`` and 62 µs at ``fast``: no preset's step is shor
 The damping was chosen on four measured stances from three sources (BENCHMARKS.md, "Measured
 stances from three sources"): OpenSim's gait2354 walk, a fast overground walk of a Qualisys
 sample trial (both feet) and a sprint. GRF residual above 30 Hz, % BW RMS, at ``standard``
-(``fast``), replays at 10 solver iterations:
+(``fast``); the 100 N·s/m row is the default foot then (7 solver iterations at ``standard``), the
+others a custom layer (10 iterations; 125 N·s/m at 7: 0.185, 0.970, 1.746, 2.381):
 
     c [N·s/m]   OpenSim walk    Qualisys L      Qualisys R      sprint          synthetic running
     100         0.198 (0.210)   1.313 (1.017)   2.076 (1.900)   2.446 (2.094)   3.291 (3.524)
@@ -119,7 +120,7 @@ improves every measured stance at both presets and keeps the pivots' margin; at 
 (7 iterations) they stay within 0.33 mm. Other parameters tried on the same stances (100 N·s/m):
 mounts under the rear 30-50 % of the sole, moduli 0.5 and 2-3 MPa, a loss factor of 0.4, a
 30 mm foam, half the mass, anchors 20-30 % in from the ends: none improves every stance.
-Before the dashpots (100 N·s/m, the OpenSim walk only), GRF residual above 30 Hz, % BW RMS / peak,
+The dashpots at 100 N·s/m on the OpenSim walk, GRF residual above 30 Hz, % BW RMS / peak, the
 mounts without and with them:
 
     measured stance,  standard:  0.367 / 1.50  ->  0.198 / 0.88

@@ -126,7 +126,7 @@ class ContactReader:
         if on == self.reading:
             return
         for a, b, func in self.handlers:
-            begin = self._on_begin if on and func is not self._on_lamina else pymunk.empty_callback
+            begin = self._on_begin if on and func != self._on_lamina else pymunk.empty_callback
             self.space.on_collision(a, b, begin=begin, post_solve=func if on else pymunk.empty_callback)
         self.reading = on
 
@@ -223,9 +223,9 @@ def contact_forces(acc: ContactTotals, plate=None) -> ContactForces:
         lamina_contact=acc.lamina > 0)
 
 
-# The worst step of the contact-impulse readings (``in_contact``, the COP, the pylon moment)
-# against the momentum balance, as a share of the force, by control step (see Sensors).
-IMPULSE_READING_BOUND = 1e-6   # impulse reading against the momentum balance, of the force (Sensors)
+# The worst step of the contact-impulse readings (``in_contact``, the COP, the pylon moment, the
+# plate force) against the momentum balance, as a share of the force, at any step length (Sensors).
+IMPULSE_READING_BOUND = 1e-6
 
 
 # ------------------------------------------------------------ momentum balance

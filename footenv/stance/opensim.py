@@ -334,7 +334,8 @@ def _knee_flexion_sign(path, name: str, knee: np.ndarray) -> float:
         raise GaitDataError(f"{path}: column {name!r} stays within {math.degrees(low):+.1f}..{math.degrees(high):+.1f} "
                             f"degrees, so whether it is positive or negative in flexion cannot be told "
                             f"(a gait trial flexes the knee by more than {math.degrees(KNEE_SIGN_MIN_RAD):.0f}); "
-                            "give knee and ankle markers instead (--markers knee=...,ankle=...)")
+                            "give knee and ankle markers instead (--markers knee=...,ankle=...); if the angles are "
+                            "radians, the header's inDegrees=yes is wrong")
     return 1.0 if high > -low else -1.0
 
 
