@@ -15,7 +15,7 @@ Usage::
 
 (``DIR`` holds the three sprint files.) What this script decides, and why:
 
-* The C3D holds no body mass: 666 N is the mean of the two stances' vertical impulses over the
+* The C3D holds no body mass: about 663 N is the mean of the two stances' vertical impulses over the
   step time between their heel strikes (the symmetric-gait estimate, :func:`step_body_weight`).
   Its toe marker is the first metatarsal head, so the sole is taken as 250 mm from the heel
   marker.
@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from footenv.stance.gait import import_stance, read_trial, write_imported
+from footenv.stance.gait import find_stances, import_stance, read_trial, write_imported
 from footenv.stance.opensim import shank_angle_from_ik
 
 QUALISYS_FOOT_LENGTH_M = 0.250
@@ -41,23 +41,20 @@ SPRINT_BODY_WEIGHT_N = 55.14 * 9.81
 SPRINT_FOOT_LENGTH_M = 0.270
 
 
-def step_body_weight(trial, threshold_N: float = 20.0) -> float:
+def step_body_weight(trial) -> float:
     """Body weight [N] of a walk with one stance per plate (one per foot): the stances' mean
     vertical impulse over the time between their heel strikes (symmetric gait: over a stride of
     two steps the GRF's impulse is the body weight times the stride time)."""
-    rate = trial.analog_rate_hz
-    impulses, strikes = [], []
-    for plate in trial.plates:
-        fz = np.abs(plate.force_N @ plate.normal)
-        loaded = fz > threshold_N
-        if not loaded.any():
-            continue
-        impulses.append(float(fz[loaded].sum() / rate))
-        strikes.append(float(np.flatnonzero(loaded)[0] / rate))
-    if len(impulses) != 2 or strikes[0] == strikes[1]:
-        raise ValueError(f"{trial.source}: expected one stance on each of two plates, one after the other; "
-                         f"found {len(impulses)} loaded plate(s)")
-    return float(np.mean(impulses) / abs(strikes[1] - strikes[0]))
+    stances = find_stances(trial)
+    if len(stances) != 2 or stances[0].plate == stances[1].plate:
+        raise ValueError(f"{trial.source}: expected one stance on each of two plates, found {len(stances)}")
+    t = trial.analog_time_s
+    impulses = []
+    for st in stances:
+        plate = trial.plates[st.plate - 1]
+        inside = (t >= st.start_s) & (t <= st.end_s)
+        impulses.append(float(np.trapezoid(np.abs(plate.force_N[inside] @ plate.normal), t[inside])))
+    return float(np.mean(impulses) / (stances[1].start_s - stances[0].start_s))
 
 
 def extended_ik(path, frames: int = 2, side: str = "r"):
