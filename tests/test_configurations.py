@@ -153,7 +153,7 @@ def test_the_default_foot_weighs_its_mounts_and_the_ground_carries_them():
 
 
 @pytest.mark.slow
-def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_still_matches_the_reference():
+def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_fast_and_still_matches_the_reference():
     from footenv.benchmarks.accuracy import REFERENCE_FIDELITY, REFERENCE_SOLVER, replay_accuracy
     from footenv.benchmarks.speed import truncated_stance
     from footenv.protocols.replay import replay
@@ -161,22 +161,24 @@ def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_still_matches_
 
     realistic = CONFIGURATIONS["realistic"]
     assert FootModel("variflex").iterations == realistic.preset_iterations("standard") < 10
+    assert FootModel("variflex", fidelity="fast").iterations == realistic.preset_iterations("fast") < 10
     # given iterations, another preset or a custom foot keep theirs
     assert FootModel("variflex", iterations=10).iterations == 10
-    assert FootModel("variflex", fidelity="fast").iterations == 10
+    assert FootModel("variflex", fidelity="thesis").iterations == 10
     assert FootModel("variflex", hysteresis=0.2).iterations == 10
     # ... and so does the preset's chain or step changed: only the preset's own numerics were checked at 7
     for changed in ({"reduced_joints": {"keel": 7, "heel": 4}}, {"rotary_inertia_shift": None},
                     {"step_safety": 0.4}, {"physics_step_s": 1e-5}, {"inertia_scale": 3.0}):
         assert FootModel("variflex", **changed).iterations == 10, changed
     # the preset's accuracy budget (0.5 % BW gait-band GRF, 2 % of the peak deflection) holds
-    # at the fewer iterations, against the reference solver's 40 at a quarter of the step
+    # at the fewer iterations
+    # (1 % BW and 5 % at fast), against the reference solver's 40 at a quarter of the step
     stance = truncated_stance(load_stance(), 0.5)
     reference = replay("contact", stance, fidelity=REFERENCE_FIDELITY, solver=REFERENCE_SOLVER)
-    result = replay("contact", stance)
-    accuracy = replay_accuracy(result, reference)
-    assert accuracy["grf_rms_percent_bw"] < 0.5
-    assert accuracy["deflection_rms_percent"] < 2.0
+    for fidelity, grf_budget, deflection_budget in (("standard", 0.5, 2.0), ("fast", 1.0, 5.0)):
+        accuracy = replay_accuracy(replay("contact", stance, fidelity=fidelity), reference)
+        assert accuracy["grf_rms_percent_bw"] < grf_budget, fidelity
+        assert accuracy["deflection_rms_percent"] < deflection_budget, fidelity
 
 
 @pytest.mark.parametrize("fidelity", ["thesis", "standard", "fast"])
@@ -202,3 +204,67 @@ def test_the_bench_records_the_iterations_the_default_foot_ran():
     for name, preset in PRESETS.items():
         expected = CONFIGURATIONS[DEFAULT_CONFIGURATION].preset_iterations(name) or preset.iterations
         assert _default_foot_iterations(name) == expected
+
+
+def test_every_foot_but_the_ideal_one_solves_its_pivots_last_with_a_short_correction_time():
+    import math
+
+    from footenv.chain.configurations import MIN_PIVOT_CORRECTION_S, PIVOT_CORRECTION_S
+
+    chipmunk_default = 0.9 ** 60          # Chipmunk's error bias: 10 % of a gap per 1/60 s (in floats)
+    for kwargs, tau in (({}, PIVOT_CORRECTION_S), ({"hysteresis": 0.2}, PIVOT_CORRECTION_S),
+                        ({"configuration": "ideal"}, None), ({"pivot_correction_s": None}, None),
+                        ({"configuration": "ideal", "pivot_correction_s": 0.01}, 0.01)):
+        model = FootModel("variflex", pylon="servo", fidelity="fast", **kwargs)
+        pivots = model.assembly.pivots
+        assert model.pivot_correction_s == tau, kwargs
+        expected = chipmunk_default if tau is None else math.exp(-1.0 / tau)
+        assert all(p.error_bias == pytest.approx(expected, rel=1e-5) for p in pivots), kwargs
+        last = list(model.assembly.space.constraints)[-len(pivots):]
+        assert (last == pivots) == (tau is not None), kwargs
+    for bad in (0.5 * MIN_PIVOT_CORRECTION_S, 0.0, -1.0, float("nan"), "fast"):
+        with pytest.raises(ValueError, match="pivot_correction_s"):
+            FootModel("variflex", pivot_correction_s=bad)
+
+
+@pytest.mark.parametrize("tau, closes", [(CONFIGURATIONS["realistic"].pivot_correction_s, True), (None, False)])
+def test_a_gap_opened_at_a_pivot_closes_within_a_few_correction_times(tau, closes):
+    # a segment pushed 0.3 mm off its pivot, the foot free of loads: 10 ms later the gap is
+    # e^(-10/1.5) of it with the default correction, and still most of it with Chipmunk's
+    model = FootModel("variflex", pylon="clamped", fidelity="fast", gravity=False, ground=False,
+                      pivot_correction_s=tau)
+    body = model.assembly.bodies[5]
+    body.position = (body.position.x, body.position.y + 3e-4)
+    opened = model.assembly.joint_separation_max_m()
+    assert opened == pytest.approx(3e-4, rel=0.05)
+    for _ in range(10):
+        model.step(1e-3)
+    left = model.assembly.joint_separation_max_m() / opened
+    assert (left < 0.01) if closes else (left > 0.5), left
+
+
+@pytest.mark.parametrize("fidelity", ["standard", "fast"])
+def test_a_fast_heel_strike_keeps_the_default_foot_together(fidelity):
+    # 2000 N within 10 ms on the heel (pylon at +0.3 rad, turning 0.6 rad in 0.2 s): the default
+    # foot's pivots stay within a third of the divergence tolerance; with Chipmunk's correction
+    # and the preset's 10 iterations (the default foot before the pivot correction) it came apart
+    from footenv.model import SimulationDiverged
+
+    def largest_gap(**kwargs) -> tuple[float, float]:
+        model = FootModel("variflex", pylon="servo", fidelity=fidelity, **kwargs)
+        model.place(0.3)
+        gaps = []
+        for i in range(200):
+            model.set_pylon_angle(0.3 - 0.6 * (i + 1) / 200)
+            model.set_pylon_force((0.0, -2000.0 * min(1.0, (i + 1) / 10)))
+            model.step(1e-3)
+            gaps.append(model.assembly.joint_separation_max_m())
+        return max(gaps), model.settings.divergence_tolerance_m
+
+    gap, tolerance = largest_gap()
+    assert gap < tolerance / 3
+    if fidelity == "fast":
+        with pytest.raises(SimulationDiverged, match="drifted"):
+            largest_gap(iterations=10, pivot_correction_s=None)
+    else:
+        assert largest_gap(pivot_correction_s=None)[0] > 5 * gap

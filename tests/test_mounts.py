@@ -197,14 +197,15 @@ def test_a_layer_is_its_configuration_only_with_all_its_parameters():
 
 
 def test_the_shell_dashpots_change_no_static_equilibrium():
-    """Stiffness 0: standing at rest under 700 N with lossless joints, the laminas deflect as
-    without them (every body's place relative to the pylon to 2 µm, against millimetres of
-    deflection; the foot as a whole may come to rest a little elsewhere on the ground, where
-    the transient let it slide). With the hysteresis the rest pose depends on the path within
-    the friction's band, which the dashpots change."""
+    """Stiffness 0: standing at rest under 700 N with lossless joints on a frictionless ground,
+    the laminas deflect as without them (every body's place relative to the pylon to 2 µm,
+    against millimetres of deflection; the foot as a whole may come to rest a little elsewhere
+    on the ground). With friction the ground can hold a horizontal prestress between the heel
+    and the toe that the transient left (24 µm apart here), and with the hysteresis the rest
+    pose depends on the path within the friction's band: the dashpots change both paths."""
     poses = []
     for layer in ("mounts", "mounts-only"):
-        model = FootModel(pylon="servo", fidelity="fast", hysteresis=0.0, sole_layer=layer)
+        model = FootModel(pylon="servo", fidelity="fast", hysteresis=0.0, sole_layer=layer, ground_friction=0.0)
         model.place(0.1)
         model.set_pylon_force((0.0, -700.0))
         for _ in range(40):

@@ -44,6 +44,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 REALISTIC_STANDARD_ITERATIONS = 7    # the solver iterations of the realistic foot at ``standard`` (module doc)
+REALISTIC_FAST_ITERATIONS = 5        # ... and at ``fast``
+PIVOT_CORRECTION_S = 1.5e-3          # the pivots' error-correction time constant of every foot but the ideal one
+MIN_PIVOT_CORRECTION_S = 1.4e-3      # Chipmunk's error bias exp(-1/τ) underflows to 0 below 1/745 s
 
 
 @dataclass(frozen=True)
@@ -55,6 +58,7 @@ class Configuration:
     sole_layer: str
     summary: str
     iterations: tuple = ()           # ((preset name, solver iterations), ...): where they differ from the preset's
+    pivot_correction_s: float | None = PIVOT_CORRECTION_S   # the pivots' error correction (module doc); None: Chipmunk's
 
     def preset_iterations(self, preset_name: str) -> int | None:
         """The solver iterations this configuration runs at the named preset, or None (the preset's)."""
@@ -64,8 +68,9 @@ class Configuration:
 CONFIGURATIONS: dict[str, Configuration] = {
     "realistic": Configuration("realistic", 0.1, "mounts",
                                "laminate hysteresis 0.1, compliant heel and toe mounts and the shell's dashpots",
-                               iterations=(("standard", REALISTIC_STANDARD_ITERATIONS),)),
-    "ideal": Configuration("ideal", 0.0, "none", "the thesis' lossless bare foot"),
+                               iterations=(("standard", REALISTIC_STANDARD_ITERATIONS),
+                                           ("fast", REALISTIC_FAST_ITERATIONS))),
+    "ideal": Configuration("ideal", 0.0, "none", "the thesis' lossless bare foot", pivot_correction_s=None),
 }
 CONFIGURATION_NAMES = tuple(CONFIGURATIONS)
 DEFAULT_CONFIGURATION = "realistic"
@@ -82,6 +87,26 @@ class _Configured:
 
 
 CONFIGURED = _Configured()
+
+
+def pivot_correction(name: str) -> float | None:
+    """The pivots' error-correction time constant [s] of the configuration named ``name`` (as
+    :func:`matching` names it): the ideal foot's is None (Chipmunk's own), every other foot's,
+    ``"custom"`` included, :data:`PIVOT_CORRECTION_S`."""
+    return PIVOT_CORRECTION_S if name == "custom" else configuration(name).pivot_correction_s
+
+
+def check_pivot_correction(value) -> float | None:
+    """``value`` as a pivot correction time constant [s]: None (Chipmunk's default) or a finite
+    number of at least :data:`MIN_PIVOT_CORRECTION_S`."""
+    if value is None:
+        return None
+    from ..common import validation as v
+    tau = v.positive("pivot_correction_s", value)
+    if tau < MIN_PIVOT_CORRECTION_S:
+        raise ValueError(f"pivot_correction_s = {value!r}: must be at least {MIN_PIVOT_CORRECTION_S:g} s "
+                         "(Chipmunk's error bias exp(-1/τ) underflows below it), or None for Chipmunk's default")
+    return tau
 
 
 def configuration(name) -> Configuration:

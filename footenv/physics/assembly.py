@@ -92,7 +92,7 @@ class Assembly:
             spring = pymunk.DampedRotarySpring(a, b, rest, j.stiffness_Nm_per_rad, float(damping))
             self.pivots.append(pivot)
             self.springs.append(spring)
-            space.add(pivot, spring)
+            space.add(spring) if s.pivot_correction_s is not None else space.add(pivot, spring)
         self.sliders = ([] if s.joint_friction_Nm is None
                         else add_joint_friction(space, self.springs, s.joint_friction_Nm))
         self._add_sole_layer()
@@ -102,6 +102,13 @@ class Assembly:
         self.rest_angles = np.array([sp.rest_angle for sp in self.springs])
         self.stiffness = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
         self._add_servo()
+        if s.pivot_correction_s is not None:
+            # the pivot correction (footenv.chain.configurations): the pivots last in the solver's
+            # order (Chipmunk solves constraints in the order they were added), each closing a gap
+            # with the time constant τ (Chipmunk's error bias: the share of a gap left after 1 s)
+            for pivot in self.pivots:
+                pivot.error_bias = math.exp(-1.0 / s.pivot_correction_s)
+                space.add(pivot)
         self.forces: dict[str, ConstantForce] = {}     # held by the model itself
         if (s.gravity and s.inertia_scale != 1.0 and design.base.kind == "pylon"
                 and self.base.body_type == pymunk.Body.DYNAMIC):

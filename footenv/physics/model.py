@@ -129,14 +129,19 @@ class FootModel:
         ``step_safety`` and ``iterations`` also take None and ``contact_samples`` ``"default"``
         for it). The shipped presets all use step safety 0.5 and 10 iterations, and read 20
         (thesis), 10 (standard) or 5 (fast) contact samples, chosen with ``footenv bench``;
-        the realistic foot (the default configuration) runs ``standard`` with 7 iterations
-        (:mod:`footenv.chain.configurations`).
+        the realistic foot (the default configuration) runs ``standard`` with 7 iterations and
+        ``fast`` with 5 (:mod:`footenv.chain.configurations`).
     reduced_joints: joints kept per lamina, e.g. ``{"keel": 7, "heel": 4}``
         (:mod:`footenv.chain.reduction`); None keeps the design's full chain.
     rotary_inertia_shift: allowed relative shift of the lowest three natural
         frequencies for the rotary-inertia scaling (:mod:`footenv.chain.inertia`); None or 0
         switches it off.
     iterations: pymunk solver iterations per step.
+    pivot_correction_s: the time constant [s] with which the solver closes a gap opened at a
+        pivot joint (Chipmunk's error bias e^(−1/τ)); default the configuration's: 1.5 ms for
+        every foot but the ideal one, which keeps Chipmunk's default (about 0.16 s) as the
+        thesis' chain did; None for Chipmunk's default; at least 1.4 ms
+        (:mod:`footenv.chain.configurations`).
     inertia_scale: multiplies segment masses and moments, keeping their weight (>= 1 speeds up).
     drag_rate_per_s: uniform velocity drag λ [1/s] (v ← v·e^(−λ·dt)), for quasi-static
         tests only; 0 (default) for dynamics, at most ``MAX_DRAG_RATE_PER_S`` (700). It biases
@@ -177,7 +182,8 @@ class FootModel:
                  drag_rate_per_s: float = 0.0, divergence_tolerance_m=None, stiffness_scale=None,
                  contact_samples=PRESET, lamina_contact=None, reduced_joints=PRESET,
                  rotary_inertia_shift=PRESET, structural_damping_ratio: float = 0.0, sole_layer=CONFIGURED,
-                 hysteresis=CONFIGURED, configuration: str = DEFAULT_CONFIGURATION):
+                 hysteresis=CONFIGURED, configuration: str = DEFAULT_CONFIGURATION,
+                 pivot_correction_s=CONFIGURED):
         options = {name: value for name, value in locals().items() if name not in ("self", "design")}
         self._start(ModelSettings.resolve(design, **_older_preset_spellings(options)))
 
@@ -212,6 +218,8 @@ class FootModel:
     stability, physics_step_s = _setting("stability"), _setting("physics_step_s")
     sole_layer, pads, sole_step_limit_s = map(_setting, ("sole_layer", "pads", "sole_step_limit_s"))
     iterations, contact_samples = _setting("iterations"), _setting("contact_samples")
+    pivot_correction_s = _setting("pivot_correction_s",
+                                  "The pivots' error-correction time constant [s]; None: Chipmunk's default.")
     pylon_mode, inertia_scale, gravity = map(_setting, ("pylon_mode", "inertia_scale", "gravity"))
     ground_friction, ground_height_m = _setting("ground_friction"), _setting("ground_height_m")
     divergence_tolerance_m = _setting("divergence_tolerance_m")

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..chain import mounts as mount_layers
 from ..chain import sole as sole_layers
-from ..chain.configurations import CONFIGURED, DEFAULT_CONFIGURATION, configured, matching
+from ..chain.configurations import CONFIGURED, DEFAULT_CONFIGURATION, check_pivot_correction, configured, matching
+from ..chain.configurations import pivot_correction as configured_pivot_correction
 from ..chain.configurations import configuration as configuration_named
 from ..chain.damping import joint_damping
 from ..chain.fidelity import PRESET, PRESETS, Fidelity, preset_geometry, resolve as resolve_fidelity
@@ -87,6 +88,7 @@ class ModelSettings:
     mounts: tuple = ()               # a MountLayer's mounts (footenv.chain.mounts.Mount)
     dashpots: tuple = ()             # a MountLayer's foot-shell dashpots (footenv.chain.mounts.Dashpot)
     configuration: str = "custom"    # the named configuration these settings are (footenv.chain.configurations)
+    pivot_correction_s: float | None = None   # the pivots' error-correction time constant; None: Chipmunk's
 
     @classmethod
     def resolve(cls, design: Design | str = "variflex", *, fidelity: str | Fidelity | None = None,
@@ -99,7 +101,8 @@ class ModelSettings:
                 stiffness_scale: dict[str, float] | None = None, contact_samples=PRESET,
                 lamina_contact: bool | None = None, reduced_joints=PRESET, rotary_inertia_shift=PRESET,
                 structural_damping_ratio: float = 0.0, sole_layer=CONFIGURED,
-                hysteresis=CONFIGURED, configuration: str = DEFAULT_CONFIGURATION) -> "ModelSettings":
+                hysteresis=CONFIGURED, configuration: str = DEFAULT_CONFIGURATION,
+                pivot_correction_s=CONFIGURED) -> "ModelSettings":
         """The settings for :class:`~footenv.model.FootModel`'s keyword arguments (see its doc);
         :data:`PRESET` takes the preset's value, :data:`~footenv.chain.configurations.CONFIGURED`
         the configuration's."""
@@ -173,6 +176,8 @@ class ModelSettings:
             # a named configuration on a named preset's chain and step: its iterations, where it has them
             iterations = configuration_named(config_name).preset_iterations(preset.name) or iterations
         iterations = v.positive_int("iterations", iterations)
+        pivot_correction_s = (configured_pivot_correction(config_name) if pivot_correction_s is CONFIGURED
+                              else check_pivot_correction(pivot_correction_s))
         drag = check_drag_rate("drag_rate_per_s", drag_rate_per_s)
         ground_friction = v.non_negative("ground_friction", ground_friction)
         shortest = min(s.length_m for s in geometry.segments)
@@ -189,7 +194,7 @@ class ModelSettings:
                    step_reason=reason, iterations=iterations, drag_rate_per_s=drag,
                    divergence_tolerance_m=tolerance, contact_samples=samples, mounts=mounts, dashpots=dashpots,
                    hysteresis=float(hysteresis), joint_friction_Nm=friction if friction.any() else None,
-                   configuration=config_name)
+                   configuration=config_name, pivot_correction_s=pivot_correction_s)
 
     @property
     def clamped_base(self) -> bool:

@@ -58,7 +58,7 @@ from .stance_task import DEFAULT_BODY_WEIGHT_N, cop_in_foot_frame, pylon_load_N 
 MODES = ("contact", "prescribed-grf")
 RAMP_FRACTION = 0.7  # §5: a segment's load starts to hand over at 70 % of its dwell time
 LOAD_STEP_S = 0.002  # prescribed-grf: longest time a load is held constant (see the module doc)
-SOLVER_OPTIONS = {"step_safety", "iterations", "contact_samples"}
+SOLVER_OPTIONS = {"step_safety", "iterations", "contact_samples", "pivot_correction_s"}
 
 
 @dataclass
@@ -205,7 +205,7 @@ def replay(mode: str = "contact", stance: StanceData | str | None = None, *, des
     (``body_weight_source``).
 
     ``solver`` passes numerical settings to the model: any of ``step_safety``,
-    ``iterations``, ``contact_samples`` (see :class:`footenv.model.FootModel`).
+    ``iterations``, ``contact_samples``, ``pivot_correction_s`` (see :class:`footenv.model.FootModel`).
     """
     if solver is not None and not isinstance(solver, dict):
         raise ValueError(f"solver = {solver!r}: expected a dict of numerical settings "
