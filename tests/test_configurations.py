@@ -207,6 +207,7 @@ def test_the_bench_records_the_iterations_the_default_foot_ran():
 
 
 def test_every_foot_but_the_ideal_one_solves_its_pivots_last_with_a_short_correction_time():
+    # (and the shell's dashpots first: Chipmunk solves constraints in the order they were added)
     import math
 
     from footenv.chain.configurations import MIN_PIVOT_CORRECTION_S, PIVOT_CORRECTION_S
@@ -220,8 +221,11 @@ def test_every_foot_but_the_ideal_one_solves_its_pivots_last_with_a_short_correc
         assert model.pivot_correction_s == tau, kwargs
         expected = chipmunk_default if tau is None else math.exp(-1.0 / tau)
         assert all(p.error_bias == pytest.approx(expected, rel=1e-5) for p in pivots), kwargs
-        last = list(model.assembly.space.constraints)[-len(pivots):]
-        assert (last == pivots) == (tau is not None), kwargs
+        order = list(model.assembly.space.constraints)
+        assert (order[-len(pivots):] == pivots) == (tau is not None), kwargs
+        dashpots = model.assembly.dashpots
+        if dashpots:                      # the shell's dashpots first, where the foot has them
+            assert (order[:len(dashpots)] == dashpots) == (tau is not None), kwargs
     for bad in (0.5 * MIN_PIVOT_CORRECTION_S, 0.0, -1.0, float("nan"), "fast"):
         with pytest.raises(ValueError, match="pivot_correction_s"):
             FootModel("variflex", pivot_correction_s=bad)
@@ -246,8 +250,9 @@ def test_a_gap_opened_at_a_pivot_closes_within_a_few_correction_times(tau, close
 @pytest.mark.parametrize("fidelity", ["standard", "fast"])
 def test_a_fast_heel_strike_keeps_the_default_foot_together(fidelity):
     # 2000 N within 10 ms on the heel (pylon at +0.3 rad, turning 0.6 rad in 0.2 s): the default
-    # foot's pivots stay within a third of the divergence tolerance; with Chipmunk's correction
-    # and the preset's 10 iterations (the default foot before the pivot correction) it came apart
+    # foot's pivots stay within a tenth of the divergence tolerance (0.03 mm of 0.907 at fast);
+    # with Chipmunk's correction and order and the preset's 10 iterations (the default foot
+    # before the pivot correction) it came apart
     from footenv.model import SimulationDiverged
 
     def largest_gap(**kwargs) -> tuple[float, float]:
@@ -262,7 +267,7 @@ def test_a_fast_heel_strike_keeps_the_default_foot_together(fidelity):
         return max(gaps), model.settings.divergence_tolerance_m
 
     gap, tolerance = largest_gap()
-    assert gap < tolerance / 3
+    assert gap < tolerance / 10
     if fidelity == "fast":
         with pytest.raises(SimulationDiverged, match="drifted"):
             largest_gap(iterations=10, pivot_correction_s=None)

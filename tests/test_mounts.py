@@ -198,8 +198,8 @@ def test_a_layer_is_its_configuration_only_with_all_its_parameters():
 
 def test_the_shell_dashpots_change_no_static_equilibrium():
     """Stiffness 0: standing at rest under 700 N with lossless joints on a frictionless ground,
-    the laminas deflect as without them (every body's place relative to the pylon to 2 µm,
-    against millimetres of deflection; the foot as a whole may come to rest a little elsewhere
+    the laminas deflect as without them (every body's place relative to the pylon to 5 µm,
+    against millimetres of deflection; 1-2 µm is where the settling stops either way; the foot as a whole may come to rest a little elsewhere
     on the ground). With friction the ground can hold a horizontal prestress between the heel
     and the toe that the transient left (24 µm apart here), and with the hysteresis the rest
     pose depends on the path within the friction's band: the dashpots change both paths."""
@@ -213,7 +213,7 @@ def test_the_shell_dashpots_change_no_static_equilibrium():
         model.settle(max_time_s=2.0, speed_tolerance_m_s=1e-5, drag_rate_per_s=50.0)
         base = model.assembly.base
         poses.append(np.array([base.world_to_local(b.position) for b in model.assembly.bodies]))
-    assert np.abs(poses[0] - poses[1]).max() < 2e-6
+    assert np.abs(poses[0] - poses[1]).max() < 5e-6
 
 
 @pytest.mark.parametrize("pylon", ["servo", "clamped"])

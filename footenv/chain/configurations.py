@@ -20,23 +20,40 @@ configuration applies where there is a sole on the ground: a design without ``so
 (the beam checks), a foot with no ground, and the bench tests (whose plate presses the bare
 laminas, as the thesis' Instron tests did) get none; the hysteresis applies everywhere.
 
-Solver iterations: the realistic foot runs ``standard`` with 7 pymunk iterations instead of the
-preset's 10 (``REALISTIC_STANDARD_ITERATIONS``), where it is the foot a model gets: its hysteresis
-and sole layer the configuration's (a foot with no ground and the bench tests, which get no sole
-layer, included) and the preset's own numerics (iterations, step safety, chain and rotary-inertia
-scaling not given, no physics step or inertia scale of its own). A foot that dissipates converges in
-fewer: on the measured walking stance its gait-band vertical GRF stays within 0.033 % BW and its
-marker deflections within 0.83 % of the reference solver (40 iterations, a quarter of the step)
-at 7 iterations (0.027 % / 0.52 % with the shell's dashpots at 100 N·s/m, 0.027 % / 0.23 %
-before them, and 0.020 % / 0.14 % at 10), while the lossless foot at 10 differs from its own
-reference by 1.26 % BW and 2.2 % (BENCHMARKS.md, the ideal foot's measured-stance table); on
-four measured stances from three sources within 0.21 % BW and 1.61 %. The pivots drift at most
-0.29 mm apart on that stance loaded to 2640 N (a third of the divergence tolerance; 0.18 mm at
-10 before the dashpots), 0.33 mm over the four. With 7 iterations the default replay of a
-measured stance executes 1.14× the instructions of the ideal foot's at 10 (callgrind); with 10 it
-executes 1.24× (BENCHMARKS.md, "The realistic foot"). ``fast`` keeps 10: its reduced chain's
-pivots drift 0.8 mm of 0.9 mm allowed at 8 iterations under 2000 N. ``thesis`` keeps 10 as the
-thesis' chain.
+Solver iterations: the realistic foot runs ``standard`` with 7 pymunk iterations and ``fast``
+with 5 instead of the presets' 10 (``REALISTIC_STANDARD_ITERATIONS``, ``REALISTIC_FAST_ITERATIONS``),
+where it is the foot a model gets: its hysteresis and sole layer the configuration's (a foot with
+no ground and the bench tests, which get no sole layer, included) and the preset's own numerics
+(iterations, step safety, chain and rotary-inertia scaling not given, no physics step or inertia
+scale of its own). A foot that dissipates converges in fewer: on four measured stances from three
+sources its gait-band vertical GRF stays within 0.18 % BW (``standard``) and 0.57 % BW (``fast``)
+of the reference solver (40 iterations, a quarter of the step) and its marker deflections within
+0.93 % and 3.6 % of their peak (targets 0.5 / 1 % BW and 2 / 5 %), while the lossless foot at 10
+differs from its own reference by 1.26 % BW and 2.2 % at ``standard`` (BENCHMARKS.md, the ideal
+foot's measured-stance table). ``thesis`` keeps 10 as the thesis' chain. With 7 iterations the
+default replay of a measured stance executes 1.14× the instructions of the ideal foot's at 10
+(callgrind); the environment at ``fast`` with 5, 1.28× (1.66× at 10).
+
+Pivot correction (``pivot_correction_s``, :data:`PIVOT_CORRECTION_S`): Chipmunk closes a gap
+opened at a pivot joint by a share of it per substep, set by the joint's error bias, by default
+about 10 % per 1/60 s (a time constant of 0.16 s), and solves the constraints in the order they
+were added, every iteration. On the realistic foot the mounts and the shell's dashpots, added
+after the pivots, pulled the light heel segments off their pivots faster than that closed them:
+at ``fast`` (10 iterations) a heel strike of 2000 N within 10 ms, or 2640 N within 40 ms, drifted
+a pivot past the divergence tolerance (0.907 mm), and fewer iterations were not possible. Every
+foot but the ideal one therefore solves the shell's dashpots first and the pivots last, each
+pivot closing a gap with the time constant τ = 1.5 ms (error bias e^(−1/τ), the share left after
+1 s; below 1/745 s it underflows to 0, so τ is at least ``MIN_PIVOT_CORRECTION_S``, 1.4 ms). The
+same heel strikes then open the pivots by at most 0.03 mm at ``fast`` with 5 iterations (the ideal
+foot's own: 0.12-0.26 mm at 10) and the measured stances at 2640 N by 0.03 mm (0.62 mm before).
+In Chipmunk's order τ alone held the 2640 N heel strike to 0.18 mm at 10 iterations and
+0.64 mm at 5, where 2000 N within 10 ms diverged; at 5 iterations τ = 3 ms doubled the measured stances'
+gaps, and with 10 ms the SYNTHETIC running stance and a fast walk at 2640 N diverged. The correction moves
+no static equilibrium (the gaps close at rest either way; where friction holds the foot, its rest
+pose within the friction's band follows the path there, tens of µm) and changes the GRF residual above
+30 Hz of the measured stances by -0.5 to +11 % (BENCHMARKS.md, "The pivot correction"). The ideal
+foot keeps Chipmunk's default and order, so the thesis' chain and every comparison with it stay
+bit for bit; ``pivot_correction_s=None`` gives any foot Chipmunk's.
 """
 
 from __future__ import annotations

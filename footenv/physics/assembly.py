@@ -103,12 +103,7 @@ class Assembly:
         self.stiffness = np.array([j.stiffness_Nm_per_rad for j in geo.joints])
         self._add_servo()
         if s.pivot_correction_s is not None:
-            # the pivot correction (footenv.chain.configurations): the pivots last in the solver's
-            # order (Chipmunk solves constraints in the order they were added), each closing a gap
-            # with the time constant τ (Chipmunk's error bias: the share of a gap left after 1 s)
-            for pivot in self.pivots:
-                pivot.error_bias = math.exp(-1.0 / s.pivot_correction_s)
-                space.add(pivot)
+            self._order_for_pivot_correction()
         self.forces: dict[str, ConstantForce] = {}     # held by the model itself
         if (s.gravity and s.inertia_scale != 1.0 and design.base.kind == "pylon"
                 and self.base.body_type == pymunk.Body.DYNAMIC):
@@ -137,6 +132,19 @@ class Assembly:
         self.pylon_load = ConstantForce(space, self.base, self.load_local)
         self.dynamic = [(b, b.mass) for b in self.bodies + self.pad_bodies if b.body_type == pymunk.Body.DYNAMIC]
         self.dynamic_mass_kg = sum(m for _, m in self.dynamic)   # as simulated
+
+    def _order_for_pivot_correction(self) -> None:
+        """The pivot correction (:mod:`footenv.chain.configurations`). Chipmunk solves the
+        constraints in the order they were added, every iteration: the shell's dashpots go first,
+        the pivots (not added yet) last, each closing a gap with the time constant τ (Chipmunk's
+        error bias, the share of a gap left after 1 s, is e^(−1/τ))."""
+        space, first = self.space, {id(d) for d in self.dashpots}
+        rest = [c for c in space.constraints if id(c) not in first]
+        space.remove(*rest)                  # leaves the dashpots, in their order
+        space.add(*rest)
+        for pivot in self.pivots:
+            pivot.error_bias = math.exp(-1.0 / self.settings.pivot_correction_s)
+            space.add(pivot)
 
     def _add_capsules(self) -> None:
         s = self.settings
