@@ -39,11 +39,13 @@ def test_preset_is_within_its_gait_band_targets(reference, fidelity):
 
 @pytest.mark.slow
 def test_the_error_measure_sees_a_coarse_configuration(reference):
-    # two solver iterations at 0.95 of the stability limit: the same measure must see it
+    # two solver iterations at 0.95 of the stability limit, with Chipmunk's slow pivot correction
+    # (the default's holds the chain's shape even at two: 2.0× instead): the same measure must see it
     stance = truncated_stance(load_stance(), 0.4)
     short_reference = replay("contact", stance, fidelity=REFERENCE_FIDELITY, solver=REFERENCE_SOLVER)
     good = replay("contact", stance, fidelity="thesis")
-    coarse = replay("contact", stance, fidelity="thesis", solver={"iterations": 2, "step_safety": 0.95})
+    coarse = replay("contact", stance, fidelity="thesis",
+                    solver={"iterations": 2, "step_safety": 0.95, "pivot_correction_s": None})
     assert (replay_accuracy(coarse, short_reference)["deflection_rms_percent"]
             > 2 * replay_accuracy(good, short_reference)["deflection_rms_percent"])
 

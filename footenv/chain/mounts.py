@@ -117,7 +117,12 @@ against the pivot next to it: at ``fast`` the largest pivot gap over the stances
 loaded to 2640 N) is 0.62 mm at 100 and 125 N·s/m, 0.81 mm at 150 and past the divergence
 tolerance (0.907 mm) at 175 (the brisk synthetic stance and the running stances diverge). 125 N·s/m
 improves every measured stance at both presets and keeps the pivots' margin; at ``standard``
-(7 iterations) they stay within 0.33 mm. Other parameters tried on the same stances (100 N·s/m):
+(7 iterations) they stay within 0.33 mm. Since the pivot correction (:mod:`footenv.chain.configurations`: the
+dashpots first in the solver's order, the pivots last, gaps closed within 1.5 ms) the pivots
+hold within 0.03 mm at every damping up to 200 N·s/m, ``fast`` at 5 iterations included; what
+holds the damping at 125 N·s/m now is the slow cycle's residual travel at ``fast`` (0.209 mm at
+150 N·s/m, over the 0.2 mm target) and the sprint, rougher from 175 (BENCHMARKS.md, "The pivot
+correction"). Other parameters tried on the same stances (100 N·s/m):
 mounts under the rear 30-50 % of the sole, moduli 0.5 and 2-3 MPa, a loss factor of 0.4, a
 30 mm foam, half the mass, anchors 20-30 % in from the ends: none improves every stance.
 The dashpots at 100 N·s/m on the OpenSim walk, GRF residual above 30 Hz, % BW RMS / peak, the
