@@ -168,7 +168,8 @@ def test_the_realistic_foot_runs_fewer_iterations_at_standard_and_fast_and_still
     assert FootModel("variflex", hysteresis=0.2).iterations == 10
     # ... and so does the preset's chain or step changed: only the preset's own numerics were checked at 7
     for changed in ({"reduced_joints": {"keel": 7, "heel": 4}}, {"rotary_inertia_shift": None},
-                    {"step_safety": 0.4}, {"physics_step_s": 1e-5}, {"inertia_scale": 3.0}):
+                    {"step_safety": 0.4}, {"physics_step_s": 1e-5}, {"inertia_scale": 3.0},
+                    {"pivot_correction_s": 0.01}):
         assert FootModel("variflex", **changed).iterations == 10, changed
     # the preset's accuracy budget (0.5 % BW gait-band GRF, 2 % of the peak deflection) holds
     # at the fewer iterations
@@ -198,12 +199,23 @@ def test_the_default_foot_carries_a_running_stance_at_every_preset(fidelity):
 
 
 def test_the_bench_records_the_iterations_the_default_foot_ran():
-    from footenv.benchmarks.speed import _default_foot_iterations
+    from footenv.benchmarks.speed import _default_foot_iterations, _default_foot_pivot_correction
     from footenv.chain.fidelity import PRESETS
 
     for name, preset in PRESETS.items():
         expected = CONFIGURATIONS[DEFAULT_CONFIGURATION].preset_iterations(name) or preset.iterations
         assert _default_foot_iterations(name) == expected
+        assert _default_foot_pivot_correction(name) == CONFIGURATIONS[DEFAULT_CONFIGURATION].pivot_correction_s
+
+
+def _solved_order(space) -> list:
+    """The constraints in the order Chipmunk holds (and solves) them."""
+    from pymunk._chipmunk_cffi import ffi, lib
+
+    pointers = []
+    lib.cpSpaceEachConstraint(space._space, lib.ext_cpSpaceConstraintIteratorFunc, ffi.new_handle(pointers))
+    by_pointer = {c._constraint: c for c in space.constraints}
+    return [by_pointer[p] for p in pointers]
 
 
 def test_every_foot_but_the_ideal_one_solves_its_pivots_last_with_a_short_correction_time():
@@ -221,11 +233,15 @@ def test_every_foot_but_the_ideal_one_solves_its_pivots_last_with_a_short_correc
         assert model.pivot_correction_s == tau, kwargs
         expected = chipmunk_default if tau is None else math.exp(-1.0 / tau)
         assert all(p.error_bias == pytest.approx(expected, rel=1e-5) for p in pivots), kwargs
-        order = list(model.assembly.space.constraints)
-        assert (order[-len(pivots):] == pivots) == (tau is not None), kwargs
-        dashpots = model.assembly.dashpots
-        if dashpots:                      # the shell's dashpots first, where the foot has them
-            assert (order[:len(dashpots)] == dashpots) == (tau is not None), kwargs
+        for order in (list(model.assembly.space.constraints), _solved_order(model.assembly.space)):
+            assert (order[-len(pivots):] == pivots) == (tau is not None), kwargs
+            dashpots = model.assembly.dashpots
+            if dashpots:                  # the shell's dashpots first, where the foot has them
+                assert (order[:len(dashpots)] == dashpots) == (tau is not None), kwargs
+    # the order Chipmunk solves is the order pymunk lists (and pickles), at every pylon
+    for pylon in ("servo", "free", "clamped"):
+        space = FootModel("variflex", pylon=pylon).assembly.space
+        assert _solved_order(space) == list(space.constraints), pylon
     for bad in (0.5 * MIN_PIVOT_CORRECTION_S, 0.0, -1.0, float("nan"), "fast"):
         with pytest.raises(ValueError, match="pivot_correction_s"):
             FootModel("variflex", pivot_correction_s=bad)
@@ -268,8 +284,9 @@ def test_a_fast_heel_strike_keeps_the_default_foot_together(fidelity):
 
     gap, tolerance = largest_gap()
     assert gap < tolerance / 10
-    if fidelity == "fast":
+    if fidelity == "fast":            # a correction given: the preset's 10 iterations
+        assert FootModel("variflex", fidelity="fast", pivot_correction_s=None).iterations == 10
         with pytest.raises(SimulationDiverged, match="drifted"):
-            largest_gap(iterations=10, pivot_correction_s=None)
+            largest_gap(pivot_correction_s=None)
     else:
-        assert largest_gap(pivot_correction_s=None)[0] > 5 * gap
+        assert largest_gap(pivot_correction_s=None, iterations=7)[0] > 5 * gap

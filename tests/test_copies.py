@@ -14,13 +14,16 @@ from footenv.model import FootModel, SimulationDiverged
 COPIES = {"deepcopy": copy.deepcopy, "pickle": lambda obj: pickle.loads(pickle.dumps(obj))}
 
 
-def _loaded_model() -> FootModel:
-    """Mid-motion: the servo pylon turning under an AP and vertical load, feet in contact."""
-    model = FootModel("variflex", pylon="servo")
-    model.place(0.1)
-    model.set_pylon_force((-30.0, -700.0))
-    model.set_pylon_angle(0.05)
-    for _ in range(20):
+def _loaded_model(pylon: str = "servo") -> FootModel:
+    """Mid-motion: the servo pylon turning (or the free one rocking) under an AP and vertical
+    load, feet in contact."""
+    model = FootModel("variflex", pylon=pylon)
+    servo = pylon == "servo"
+    model.place(0.1 if servo else 0.0)
+    model.set_pylon_force((-30.0 if servo else 0.0, -700.0))
+    if servo:
+        model.set_pylon_angle(0.05)
+    for _ in range(20 if servo else 100):
         model.step(0.002)
     return model
 
@@ -28,16 +31,19 @@ def _loaded_model() -> FootModel:
 def _continue(model: FootModel, steps: int = 30) -> np.ndarray:
     rows = []
     for i in range(steps):
-        model.set_pylon_angle(0.05 - 0.001 * i)
+        if model.pylon_mode == "servo":
+            model.set_pylon_angle(0.05 - 0.001 * i)
         s = model.step(0.002)
         rows.append([s.grf_vertical_N, s.grf_horizontal_N, s.cop_x_m, s.pylon_moment_Nm, *s.ankle_m,
                      *s.joint_angles_rad, *s.deflection_m.values()])
     return np.array(rows)
 
 
+@pytest.mark.parametrize("pylon", ["servo", "free"])
 @pytest.mark.parametrize("how", COPIES)
-def test_a_copied_model_continues_bit_identically(how):
-    original = _loaded_model()
+def test_a_copied_model_continues_bit_identically(how, pylon):
+    # a free pylon: both shell dashpots act on the dynamic base, so their order is in the bits
+    original = _loaded_model(pylon)
     clone = COPIES[how](original)
     a, b = _continue(original), _continue(clone)
     assert a[:, 0].min() > 100.0          # in contact throughout: the contact state came along

@@ -278,9 +278,15 @@ SPEED_KEYS = ("env_steps_per_s", "replay_contact_s", "replay_prescribed_grf_s", 
 
 def _default_foot_iterations(preset: str) -> int:
     """The pymunk iterations of the default foot at ``preset`` (the realistic configuration's own
-    at ``standard``, :mod:`footenv.chain.configurations`)."""
+    at ``standard`` and ``fast``, :mod:`footenv.chain.configurations`)."""
     from ..physics.settings import ModelSettings
     return ModelSettings.resolve(fidelity=preset).iterations
+
+
+def _default_foot_pivot_correction(preset: str) -> float | None:
+    """The pivot correction time constant [s] of the default foot at ``preset`` (None: Chipmunk's)."""
+    from ..physics.settings import ModelSettings
+    return ModelSettings.resolve(fidelity=preset).pivot_correction_s
 
 
 def run_bench(quick: bool = False, progress: bool = True, presets=FIDELITY_NAMES) -> dict:
@@ -320,6 +326,7 @@ def run_bench(quick: bool = False, progress: bool = True, presets=FIDELITY_NAMES
         out_presets[name]["settings"] = PRESETS[name].to_dict()
         # the solver iterations the default foot ran (its configuration's, where it names them)
         out_presets[name]["settings"]["iterations_run"] = _default_foot_iterations(name)
+        out_presets[name]["settings"]["pivot_correction_s_run"] = _default_foot_pivot_correction(name)
         out_presets[name]["second_stance"] = ({k: out_presets[name]["detail"]["replay_accuracy"]["brisk"][k]
                                                for k in ("grf_rms_percent_bw", "deflection_rms_percent",
                                                          "cop_rms_percent_foot", "ros_radius_error_percent")}

@@ -24,15 +24,15 @@ Solver iterations: the realistic foot runs ``standard`` with 7 pymunk iterations
 with 5 instead of the presets' 10 (``REALISTIC_STANDARD_ITERATIONS``, ``REALISTIC_FAST_ITERATIONS``),
 where it is the foot a model gets: its hysteresis and sole layer the configuration's (a foot with
 no ground and the bench tests, which get no sole layer, included) and the preset's own numerics
-(iterations, step safety, chain and rotary-inertia scaling not given, no physics step or inertia
-scale of its own). A foot that dissipates converges in fewer: on four measured stances from three
-sources its gait-band vertical GRF stays within 0.22 % BW (``standard``) and 0.59 % BW (``fast``)
+(iterations, step safety, chain and rotary-inertia scaling and pivot correction not given, no
+physics step or inertia scale of its own). A foot that dissipates converges in fewer: on four measured stances from three
+sources its gait-band vertical GRF stays within 0.21 % BW (``standard``) and 0.58 % BW (``fast``)
 of the reference solver (40 iterations, a quarter of the step) and its marker deflections within
 1.11 % and 2.74 % of their peak (targets 0.5 / 1 % BW and 2 / 5 %), while the lossless foot at 10
 differs from its own reference by 1.26 % BW and 2.2 % at ``standard`` (BENCHMARKS.md, the ideal
 foot's measured-stance table). ``thesis`` keeps 10 as the thesis' chain. With 7 iterations the
 default replay of a measured stance executes 1.14× the instructions of the ideal foot's at 10
-(callgrind); the environment at ``fast`` with 5, 1.24× (1.66× at 10).
+(callgrind); the environment at ``fast`` with 5, 1.24× (1.66× before the correction, at 10).
 
 Pivot correction (``pivot_correction_s``, :data:`PIVOT_CORRECTION_S`): Chipmunk closes a gap
 opened at a pivot joint by a share of it per substep, set by the joint's error bias, by default
@@ -51,10 +51,12 @@ In Chipmunk's order τ alone held the 2640 N heel strike to 0.18 mm at 10 iterat
 gaps, and with 10 ms the SYNTHETIC running stance and a fast walk at 2640 N diverged. The correction moves
 no static equilibrium (the gaps close at rest either way; where friction holds the foot, its rest
 pose within the friction's band follows the path there, tens of µm) and changes the GRF residual above
-30 Hz of the measured stances by -2.6 to +11.5 %, most of the rise at ``fast`` from its fewer
-iterations (BENCHMARKS.md, "The pivot correction"). The ideal
+30 Hz of the measured stances by -2.6 to +11.5 %, at ``fast`` partly from its fewer iterations
+(BENCHMARKS.md, "The pivot correction"). The ideal
 foot keeps Chipmunk's default and order, so the thesis' chain and every comparison with it stay
-bit for bit; ``pivot_correction_s=None`` gives any foot Chipmunk's.
+bit for bit; ``pivot_correction_s=None`` gives any foot Chipmunk's (and, as any correction given,
+the preset's iterations). The correction follows the foot's values, not the name asked for: a
+foot that is not the ideal one's values (``configuration="ideal", hysteresis=0.05``, say) gets it.
 """
 
 from __future__ import annotations

@@ -95,7 +95,8 @@ the foam block under one segment: 81-140 N·s/m); like the mounts' foam it is no
 sourced. The foam's stiffness is left out, so no static equilibrium
 changes (the thesis' laminas carry the load alone; with the hysteresis the rest pose moves
 within the friction's band, because the dashpots change the path to it) and
-a slow load cycle loses little in them (88.9 % returned at ``standard``, 89.6 % without). Their
+a slow load cycle loses little in them (88.7 % returned at ``standard``, 89.6 % without them before
+the pivot correction). Their
 damping limit (c·dt·κ below ``DAMPING_NUMBER``, κ the pair's inverse effective mass along the
 line) is 49 µs at ``standard`` and 62 µs at ``fast``: no preset's step is shortened.
 

@@ -139,12 +139,14 @@ class Assembly:
         the pivots (not added yet) last, each closing a gap with the time constant τ (Chipmunk's
         error bias, the share of a gap left after 1 s, is e^(−1/τ))."""
         space, first = self.space, {id(d) for d in self.dashpots}
-        rest = [c for c in space.constraints if id(c) not in first]
-        space.remove(*rest)                  # leaves the dashpots, in their order
-        space.add(*rest)
+        everything = list(space.constraints)
+        rest = [c for c in everything if id(c) not in first]
+        # all out, then all in: Chipmunk fills a removed constraint's place with its last one,
+        # so only an empty space takes them in the order given (the order pymunk pickles)
+        space.remove(*everything)
         for pivot in self.pivots:
             pivot.error_bias = math.exp(-1.0 / self.settings.pivot_correction_s)
-            space.add(pivot)
+        space.add(*self.dashpots, *rest, *self.pivots)
 
     def _add_capsules(self) -> None:
         s = self.settings

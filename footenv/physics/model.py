@@ -130,7 +130,8 @@ class FootModel:
         for it). The shipped presets all use step safety 0.5 and 10 iterations, and read 20
         (thesis), 10 (standard) or 5 (fast) contact samples, chosen with ``footenv bench``;
         the realistic foot (the default configuration) runs ``standard`` with 7 iterations and
-        ``fast`` with 5 (:mod:`footenv.chain.configurations`).
+        ``fast`` with 5 where the preset's numerics are left as they are
+        (:mod:`footenv.chain.configurations`).
     reduced_joints: joints kept per lamina, e.g. ``{"keel": 7, "heel": 4}``
         (:mod:`footenv.chain.reduction`); None keeps the design's full chain.
     rotary_inertia_shift: allowed relative shift of the lowest three natural

@@ -117,6 +117,7 @@ class ModelSettings:
         # the configuration's solver iterations apply to the preset's own chain and step only
         preset_numerics = (iterations is PRESET and step_safety is PRESET and reduced_joints is PRESET
                            and rotary_inertia_shift is PRESET and physics_step_s is None
+                           and pivot_correction_s is CONFIGURED
                            and inertia_scale == 1.0 and PRESETS.get(preset.name) == preset)
         step_safety = preset.step_safety if step_safety is PRESET else step_safety
         iterations = preset.iterations if iterations is PRESET else iterations
