@@ -92,7 +92,7 @@ class Assembly:
             spring = pymunk.DampedRotarySpring(a, b, rest, j.stiffness_Nm_per_rad, float(damping))
             self.pivots.append(pivot)
             self.springs.append(spring)
-            space.add(spring) if s.pivot_correction_s is not None else space.add(pivot, spring)
+            space.add(pivot, spring)
         self.sliders = ([] if s.joint_friction_Nm is None
                         else add_joint_friction(space, self.springs, s.joint_friction_Nm))
         self._add_sole_layer()
@@ -136,11 +136,11 @@ class Assembly:
     def _order_for_pivot_correction(self) -> None:
         """The pivot correction (:mod:`footenv.chain.configurations`). Chipmunk solves the
         constraints in the order they were added, every iteration: the shell's dashpots go first,
-        the pivots (not added yet) last, each closing a gap with the time constant τ (Chipmunk's
-        error bias, the share of a gap left after 1 s, is e^(−1/τ))."""
-        space, first = self.space, {id(d) for d in self.dashpots}
+        the pivots last, each closing a gap with the time constant τ (Chipmunk's error bias, the
+        share of a gap left after 1 s, is e^(−1/τ))."""
+        space, moved = self.space, {id(c) for c in (*self.dashpots, *self.pivots)}
         everything = list(space.constraints)
-        rest = [c for c in everything if id(c) not in first]
+        rest = [c for c in everything if id(c) not in moved]
         # all out, then all in: Chipmunk fills a removed constraint's place with its last one,
         # so only an empty space takes them in the order given (the order pymunk pickles)
         space.remove(*everything)
