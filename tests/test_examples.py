@@ -28,6 +28,7 @@ RUNS = {
     "cosim_fmpy.py": (["--duration", "0.3", "--plot", "cosim.png"], "co-simulated 0.3 s"),
     "lowerlimb/lowerlimb.py": (["--duration", "0.15", "--plot", "lowerlimb.png"], "plot: lowerlimb.png"),
     "measured_stance.py": (["--fidelity", "fast", "--plot", "stance.png"], "wrote stance.png"),
+    "heel_strike.py": (["--fidelity", "fast"], "fast: largest pivot gap"),
     # needs recordings downloaded by hand (its doc): here only its command line
     "public_stances.py": (["--help"], "two public recordings"),
 }
