@@ -250,6 +250,8 @@ def test_tangent_stiffness_is_the_chord_derivative_of_the_curve():
     (dict(test="toe20", design="beam"), r"design 'beam': the bench tests need a pylon base"),
     (dict(test="toe20", stiffness_scale={"toe": 2.0}), r"group 'toe' is unknown"),
     (dict(test="toe20", exact_targets="yes"), r"exact_targets = 'yes': expected True or False"),
+    (dict(test="toe20", pivot_correction_s=1e-3), r"pivot_correction_s = 0.001: must be at least 0.0014 s"),
+    (dict(test="toe20", pivot_correction_s=float("nan")), r"pivot_correction_s = nan"),
     (dict(test="toe20", loading="displacement", max_travel_m=0.01, exact_targets=True),
      r"exact_targets: only with loading = 'force'"),
 ])
@@ -257,6 +259,18 @@ def test_bad_options_are_refused_with_the_field_and_what_is_allowed(kwargs, matc
     test = kwargs.pop("test")
     with pytest.raises(ValueError, match=match):
         run_quasistatic(test, **kwargs)
+
+
+def test_the_pivot_correction_moves_no_bench_equilibrium():
+    """heel20 at ``fast``, 3 points: the default foot with Chipmunk's own pivot correction
+    (``pivot_correction_s=None``, the preset's 10 iterations) and with its own 1.5 ms (5) rests
+    at the same deflections to within the friction band's tens of µm, and stays on its
+    pivots either way."""
+    ours = run_quasistatic("heel20", fidelity="fast", points=3)
+    chipmunks = run_quasistatic("heel20", fidelity="fast", points=3, pivot_correction_s=None)
+    a, b = np.asarray(ours.deflection_m), np.asarray(chipmunks.deflection_m)
+    assert a.shape == b.shape and a[-1] > 0.005
+    assert np.max(np.abs(a - b)) < 1e-4, (a, b)
 
 
 # ------------------------------------------------------------------ outputs

@@ -317,7 +317,7 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                     rest_speed_m_s: float = 1e-4, rest_speed_limit_m_s: float = 1e-2,
                     max_corrections: int = 12,
                     physics_step_s: float | None = None, lamina_contact: bool | None = None,
-                    iterations: int | None = None, exact_targets: bool = False,
+                    iterations: int | None = None, pivot_correction_s=CONFIGURED, exact_targets: bool = False,
                     hysteresis=CONFIGURED, configuration: str = DEFAULT_CONFIGURATION,
                     unload: bool | None = None, progress: bool = False) -> QuasiStaticResult:
     """Run one bench test and return its force–deflection curve.
@@ -366,6 +366,8 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
     physics_step_s: override the stability-derived physics step.
     lamina_contact: keel-heel contact on or off; default the design's (off for the shipped foot).
     iterations: pymunk solver iterations; default the fidelity preset's.
+    pivot_correction_s: the pivots' error-correction time constant [s] (see :class:`FootModel`);
+        default the configuration's, None for Chipmunk's default.
     exact_targets: also give the deflection at exactly each target force
         (``deflection_at_target_m``; contact method, force loading): linear through
         the point's two presses nearest the target in force (one more press is made where
@@ -427,7 +429,7 @@ def run_quasistatic(test: str | BenchTest, *, method: str = "contact", loading: 
                    rest_speed, tol, v.positive_int("max_corrections", max_corrections), limit)
     start = time.perf_counter()
     bench.build(design, young_modulus_Pa, damping_Nms_per_rad, stiffness_scale, bool(gravity),
-                physics_step_s, drag, resolve_fidelity(fidelity), iterations, hysteresis)
+                physics_step_s, drag, resolve_fidelity(fidelity), iterations, hysteresis, pivot_correction_s)
     model = bench.model
     unload = model.hysteresis > 0.0 if unload is None else unload
     warn_long_run(f"{spec.name} ({method})", len(targets) * bench.move_time_s, model.physics_step_s,
@@ -553,7 +555,7 @@ class _Bench:
         self.force_scale_N = None  # with hysteresis, the test's largest force (see _reach_monotone)
 
     def build(self, design, young_modulus_Pa, damping, stiffness_scale, gravity, physics_step_s, drag,
-              fidelity, iterations=None, hysteresis=0.0):
+              fidelity, iterations=None, hysteresis=0.0, pivot_correction_s=CONFIGURED):
         """The model whose rest state under the drag is the intended foot's equilibrium.
 
         The physics step is the intended foot's (or ``physics_step_s``); every joint
@@ -569,6 +571,7 @@ class _Bench:
         # which a uniform stiffness factor does not change; pymunk's drag weakens them by the same
         # e^(-λ·dt) as the springs, a 0.4 % that is left uncompensated
         foot["hysteresis"] = hysteresis
+        foot["pivot_correction_s"] = pivot_correction_s
         self.eased = bool(hysteresis)
         # the intended foot's settings give the physics step (or check ``physics_step_s``)
         intended = ModelSettings.resolve(design, stiffness_scale=stiffness_scale, physics_step_s=physics_step_s,
