@@ -138,13 +138,14 @@ def test_every_default_bench_test_reaches_its_points_and_shows_a_loop(test):
 
 
 def test_the_default_foot_weighs_its_mounts_and_the_ground_carries_them():
-    """The mounts' foam is mass the foot carries: the model's total mass counts it, and at rest
-    the ground carries the load plus that whole weight."""
+    """The mounts' foam and the shell's mass at the dashpots are mass the foot carries: the
+    model's total mass counts them, and at rest the ground carries the load plus that whole weight."""
     ideal = FootModel("variflex", pylon="servo", configuration="ideal")
     default = FootModel("variflex", pylon="servo")
     mounts_kg = sum(m.mass_kg for m in default.settings.mounts)
-    assert mounts_kg > 0.05
-    assert default.total_mass_kg == pytest.approx(ideal.total_mass_kg + mounts_kg, rel=1e-12)
+    shell_kg = sum(d.mass_kg for d in default.settings.dashpots)
+    assert mounts_kg > 0.05 and shell_kg == pytest.approx(0.12)
+    assert default.total_mass_kg == pytest.approx(ideal.total_mass_kg + mounts_kg + shell_kg, rel=1e-12)
     default.place(0.0)
     default.set_pylon_force((0.0, -LOAD_N))
     rest = default.settle()
@@ -286,7 +287,8 @@ def test_a_fast_heel_strike_keeps_the_default_foot_together(fidelity):
     assert gap < tolerance / 10
     if fidelity == "fast":            # a correction given: the preset's 10 iterations
         assert FootModel("variflex", fidelity="fast", pivot_correction_s=None).iterations == 10
-        with pytest.raises(SimulationDiverged, match="drifted"):
-            largest_gap(pivot_correction_s=None)
-    else:
-        assert largest_gap(pivot_correction_s=None, iterations=7)[0] > 5 * gap
+    without = dict(pivot_correction_s=None) if fidelity == "fast" else dict(pivot_correction_s=None, iterations=7)
+    try:                              # without it: apart, or 5× as far
+        assert largest_gap(**without)[0] > 5 * gap
+    except SimulationDiverged as error:
+        assert "drifted" in str(error)

@@ -993,7 +993,7 @@ def _fmi3_faults(vr):
         (lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=-0.01), "fmi3DoStep"),
         (lambda f: f.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e300), "fmi3DoStep"),
         (lambda f: f.exitInitializationMode(), "fmi3ExitInitializationMode"),
-        (lambda f: f.setFMUState(f.deserializeFMUState(b"FOOTFMU6" + b"\0" * 8)), "fmi3SetFMUState"),
+        (lambda f: f.setFMUState(f.deserializeFMUState(b"FOOTFMU7" + b"\0" * 8)), "fmi3SetFMUState"),
         (lambda f: f.setInt32([1], [1]), "fmi3SetInt32"),
     ]
 

@@ -118,8 +118,8 @@ def test_mounts_reduce_the_heel_strike_chatter_of_the_synthetic_stance():
     ("mass_fraction", 1.5, "mount_layer.mass_fraction = 1.5"),
     ("heel_fraction", 0.9, "heel_fraction \\+ toe_fraction"),
     ("loss_factor", 3.0, "mount_layer.loss_factor = 3.0"),
-    ("shell_damping_Ns_per_m", -1.0, "mount_layer.shell_damping_Ns_per_m"),
-    ("shell_damping_Ns_per_m", float("nan"), "mount_layer.shell_damping_Ns_per_m"),
+    ("shell_heel_damping_Ns_per_m", -1.0, "mount_layer.shell_heel_damping_Ns_per_m"),
+    ("shell_toe_damping_Ns_per_m", float("nan"), "mount_layer.shell_toe_damping_Ns_per_m"),
     ("shell_anchor_fraction", 0.5, "mount_layer.shell_anchor_fraction = 0.5"),
 ])
 def test_bad_mount_layers_are_refused_naming_the_field(field, value, message):
@@ -165,9 +165,11 @@ def _dashpots(model):
 
 @pytest.mark.parametrize("fidelity", ["thesis", "standard", "fast"])
 def test_the_shell_dashpots_join_the_ankle_to_a_heel_and_a_toe_segment(fidelity):
-    """Two dashpots (stiffness 0) from the pylon's ankle to the midpoints of sr24 and sr15, the
-    shipped foot's sole segments nearest 10 % of the sole's length in from each end, at every
-    preset; the thesis' foot and a layer with no shell damping have none."""
+    """Two dashpots (stiffness 0) from the pylon's ankle to the bodies of sr24 and sr15, the
+    shipped foot's sole segments nearest 10 % of the sole's length in from each end, at the
+    bodies' centres of mass, at every preset, 450 N·s/m at the heel and 1000 at the toe, each
+    body carrying 60 g of the shell at its centre (its moment unchanged); the thesis' foot and
+    a layer with no shell damping have none."""
     model = FootModel(pylon="servo", fidelity=fidelity)
     dashpots = model.settings.dashpots
     assert [d.segment for d in dashpots] == ["sr24", "sr15"]
@@ -176,12 +178,20 @@ def test_the_shell_dashpots_join_the_ankle_to_a_heel_and_a_toe_segment(fidelity)
     assert len(springs) == 2 and all(sp in model.space.constraints for sp in springs)
     for spring, d in zip(springs, dashpots):
         assert spring.a is model.assembly.base and spring.b is model.assembly.bodies[geo.segment(d.segment).body]
-        assert spring.stiffness == 0.0 and spring.damping == d.damping_Ns_per_m == 125.0
+        assert spring.stiffness == 0.0 and spring.damping == d.damping_Ns_per_m
+        assert tuple(spring.anchor_b) == pytest.approx((0.0, 0.0), abs=1e-12)   # the body's centre of mass
         pa, pb = spring.a.local_to_world(spring.anchor_a), spring.b.local_to_world(spring.anchor_b)
         assert (pb - pa).length == pytest.approx(spring.rest_length, abs=1e-9)   # as built: no force
-        # the anchors follow the foot's placement: the ankle and the segment's midpoint, as placed
+        # the anchors follow the foot's placement: the ankle and the body's centre, as placed
         assert tuple(pb) == pytest.approx(tuple(model.assembly.bodies[geo.segment(d.segment).body]
                                                 .local_to_world(spring.anchor_b)))
+    assert [d.damping_Ns_per_m for d in dashpots] == [450.0, 1000.0]
+    for d in dashpots:
+        rb, body = geo.bodies[d.body], model.assembly.bodies[d.body]
+        assert d.mass_kg == 0.06 and body.mass == pytest.approx(rb.mass_kg + 0.06, rel=1e-12)
+        assert body.moment == rb.moment_kg_m2
+    ideal = FootModel(pylon="servo", fidelity=fidelity, configuration="ideal")
+    assert model.total_mass_kg == pytest.approx(ideal.total_mass_kg + 0.12 + sum(m.mass_kg for m in model.settings.mounts))
     assert _dashpots(FootModel(pylon="servo", fidelity=fidelity, configuration="ideal")) == []
     assert FootModel(sole_layer="mounts-only").settings.dashpots == ()
 
@@ -190,7 +200,7 @@ def test_a_layer_is_its_configuration_only_with_all_its_parameters():
     """The mounts without the dashpots, by any name, are no longer the realistic foot: a custom
     foot, which runs the preset's own solver iterations; the shipped layer under another name is."""
     assert FootModel(sole_layer="mounts-only").configuration == "custom"
-    assert FootModel(sole_layer=MountLayer("mounts", shell_damping_Ns_per_m=0.0)).configuration == "custom"
+    assert FootModel(sole_layer=MountLayer("mounts", shell_heel_damping_Ns_per_m=0.0)).configuration == "custom"
     assert FootModel(sole_layer=MountLayer("mine")).configuration == "realistic"
     assert FootModel(sole_layer="mounts-only").settings.iterations == 10
     assert FootModel(sole_layer=MountLayer("mine")).settings.iterations == 7
@@ -202,10 +212,12 @@ def test_the_shell_dashpots_change_no_static_equilibrium():
     against millimetres of deflection; 1-2 µm is where the settling stops either way; the foot as a whole may come to rest a little elsewhere
     on the ground). With friction the ground can hold a horizontal prestress between the heel
     and the toe that the transient left (24 µm apart here), and with the hysteresis the rest
-    pose depends on the path within the friction's band: the dashpots change both paths."""
+    pose depends on the path within the friction's band: the dashpots change both paths. Without
+    gravity: the shell's 120 g at the dashpots' ends weighs 1.2 N, which does move the pose."""
     poses = []
     for layer in ("mounts", "mounts-only"):
-        model = FootModel(pylon="servo", fidelity="fast", hysteresis=0.0, sole_layer=layer, ground_friction=0.0)
+        model = FootModel(pylon="servo", fidelity="fast", hysteresis=0.0, sole_layer=layer, ground_friction=0.0,
+                          gravity=False)
         model.place(0.1)
         model.set_pylon_force((0.0, -700.0))
         for _ in range(40):
@@ -237,18 +249,24 @@ def test_the_shell_dashpots_damping_limit_is_the_bodies_and_binds_the_step(pylon
     for fidelity in ("thesis", "standard", "fast"):
         model = FootModel(pylon=pylon, fidelity=fidelity)
         assert model.settings.physics_step_s < limit_of(model)
-    stiff = FootModel(pylon=pylon, fidelity="fast", sole_layer=MountLayer("stiff", shell_damping_Ns_per_m=2000.0))
+    stiff = FootModel(pylon=pylon, fidelity="fast", sole_layer=MountLayer("stiff", shell_heel_damping_Ns_per_m=2000.0,
+                                                                                shell_toe_damping_Ns_per_m=2000.0,
+                                                                                shell_mass_kg=0.0))
     assert stiff.settings.physics_step_s == pytest.approx(limit_of(stiff), rel=1e-9)
     assert "dashpots" in stiff.settings.step_reason
 
 
-def test_the_shell_dashpots_damp_the_chatter():
-    """SYNTHETIC shipped stance at standard, 7 solver iterations both: the residual of
-    (GRF − load) above 30 Hz falls by more than a third against the mounts alone."""
-    with_shell = highpass_residual(replay("contact"))
-    without = highpass_residual(replay("contact", sole_layer="mounts-only", solver={"iterations": 7}))
-    assert with_shell["rms_percent_bw"] < 0.67 * without["rms_percent_bw"]
-    assert with_shell["peak_percent_bw"] < 0.67 * without["peak_percent_bw"]
+@pytest.mark.parametrize("which, rms, peak", [("shipped", 0.85, 0.75), ("brisk", 0.5, 0.5)])
+def test_the_shell_dashpots_damp_the_chatter(which, rms, peak):
+    """SYNTHETIC stances at standard, 7 solver iterations both: the residual of (GRF − load)
+    above 30 Hz falls against the mounts alone, RMS / peak % BW: shipped 0.115 / 0.60 against
+    0.149 / 0.92, brisk 0.266 / 1.09 against 0.625 / 3.06."""
+    from footenv.stance.stances import synthetic_brisk_stance
+    stance = None if which == "shipped" else synthetic_brisk_stance()
+    with_shell = highpass_residual(replay("contact", stance))
+    without = highpass_residual(replay("contact", stance, sole_layer="mounts-only", solver={"iterations": 7}))
+    assert with_shell["rms_percent_bw"] < rms * without["rms_percent_bw"]
+    assert with_shell["peak_percent_bw"] < peak * without["peak_percent_bw"]
 
 
 def test_a_dashpot_on_the_base_body_is_refused():

@@ -7,7 +7,8 @@ ground, on top of a design and a fidelity preset:
   the laminate's hysteresis ``hysteresis = 0.1`` (:mod:`footenv.physics.hysteresis`: Coulomb
   friction in every joint, about 10 % of a slow body-weight load cycle lost) and the heel's and
   toe's sole capsules on compliant mounts, with the foot shell's two dashpots from the ankle to
-  the heel and the toe (``sole_layer = "mounts"``, :mod:`footenv.chain.mounts`). It dissipates,
+  the heel and the toe, whose lamina ends carry 60 g of the shell each (``sole_layer =
+  "mounts"``, :mod:`footenv.chain.mounts`). It dissipates,
   stops ringing within a few milliseconds and removes about 80 % of the impact chatter of a
   measured stance (BENCHMARKS.md, "Realistic foot").
 * ``"ideal"``: the thesis' foot, lossless joints on rigid sole capsules (``hysteresis = 0``, no
@@ -26,13 +27,13 @@ where it is the foot a model gets: its hysteresis and sole layer the configurati
 no ground and the bench tests, which get no sole layer, included) and the preset's own numerics
 (iterations, step safety, chain and rotary-inertia scaling and pivot correction not given, no
 physics step or inertia scale of its own). A foot that dissipates converges in fewer: on four measured stances from three
-sources its gait-band vertical GRF stays within 0.21 % BW (``standard``) and 0.58 % BW (``fast``)
+sources its gait-band vertical GRF stays within 0.18 % BW (``standard``) and 0.58 % BW (``fast``)
 of the reference solver (40 iterations, a quarter of the step) and its marker deflections within
-1.11 % and 2.74 % of their peak (targets 0.5 / 1 % BW and 2 / 5 %), while the lossless foot at 10
+1.74 % and 2.62 % of their peak (targets 0.5 / 1 % BW and 2 / 5 %), while the lossless foot at 10
 differs from its own reference by 1.26 % BW and 2.2 % at ``standard`` (BENCHMARKS.md, the ideal
 foot's measured-stance table). ``thesis`` keeps 10 as the thesis' chain. With 7 iterations the
-default replay of a measured stance executes 1.14× the instructions of the ideal foot's at 10
-(callgrind); the environment at ``fast`` with 5, 1.24× (1.66× before the correction, at 10).
+default replay of a measured stance executes 1.13× the instructions of the ideal foot's at 10
+(callgrind); the environment at ``fast`` with 5, 1.17× (1.66× before the correction, at 10).
 
 Pivot correction (``pivot_correction_s``, :data:`PIVOT_CORRECTION_S`): Chipmunk closes a gap
 opened at a pivot joint by a share of it per substep, set by the joint's error bias, by default

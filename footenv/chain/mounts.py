@@ -87,63 +87,60 @@ damp and mounts under the capsules, in series with it, damp little (mounts under
 segment: 0.43 % BW, worse; the ground itself on a critically damped spring: 0.32-0.36). A foot
 in its shell is damped there by the shell's foam, which fills the gap between the pylon's
 adapter and the laminas. The layer stands for it with two dashpots (pymunk ``DampedSpring``
-of stiffness 0, damping ``shell_damping_Ns_per_m`` = 125 N·s/m each) from the pylon's ankle
-to the midpoint of a heel and a toe sole segment: those whose midpoints lie nearest
-``shell_anchor_fraction`` (10 %) of the sole's length in from each end (``sr24`` and ``sr15``
-of the shipped foot, at every preset). 125 N·s/m lies within the damping of one mount (τ·k of
-the foam block under one segment: 81-140 N·s/m); like the mounts' foam it is not measured or
-sourced. The foam's stiffness is left out, so no static equilibrium
-changes (the thesis' laminas carry the load alone; with the hysteresis the rest pose moves
-within the friction's band, because the dashpots change the path to it) and
-a slow load cycle loses little in them (88.7 % returned at ``standard``, 89.6 % without them before
-the pivot correction). Their
-damping limit (c·dt·κ below ``DAMPING_NUMBER``, κ the pair's inverse effective mass along the
-line) is 49 µs at ``standard`` and 62 µs at ``fast``: no preset's step is shortened.
+of stiffness 0) from the pylon's ankle to a heel and a toe sole segment's body, at the body's
+centre of mass: the segments whose midpoints lie nearest ``shell_anchor_fraction`` (10 %) of the
+sole's length in from each end (``sr24`` and ``sr15`` of the shipped foot, at every preset; at
+``fast`` their bodies also carry ``sr23`` and ``sr14``). The heel's damps with
+``shell_heel_damping_Ns_per_m`` = 450 N·s/m, the toe's with ``shell_toe_damping_Ns_per_m`` =
+1000 N·s/m, and each lamina end carries ``shell_mass_kg`` = 60 g of the shell (a point mass at
+the body's centre of mass: its moment of inertia is the body's; 120 g in all, with the mounts'
+64 g of foam a shell of 184 g). None of these is measured or sourced.
 
-The damping was chosen on four measured stances from three sources (BENCHMARKS.md, "Measured
-stances from three sources"): OpenSim's gait2354 walk, a fast overground walk of a Qualisys
-sample trial (both feet) and a sprint. GRF residual above 30 Hz, % BW RMS, at ``standard``
-(``fast``); the 100 N·s/m row is the default foot then (7 solver iterations at ``standard``), the
-others a custom layer (10 iterations; 125 N·s/m at 7: 0.185, 0.970, 1.746, 2.381):
+The shell's mass is what lets the dashpots damp that much on the presets' steps. pymunk's
+``DampedSpring`` removes the share 1 − e^(−c·dt·κ) of the pair's relative velocity per substep,
+κ the pair's inverse effective mass along its line; on the bare lamina body (4.1 g at the heel
+at ``standard``) a dashpot of more than about 125 N·s/m leaves the substep to decide how much
+it damps: 330 / 580 N·s/m at their damping limit read smoother at ``standard`` than the
+reference solver (a quarter of its step, 40 iterations) and move the marker deflections 5-10 %
+of their peak away from it, at 20 iterations as at 7 (BENCHMARKS.md, "The shell's dashpots at
+the step limit"). With 60 g on each lamina end, 450 and 1000 N·s/m are well inside their limit
+(c·dt·κ = 0.15 and 0.31 at ``standard``, 0.31 and 0.63 at ``fast``) and the presets keep their
+accuracy on the measured stances (gait-band GRF within 0.18 / 0.58 % BW and marker deflections
+within 1.74 / 2.62 % of their peak at ``standard`` / ``fast``, the sprint the worst; less mass or
+more damping leaves the sprint's deflections past 2 % at ``standard``). The mass adds no body and no constraint: no preset's step changes, nor the cost of a step (the
+stability limit, from the chain without it, is conservative: a heavier end lowers its modes).
+The foam's stiffness is left out, so no static equilibrium changes (the thesis' laminas carry
+the load alone; with the hysteresis the rest pose moves within the friction's band, because the
+dashpots change the path to it). A slow load cycle loses little in them (87.3 % returned at
+``standard``, 88.7 % before), and its residual travel is 0.205 mm (``fast``: 0.218 mm 0.2 s
+after the unload, 0.211 mm after 2 s; 0.171 / 0.189 mm before), a little past the 0.2 mm of the
+target: the friction's band held a little further out by the slower return.
 
-    c [N·s/m]   OpenSim walk    Qualisys L      Qualisys R      sprint          synthetic running
-    100         0.198 (0.210)   1.313 (1.017)   2.076 (1.900)   2.446 (2.094)   3.291 (3.524)
-    125         0.189 (0.192)   0.977 (0.816)   1.755 (1.490)   2.353 (2.008)   3.263 (3.230)
-    150         0.179 (0.189)   0.814 (0.632)   1.500 (1.186)   2.330 (2.024)   3.240 (3.110)
-    200         0.167 (0.193)   0.578 (0.444)   1.116 (0.755)   2.540 (diverges) 3.164 (diverges)
-    300         0.264 (0.246)   0.416 (0.341)   0.429 (0.401)   2.836 (diverges) 1.686 (diverges)
+The parameters were chosen on four measured stances from three sources (BENCHMARKS.md,
+"Measured stances from three sources" and "The shell's mass"): OpenSim's gait2354 walk, a
+fast overground walk of a Qualisys sample trial (both feet) and a sprint. More heel damping
+smooths the fast walk (its pylon bouncing after the heel lands) and, past about 450 N·s/m,
+roughens the OpenSim walk; more toe damping smooths the sprint (a forefoot contact); more shell
+mass keeps the presets accurate but adds chatter of its own (it lands with the lamina). GRF
+residual above 30 Hz, % BW RMS, OpenSim / Qualisys L / Qualisys R / sprint, ``standard`` (7
+iterations) and ``fast`` (5):
 
-More damping helps the fast walk most, but the heel's dashpot pulls its light sole segment
-against the pivot next to it: at ``fast`` the largest pivot gap over the stances (and the walks
-loaded to 2640 N) is 0.62 mm at 100 and 125 N·s/m, 0.81 mm at 150 and past the divergence
-tolerance (0.907 mm) at 175 (the brisk synthetic stance and the running stances diverge). 125 N·s/m
-improves every measured stance at both presets and keeps the pivots' margin; at ``standard``
-(7 iterations) they stay within 0.33 mm. Since the pivot correction (:mod:`footenv.chain.configurations`: the
-dashpots first in the solver's order, the pivots last, gaps closed within 1.5 ms) the pivots
-hold within 0.03 mm at every damping up to 200 N·s/m, ``fast`` at 5 iterations included; what
-holds the damping at 125 N·s/m now is the slow cycle's residual travel at ``fast`` (0.209 mm at
-150 N·s/m, over the 0.2 mm target) and the sprint, rougher from 175 (BENCHMARKS.md, "The pivot
-correction"). Other parameters tried on the same stances (100 N·s/m):
+    125 / 125 N·s/m, no shell mass (before)   0.188 / 0.983 / 1.790 / 2.324   0.213 / 0.795 / 1.634 / 2.238
+    450 / 1000, 60 g (the default)            0.182 / 0.508 / 0.786 / 2.323   0.214 / 0.520 / 0.921 / 2.187
+    450 / 1000, 50 g                          0.179 / 0.493 / 0.740 / 2.236   0.211 / 0.516 / 0.875 / 1.994
+    450 / 1000, 25 g                          0.176 / 0.441 / 0.573 / 1.793   0.195 / 0.455 / 0.696 / 1.324
+    450 / 1200, 60 g                          0.188 / 0.523 / 0.758 / 1.972   0.221 / 0.561 / 0.914 / 1.520
+
+(the sprint's marker deflections at ``standard`` against the reference: 1.74 % of peak at the
+default, 1.97 % at 50 g, 3.20 % at 25 g, 2.11 % with the toe at 1200 N·s/m; target 2 %.) Since the pivot correction (:mod:`footenv.chain.configurations`:
+the dashpots first in the solver's order, the pivots last, gaps closed within 1.5 ms) the pivots
+hold within a few hundredths of a millimetre under the heel strikes of BENCHMARKS.md ("The
+pivot correction"). Other parameters tried on the same stances (100 N·s/m):
 mounts under the rear 30-50 % of the sole, moduli 0.5 and 2-3 MPa, a loss factor of 0.4, a
-30 mm foam, half the mass, anchors 20-30 % in from the ends: none improves every stance.
-The dashpots at 100 N·s/m on the OpenSim walk, GRF residual above 30 Hz, % BW RMS / peak, the
-mounts without and with them:
-
-    measured stance,  standard:  0.367 / 1.50  ->  0.198 / 0.88
-    measured stance,  fast:      0.398 / 1.64  ->  0.210 / 0.87
-    synthetic stance, standard:  0.163 / 1.03  ->  0.075 / 0.29
-    brisk stance,     standard:  0.666 / 3.33  ->  0.297 / 1.20
-
-Tried with the dashpots then (prototypes, the OpenSim walk): anchors on the outermost
-segments (50 N·s/m: 0.236, 100: 0.190, 160 on the toe: 0.178; 200 diverges at ``standard``), a
-third dashpot to the middle of the heel or the keel (0.179-0.185), the heel's alone (0.220),
-the toe's alone (0.317), a mount under ``sr20`` too (0.186; under ``sr22``, which carries most
-of the heel's load, 0.369: the foam sinks), with hysteresis 0.2 (0.196), with smoothed sole
-contours (0.198-0.209), without the mounts (0.372). Cost: two constraints; the default
-measured-stance replay executes 0.6 % more instructions with them (callgrind). The dashpots'
-losses, like the mounts' foam, are outside the joints: they are not in the foot's energy
-return (:mod:`footenv.analysis.energy`).
-
+30 mm foam, half the mass, anchors 20-30 % in from the ends: none improves every stance; mounts
+under the whole sole (at 125-300 N·s/m) smooth the sprint (0.79-1.25 % BW) and roughen the walks
+and the running stance, at 1.5× the cost. The dashpots' losses, like the mounts' foam, are
+outside the joints: they are not in the foot's energy return (:mod:`footenv.analysis.energy`).
 The mounts' groove and gear joints keep warm-start impulses; :mod:`footenv.physics.solver_state`
 rescales them when the substep length changes and carries them into copies, so a copy of a model
 with mounts continues bit-identically (tested).
@@ -174,7 +171,9 @@ class MountLayer:
     heel_fraction: float = 0.2          # mounts under the rear 20 % of the sole ...
     toe_fraction: float = 0.15          # ... and the front 15 %
     rotary_inertia_scale: float = 100.0   # the mounts' moments of inertia × this (see the module doc)
-    shell_damping_Ns_per_m: float = 125.0  # each of the foot shell's two dashpots (module doc); 0: none
+    shell_heel_damping_Ns_per_m: float = 450.0  # the foot shell's dashpot to the heel (module doc); 0: none
+    shell_toe_damping_Ns_per_m: float = 1000.0  # ... and to the toe
+    shell_mass_kg: float = 0.06                 # the shell's mass each dashpot's lamina end carries
     shell_anchor_fraction: float = 0.1     # where they hold the sole: this far in from each end
 
     def __post_init__(self):
@@ -190,8 +189,11 @@ class MountLayer:
             "heel_fraction": v.non_negative("mount_layer.heel_fraction", self.heel_fraction),
             "toe_fraction": v.non_negative("mount_layer.toe_fraction", self.toe_fraction),
             "rotary_inertia_scale": v.positive("mount_layer.rotary_inertia_scale", self.rotary_inertia_scale),
-            "shell_damping_Ns_per_m": v.non_negative("mount_layer.shell_damping_Ns_per_m",
-                                                     self.shell_damping_Ns_per_m),
+            "shell_heel_damping_Ns_per_m": v.non_negative("mount_layer.shell_heel_damping_Ns_per_m",
+                                                          self.shell_heel_damping_Ns_per_m),
+            "shell_toe_damping_Ns_per_m": v.non_negative("mount_layer.shell_toe_damping_Ns_per_m",
+                                                         self.shell_toe_damping_Ns_per_m),
+            "shell_mass_kg": v.non_negative("mount_layer.shell_mass_kg", self.shell_mass_kg),
             "shell_anchor_fraction": v.non_negative("mount_layer.shell_anchor_fraction", self.shell_anchor_fraction),
         }
         for key, value in checked.items():        # plain floats: JSON-ready
@@ -208,6 +210,8 @@ class MountLayer:
         if self.shell_anchor_fraction >= 0.5:
             raise ValueError(f"mount_layer.shell_anchor_fraction = {self.shell_anchor_fraction}: must be < 0.5 "
                              "(a point in the rear and one in the front half of the sole)")
+        if self.shell_mass_kg > 1.0:
+            raise ValueError(f"mount_layer.shell_mass_kg = {self.shell_mass_kg}: must be <= 1 kg (a part of a foot shell)")
         if self.heel_fraction == 0.0 and self.toe_fraction == 0.0:
             raise ValueError("mount_layer.heel_fraction and toe_fraction are both 0: no segment would get a mount")
 
@@ -282,36 +286,41 @@ class Dashpot:
     segment: str
     body: int                            # index of the segment's body in the geometry
     base_anchor_m: tuple[float, float]   # on the base (the pylon's ankle)
-    anchor_m: tuple[float, float]        # on the lamina: the segment's midpoint
+    anchor_m: tuple[float, float]        # on the lamina: the centre of mass of the segment's body
     damping_Ns_per_m: float
+    mass_kg: float = 0.0                 # the shell's mass carried there (added to the body, at its centre)
 
 
 def shell_dashpots(geometry: FootGeometry, layer: MountLayer, ankle_m) -> list[Dashpot]:
-    """The foot shell's two dashpots of ``layer`` (module doc): from ``ankle_m`` (on the base) to
-    the midpoint of the sole segment whose midpoint lies nearest ``shell_anchor_fraction`` of the
-    sole's length in from its heel end, and to the one as far in from its toe end; none with
-    ``shell_damping_Ns_per_m`` 0."""
-    if layer.shell_damping_Ns_per_m == 0.0:
-        return []
+    """The foot shell's dashpots of ``layer`` (module doc): from ``ankle_m`` (on the base) to the
+    centre of mass of the body carrying the sole segment whose midpoint lies nearest
+    ``shell_anchor_fraction`` of the sole's length in from its heel end (damping
+    ``shell_heel_damping_Ns_per_m``), and to the one as far in from its toe end
+    (``shell_toe_damping_Ns_per_m``); none where the damping is 0."""
     heel_x, toe_x = _sole_extent(geometry)
     inset = layer.shell_anchor_fraction * (toe_x - heel_x)
     out = []
-    for target in (heel_x + inset, toe_x - inset):
+    for target, damping in ((heel_x + inset, layer.shell_heel_damping_Ns_per_m),
+                            (toe_x - inset, layer.shell_toe_damping_Ns_per_m)):
+        if damping == 0.0:
+            continue
         name = min(geometry.sole, key=lambda n: abs(geometry.segment(n).midpoint[0] - target))
         seg = geometry.segment(name)
         if seg.body == BASE:       # the base's own body: a dashpot would join it to itself
             raise ValueError(f"mount layer: the shell's dashpot would hold sole segment {name}, which is part of "
-                             "the base's body; give shell_anchor_fraction elsewhere or shell_damping_Ns_per_m = 0")
+                             "the base's body; give shell_anchor_fraction elsewhere or its damping 0")
         out.append(Dashpot(name, seg.body, (float(ankle_m[0]), float(ankle_m[1])),
-                           tuple(float(x) for x in seg.midpoint), layer.shell_damping_Ns_per_m))
+                           tuple(float(x) for x in geometry.bodies[seg.body].centre_m), damping,
+                           layer.shell_mass_kg))
     return out
 
 
 def dashpot_step_limit(geometry: FootGeometry, dashpots: list[Dashpot], base_mass_kg: float,
-                       base_moment_kg_m2: float, base_centre_m) -> float:
+                       base_moment_kg_m2: float, base_centre_m, density_scale: float = 1.0) -> float:
     """The damping limit [s] of the shell's dashpots: c·dt·κ below ``DAMPING_NUMBER``, κ the
     inverse effective mass of the pair of bodies along the dashpot's line (translation and
-    rotation of both, as pymunk's ``DampedSpring`` sees it); inf without dashpots."""
+    rotation of both, as pymunk's ``DampedSpring`` sees it; the lamina's body with the shell's
+    mass of every dashpot on it, scaled by ``density_scale`` like the body); inf without dashpots."""
     from .stability import DAMPING_NUMBER
 
     worst = 0.0
@@ -319,7 +328,8 @@ def dashpot_step_limit(geometry: FootGeometry, dashpots: list[Dashpot], base_mas
         a, b = np.asarray(d.base_anchor_m, float), np.asarray(d.anchor_m, float)
         n = (a - b) / float(np.linalg.norm(a - b))
         rb = geometry.bodies[d.body]
-        kappa = 1.0 / rb.mass_kg + _cross(b - np.asarray(rb.centre_m, float), n) ** 2 / rb.moment_kg_m2
+        mass = rb.mass_kg + density_scale * sum(e.mass_kg for e in dashpots if e.body == d.body)
+        kappa = 1.0 / mass + _cross(b - np.asarray(rb.centre_m, float), n) ** 2 / rb.moment_kg_m2
         if base_mass_kg > 0.0:        # a static or kinematic base takes no impulse
             kappa += 1.0 / base_mass_kg + _cross(a - np.asarray(base_centre_m, float), n) ** 2 / base_moment_kg_m2
         worst = max(worst, d.damping_Ns_per_m * kappa)

@@ -91,9 +91,11 @@ def run(args) -> int:
         print(f"  sole layer {layer['name']}: {what + ' ' if what else ''}{layer['thickness_m'] * 1e3:g} mm, "
               f"E = {layer['modulus_Pa'] / 1e6:g} MPa, loss factor {layer['loss_factor']:g} at "
               f"{layer['loss_frequency_Hz']:g} Hz{' (no thickness added)' if what else ''}")
-        if layer.get("shell_damping_Ns_per_m"):
-            print(f"  foot shell: two dashpots of {layer['shell_damping_Ns_per_m']:g} N·s/m from the ankle to "
-                  f"the heel and the toe ({layer['shell_anchor_fraction'] * 100:g} % of the sole in from each end)")
+        heel, toe = layer.get("shell_heel_damping_Ns_per_m"), layer.get("shell_toe_damping_Ns_per_m")
+        if heel or toe:
+            print(f"  foot shell: dashpots of {heel or 0:g} and {toe or 0:g} N·s/m from the ankle to the heel and "
+                  f"the toe ({layer['shell_anchor_fraction'] * 100:g} % of the sole in from each end), "
+                  f"{layer.get('shell_mass_kg', 0.0) * 1e3:g} g of shell at each")
     print(f"  body weight {result.body_weight_N:.1f} N ({result.body_weight_source})")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")

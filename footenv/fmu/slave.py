@@ -50,7 +50,7 @@ from footenv.physics.model import FootModel, SimulationDiverged
 
 from .interface import BY_VR, MODEL_NAME, TIME, check_worker_timeout, start_values, worker_timeout_default
 
-STATE_MAGIC = b"FOOTFMU6"   # bumped when the saved state changes (4: worker_timeout, the last successful time; 5: the shell's dashpots; 6: the contact reader's stale impulses)
+STATE_MAGIC = b"FOOTFMU7"   # bumped when the saved state changes (4: worker_timeout, the last successful time; 5: the shell's dashpots; 6: the contact reader's stale impulses; 7: the shell's mass and its two dampings)
 TIME_VR = TIME.vr      # FMI 3.0: the independent variable
 # parameters that, when the master leaves them unset, take the design's own value: name -> FootModel argument
 _DESIGN_VALUES = {"young_modulus": "young_modulus_Pa", "damping": "damping_Nms_per_rad"}

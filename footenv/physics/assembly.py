@@ -70,11 +70,14 @@ class Assembly:
         self.space = space
         geo, design = s.geometry, s.design
         self.bodies: list[pymunk.Body] = []
-        for rb in geo.bodies:
+        shell = {}                                    # the foot shell's mass at each dashpot's body, as simulated
+        for d in s.dashpots:
+            shell[d.body] = shell.get(d.body, 0.0) + d.mass_kg * s.inertia_scale
+        for i, rb in enumerate(geo.bodies):
             if rb.is_base and s.clamped_base:
                 body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-            else:
-                body = pymunk.Body(rb.mass_kg, rb.moment_kg_m2)
+            else:                                     # the shell's mass at the centre: the moment is the body's
+                body = pymunk.Body(rb.mass_kg + shell.get(i, 0.0), rb.moment_kg_m2)
             body.position = tuple(rb.centre_m)
             self.bodies.append(body)
             space.add(body)
@@ -413,15 +416,16 @@ class Assembly:
                    if b.body_type == pymunk.Body.DYNAMIC)
 
     def total_mass_kg(self) -> float:
-        """Real mass of every dynamic body (the foot with its pads or mounts, and the pylon
-        unless clamped) [kg], without inertia scaling."""
+        """Real mass of every dynamic body (the foot with its pads or mounts and the shell's
+        mass at its dashpots, and the pylon unless clamped) [kg], without inertia scaling."""
         s = self.settings
         total = 0.0
         for rb, body in zip(s.geometry.bodies, self.bodies):
             if body.body_type == pymunk.Body.DYNAMIC:
                 pylon = s.design.base.mass_kg if rb.is_base and s.design.base.kind == "pylon" else 0.0
                 total += (rb.mass_kg - pylon) / s.inertia_scale + pylon
-        total += sum(pad.mass_kg for pad in s.pads) + sum(mount.mass_kg for mount in s.mounts)
+        total += (sum(pad.mass_kg for pad in s.pads) + sum(mount.mass_kg for mount in s.mounts)
+                  + sum(d.mass_kg for d in s.dashpots))
         return float(total)
 
     def joint_separation_max_m(self) -> float:

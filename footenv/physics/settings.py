@@ -165,7 +165,7 @@ class ModelSettings:
             base = geometry.bodies[0]
             shell_limit = mount_layers.dashpot_step_limit(geometry, list(dashpots),
                                                           0.0 if _kinematic_base(pylon_mode, design) else base.mass_kg,
-                                                          base.moment_kg_m2, base.centre_m)
+                                                          base.moment_kg_m2, base.centre_m, inertia_scale)
             sole_limit = min(sole_limit, shell_limit)
         step = (min(stability.default_step_s, sole_limit) if physics_step_s is None
                 else v.positive("physics_step_s", physics_step_s))

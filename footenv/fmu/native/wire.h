@@ -39,7 +39,7 @@ enum {
 enum { S_OK = 0, S_WARNING = 1, S_DISCARD = 2, S_ERROR = 3, S_FATAL = 4 };
 
 /* first bytes of a serialised FMU state (footenv/fmu/slave.py STATE_MAGIC) */
-#define STATE_MAGIC "FOOTFMU6"
+#define STATE_MAGIC "FOOTFMU7"
 
 /* the reply timeout: its parameter's value reference, the environment variable that sets its
  * default (both footenv/fmu/interface.py), and the fixed wait for a new worker's first reply [s] */
