@@ -231,7 +231,7 @@ def test_the_shell_dashpots_change_no_static_equilibrium():
 @pytest.mark.parametrize("pylon", ["servo", "clamped"])
 def test_the_shell_dashpots_damping_limit_is_the_bodies_and_binds_the_step(pylon):
     """The dashpots' damping limit (c·dt·κ < 1.5, κ along the line from pymunk's bodies as built;
-    a kinematic, clamped base adds no inverse mass) is above every preset's step at the default 125 N·s/m,
+    a kinematic, clamped base adds no inverse mass) is above every preset's step at the default 450 / 1000 N·s/m and 60 g,
     and sets the step at 2000 N·s/m, saying so."""
     from footenv.chain.stability import DAMPING_NUMBER
 

@@ -31,7 +31,7 @@ agree bit for bit. The plot shows the GRF, the leg load, the COP, the shank angl
 and the hip height (mm, degrees, N).
 
 With its default parameters (hysteresis 0.1, sole layer ``mounts``: footenv's realistic
-foot, with the foot shell's dashpots) the ripple is about 0.4 % of the peak GRF (RMS of the
+foot, with the foot shell's dashpots) the ripple is about 0.3 % of the peak GRF (RMS of the
 GRF minus its 20 Hz low-pass, 5 ms steps) and the peak GRF about 2.1 body weights. The
 thesis' lossless bare chain on a rigid floor (``--hysteresis 0 --sole-layer none``) ripples
 by about 20 % and peaks near 3 body weights, since the body bounces on a stiff undamped

@@ -104,14 +104,15 @@ it damps: 330 / 580 N·s/m at their damping limit read smoother at ``standard`` 
 reference solver (a quarter of its step, 40 iterations) and move the marker deflections 5-10 %
 of their peak away from it, at 20 iterations as at 7 (BENCHMARKS.md, "The shell's dashpots at
 the step limit"). With 60 g on each lamina end, 450 and 1000 N·s/m are well inside their limit
-(c·dt·κ = 0.15 and 0.31 at ``standard``, 0.31 and 0.63 at ``fast``) and the presets keep their
+(c·dt·κ = 0.15 and 0.39 at ``standard``, 0.32 and 0.80 at ``fast``, the servo pylon's rotation included) and the presets keep their
 accuracy on the measured stances (gait-band GRF within 0.18 / 0.58 % BW and marker deflections
-within 1.74 / 2.62 % of their peak at ``standard`` / ``fast``, the sprint the worst; less mass or
-more damping leaves the sprint's deflections past 2 % at ``standard``). The mass adds no body and no constraint: no preset's step changes, nor the cost of a step (the
+within 1.74 / 2.62 % of their peak at ``standard`` / ``fast``, the sprint the worst; 50 g leaves
+it at 1.97 %, 25 g or a toe of 1200 N·s/m past the 2 % target at ``standard``). The mass adds no body and no constraint: no preset's step changes, nor the cost of a step (the
 stability limit, from the chain without it, is conservative: a heavier end lowers its modes).
-The foam's stiffness is left out, so no static equilibrium changes (the thesis' laminas carry
-the load alone; with the hysteresis the rest pose moves within the friction's band, because the
-dashpots change the path to it). A slow load cycle loses little in them (87.3 % returned at
+The foam's stiffness is left out, so the dashpots change no static equilibrium (the thesis'
+laminas carry the load alone; with the hysteresis the rest pose moves within the friction's
+band, because the dashpots change the path to it); the shell's 1.2 N of weight does, by
+about 12 µm under 700 N. A slow load cycle loses little in them (87.3 % returned at
 ``standard``, 88.7 % before), and its residual travel is 0.205 mm (``fast``: 0.218 mm 0.2 s
 after the unload, 0.211 mm after 2 s; 0.171 / 0.189 mm before), a little past the 0.2 mm of the
 target: the friction's band held a little further out by the slower return.
@@ -173,7 +174,7 @@ class MountLayer:
     rotary_inertia_scale: float = 100.0   # the mounts' moments of inertia × this (see the module doc)
     shell_heel_damping_Ns_per_m: float = 450.0  # the foot shell's dashpot to the heel (module doc); 0: none
     shell_toe_damping_Ns_per_m: float = 1000.0  # ... and to the toe
-    shell_mass_kg: float = 0.06                 # the shell's mass each dashpot's lamina end carries
+    shell_mass_kg: float = 0.06                 # the shell's mass each dashpot's lamina end carries (none without that dashpot)
     shell_anchor_fraction: float = 0.1     # where they hold the sole: this far in from each end
 
     def __post_init__(self):

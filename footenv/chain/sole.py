@@ -124,7 +124,8 @@ SOLE_LAYERS: dict[str, SoleLayer | MountLayer | None] = {
     "shoe": SoleLayer("shoe", pads_per_segment=3),
     "mounts": MountLayer("mounts"),      # the heel's and toe's capsules on compliant mounts, and the shell's dashpots (footenv.chain.mounts)
     # the mounts alone, without the shell's dashpots (the realistic foot before them)
-    "mounts-only": MountLayer("mounts-only", shell_heel_damping_Ns_per_m=0.0, shell_toe_damping_Ns_per_m=0.0),
+    "mounts-only": MountLayer("mounts-only", shell_heel_damping_Ns_per_m=0.0, shell_toe_damping_Ns_per_m=0.0,
+                              shell_mass_kg=0.0),
 }
 SOLE_LAYER_NAMES = tuple(SOLE_LAYERS)
 

@@ -93,9 +93,10 @@ def run(args) -> int:
               f"{layer['loss_frequency_Hz']:g} Hz{' (no thickness added)' if what else ''}")
         heel, toe = layer.get("shell_heel_damping_Ns_per_m"), layer.get("shell_toe_damping_Ns_per_m")
         if heel or toe:
-            print(f"  foot shell: dashpots of {heel or 0:g} and {toe or 0:g} N·s/m from the ankle to the heel and "
-                  f"the toe ({layer['shell_anchor_fraction'] * 100:g} % of the sole in from each end), "
-                  f"{layer.get('shell_mass_kg', 0.0) * 1e3:g} g of shell at each")
+            ends = [f"{c:g} N·s/m to the {end}" for c, end in ((heel, "heel"), (toe, "toe")) if c]
+            print(f"  foot shell: dashpots of {' and '.join(ends)} from the ankle "
+                  f"({layer['shell_anchor_fraction'] * 100:g} % of the sole in from each end), "
+                  f"{layer.get('shell_mass_kg', 0.0) * 1e3:g} g of shell on each one's lamina end")
     print(f"  body weight {result.body_weight_N:.1f} N ({result.body_weight_source})")
     print(f"  simulated {result.time_s[-1]:.3f} s of stance in {result.wall_time_s:.2f} s wall "
           f"(physics step {result.physics_step_s:.3g} s)")

@@ -179,9 +179,9 @@ class FootStanceEnv(gymnasium.Env):
     reward positive (e_cop² ≤ about 0.75 on the sole), so that ending early
     never pays; raise the tracking weights together with ``healthy_reward``.
     For scale, one episode of the shipped reference at the defaults (fidelity
-    ``standard``, the realistic foot, no randomisation) returns 121.1 with the
-    scripted reference policy (``reference_action()``), 99.3 with the zero action
-    (pylon held at heel strike: COP stays under the heel) and 96.6 ± 2.0
+    ``standard``, the realistic foot, no randomisation) returns 121.0 with the
+    scripted reference policy (``reference_action()``), 99.5 with the zero action
+    (pylon held at heel strike: COP stays under the heel) and 96.7 ± 2.0
     (sample standard deviation) with uniform random actions over 10
     episodes (``reset(seed=k)``, ``action_space.seed(k)``, k = 0..9): random
     actions score close to holding the pylon still. The thesis' lossless bare
