@@ -15,8 +15,11 @@ strike with its walking speed, the leg spring loads the pylon, the foot deflects
 and rolls over, and the body vaults over it until the leg force returns to zero
 (take-off). What this minimal body leaves out shows in the numbers: with no second
 leg there is no double support, so the stance leg takes the whole weight from heel
-strike on, its load peaks near 2 body weights (walking: about 1.2) and the stance
-is short (about 0.38 s), a bouncing spring-mass gait. The GRF ripples around the
+strike on, its load peaks near 2 body weights (walking: about 1.2), a bouncing
+spring-mass gait. On the thesis' lossless foot the body bounces off after about 0.4 s; the
+default foot's shell takes up more of the rebound, so the leg load falls to about 50 N at
+0.39 s without leaving the ground and the body rolls over the foot a second time, taking off
+at about 0.76 s. The GRF ripples around the
 smooth leg load: that is the foot model's own mode of the pylon on the foot (about
 60 Hz, lightly damped in the thesis' lossless foot, damped in the default), excited by
 the load held over each communication step; a prescribed smooth load ramp shows it too. At every communication point the master reads the ankle, gives it to
