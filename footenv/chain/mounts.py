@@ -316,6 +316,15 @@ def shell_dashpots(geometry: FootGeometry, layer: MountLayer, ankle_m) -> list[D
     return out
 
 
+def shell_mass_by_body(dashpots: list[Dashpot], scale: float = 1.0) -> dict[int, float]:
+    """The shell's mass [kg] each body carries at its dashpots, times ``scale`` (the inertia
+    scale, as simulated): {body index: mass}."""
+    out: dict[int, float] = {}
+    for d in dashpots:
+        out[d.body] = out.get(d.body, 0.0) + scale * d.mass_kg
+    return out
+
+
 def dashpot_step_limit(geometry: FootGeometry, dashpots: list[Dashpot], base_mass_kg: float,
                        base_moment_kg_m2: float, base_centre_m, density_scale: float = 1.0) -> float:
     """The damping limit [s] of the shell's dashpots: c·dt·κ below ``DAMPING_NUMBER``, κ the
@@ -325,12 +334,12 @@ def dashpot_step_limit(geometry: FootGeometry, dashpots: list[Dashpot], base_mas
     from .stability import DAMPING_NUMBER
 
     worst = 0.0
+    shell = shell_mass_by_body(dashpots, density_scale)
     for d in dashpots:
         a, b = np.asarray(d.base_anchor_m, float), np.asarray(d.anchor_m, float)
         n = (a - b) / float(np.linalg.norm(a - b))
         rb = geometry.bodies[d.body]
-        mass = rb.mass_kg + density_scale * sum(e.mass_kg for e in dashpots if e.body == d.body)
-        kappa = 1.0 / mass + _cross(b - np.asarray(rb.centre_m, float), n) ** 2 / rb.moment_kg_m2
+        kappa = 1.0 / (rb.mass_kg + shell[d.body]) + _cross(b - np.asarray(rb.centre_m, float), n) ** 2 / rb.moment_kg_m2
         if base_mass_kg > 0.0:        # a static or kinematic base takes no impulse
             kappa += 1.0 / base_mass_kg + _cross(a - np.asarray(base_centre_m, float), n) ** 2 / base_moment_kg_m2
         worst = max(worst, d.damping_Ns_per_m * kappa)

@@ -28,6 +28,7 @@ import numpy as np
 import pymunk
 
 from ..chain.geometry import BASE
+from ..chain.mounts import shell_mass_by_body
 from ..design.contact import COLLISION_SLOP_M, collision_bias
 from .hysteresis import add_joint_friction
 from .loads import ConstantForce
@@ -70,9 +71,7 @@ class Assembly:
         self.space = space
         geo, design = s.geometry, s.design
         self.bodies: list[pymunk.Body] = []
-        shell = {}                                    # the foot shell's mass at each dashpot's body, as simulated
-        for d in s.dashpots:
-            shell[d.body] = shell.get(d.body, 0.0) + d.mass_kg * s.inertia_scale
+        shell = shell_mass_by_body(list(s.dashpots), s.inertia_scale)   # at the dashpots' bodies, as simulated
         for i, rb in enumerate(geo.bodies):
             if rb.is_base and s.clamped_base:
                 body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
